@@ -25,10 +25,10 @@ from scipy.optimize import differential_evolution
 
 from optnano.plants import mbk_from_resonance
 from optnano.tune import Constraints, LoopSpec, Objective, tune
-from optnano.tune.problem import margin_region
+from optnano.tune.nlp import margin_region
 from optnano.tune.structures import LagLead
 from optnano.tune.tuner import Tuner
-from optnano.tune.verify import verify_controller
+from optnano.linsys.verify import verify_controller
 
 warnings.filterwarnings("ignore")
 TS = 2e-4

@@ -12,7 +12,7 @@ from scipy import signal
 
 from optnano.errors import InputError, ModelError
 from optnano.export import check_section_stable, section_poles, validate_c_name, validate_sos
-from optnano.export.sections import count_integrators
+from optnano.linsys.sos import count_integrators
 
 GOOD = {
     "schema": "optnano.gains/1", "structure": "pid",

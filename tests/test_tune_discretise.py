@@ -83,7 +83,7 @@ def test_sampled_plant_eigenbasis_response_equals_the_full_solve():
     a batched solve of the full discrete state space, for flexure, m-b-k and delayed plants."""
     from optnano.plants import Modal, Mode, mbk_from_resonance
     from optnano.plants.lumped import xy_seed_plant
-    from optnano.tune.loop import sample_plant
+    from optnano.linsys.sampled import sample_plant
 
     plants = [xy_seed_plant(0.0), xy_seed_plant(5e-3),
               mbk_from_resonance(350.0, 0.05, 8.5e-6).with_delay(3.3e-5),

@@ -8,7 +8,7 @@ import pytest
 
 from optnano.plants import TransferFunction, mbk_from_resonance
 from optnano.tune import Controller, check
-from optnano.tune.margins import loop_margins, nyquist_stable
+from optnano.linsys.margins import loop_margins, nyquist_stable
 
 SEED_NUM = list(2.45e11 * np.array([1.0, 7672.0, 1.507e7]))
 SEED_DEN = list(np.polymul(np.polymul([1, 6.82, 1.22e4], [1, 24.05, 7.12e3]), [1, 5491, 7.73e6]))

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from optnano.errors import ModelError
 from optnano.plants import mbk_from_resonance
 from optnano.tune import Constraints, SmcSpec, check, tune
-from optnano.tune.smc import SMC
+from optnano.tune.structures.smc import SMC
 
 AXIS = mbk_from_resonance(350.0, 0.05, 1 / 1.18e5)
 SPEC = SmcSpec(m_hat=AXIS.m, b_hat=AXIS.b, k_hat=AXIS.k, dm=0.2, db=0.5, dk=0.1, x_max_m=20e-6,
@@ -64,6 +64,6 @@ def test_smc_tune_verifies_on_every_corner():
 
 
 def _corners():
-    from optnano.tune.smc import smc_plants
+    from optnano.tune.structures.smc import smc_plants
 
     return [p for _, p in smc_plants(SPEC)]

@@ -72,7 +72,7 @@ def test_gains_document_contract(piezo_result, tmp_path):
     z = np.array([complex(*v) for v in doc["continuous"]["zeros"]])
     np.testing.assert_allclose(np.sort(np.roots(num).real), np.sort(z.real), rtol=1e-6)
     assert den[-1] == 0.0  # the integrator
-    assert load_gains(path)["structure"] == "lag-lead"
+    assert load_gains(path).structure == "lag-lead"
 
 
 def test_multi_plant_every_constraint_on_every_plant():

@@ -17,8 +17,8 @@ from optnano.export.formats import (
                                     format_from_suffix,
                                     render,
 )
-from optnano.export.gains import GainsDocument, Margin, gains_from_dict, load_gains
-from optnano.export.sections import check_section_stable, section_poles, validate_sos
+from optnano.gains import GainsDocument, Margin, gains_from_dict, load_gains
+from optnano.linsys.sos import check_section_stable, section_poles, validate_sos
 from optnano.export.toml_writer import dumps_toml
 
 __all__ = [

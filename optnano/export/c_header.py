@@ -25,7 +25,7 @@ import re
 
 from optnano.errors import InputError
 from optnano.export.document import describe_lines
-from optnano.export.gains import GainsDocument
+from optnano.gains import GainsDocument
 
 __all__ = ["DEFAULT_NAME", "MAX_NAME_LENGTH", "validate_c_name", "c_double", "render_c_header"]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from optnano import __version__
-from optnano.export.gains import GainsDocument
+from optnano.gains import GainsDocument
 
 __all__ = ["COEFFICIENTS_SCHEMA", "FORM", "INFINITY_STANDIN", "coefficient_document",
            "describe_lines"]

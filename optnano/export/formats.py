@@ -18,7 +18,7 @@ from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError
 from optnano.export.c_header import DEFAULT_NAME, render_c_header, validate_c_name
 from optnano.export.document import coefficient_document, describe_lines
-from optnano.export.gains import GainsDocument, load_gains
+from optnano.gains import GainsDocument, load_gains
 from optnano.export.toml_writer import dumps_toml
 
 __all__ = ["ExportFormat", "ExportResult", "CSV_COLUMNS", "render", "export_gains",
@@ -182,7 +182,7 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
     src = Path(gains_path)
     if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
         raise InputError(f"{out_path}: is the gains document itself; choose another output path.")
-    gains = load_gains(src)
+    gains = load_gains(src, need_discrete=True)
     atomic_write(out_path, render(gains, fmt, name))
     return ExportResult(path=out_path, format=fmt, name=name, n_sections=gains.n_sections,
                         ts_s=gains.ts_s)

@@ -15,6 +15,9 @@ import numpy as np
 
 from optnano.atomic import atomic_write
 from optnano.frf import FRF
+from optnano.gains import GainsDocument, gains_from_dict
+from optnano.linsys.loop import LoopSpec
+from optnano.linsys.loop import loop_response as linsys_loop_response
 from optnano.plants import Plant
 
 __all__ = ["plot_fit", "plot_loops", "loop_response"]
@@ -73,29 +76,22 @@ def plot_fit(frf: FRF, plant: Plant, path: str | os.PathLike[str], title: str = 
     return _save(fig, path)
 
 
-def loop_response(gains: Mapping[str, Any], plant: Plant, f_hz: np.ndarray,
-                  compute_delay_samples: float = 1.0) -> np.ndarray:
-    """The loop gain L(j 2 pi f) of a gains document on a plant.
+def loop_response(gains: Mapping[str, Any] | GainsDocument, plant: Plant, f_hz: np.ndarray,
+                  compute_delay_samples: float | None = None) -> np.ndarray:
+    """The loop gain L(j 2 pi f) of a gains document on a plant, as the tuner verified it.
 
-    With a discrete controller, the sections are evaluated on the unit circle and the loop
-    includes the zero-order hold and the computation delay (``compute_delay_samples`` samples);
-    otherwise the continuous C(s).
+    With a discrete controller: its sections on the unit circle times the exactly sampled plant
+    (zero-order hold, computation delay of ``compute_delay_samples`` samples, default the
+    document's ``loop.compute_delay_samples``, and the plant's own delay); otherwise the
+    continuous C(s) from its zeros, poles and gain.  Evaluated by
+    :func:`optnano.linsys.loop.loop_response`, the verifier's own loop.
     """
-    from scipy.signal import sosfreqz
-
+    doc = gains if isinstance(gains, GainsDocument) else gains_from_dict(gains)
+    delay = doc.compute_delay_samples if compute_delay_samples is None else compute_delay_samples
+    ts = doc.discrete.ts_s if doc.discrete is not None else None
+    loop = LoopSpec(ts, delay)
     w = 2 * np.pi * np.asarray(f_hz, dtype=float)
-    P = plant.freqresp(f_hz)
-    disc = gains.get("discrete")
-    if disc:
-        ts = float(disc["ts"])
-        _, C = sosfreqz(np.asarray(disc["sos"], dtype=float), worN=w * ts)
-        s = 1j * w
-        zoh = (1 - np.exp(-s * ts)) / (s * ts)
-        return C * zoh * np.exp(-s * ts * compute_delay_samples) * P
-    cont = gains["continuous"]
-    s = 1j * w
-    C = np.polyval(cont["num"], s) / np.polyval(cont["den"], s)
-    return C * P
+    return linsys_loop_response(plant, w, loop, controller=doc.controller, discrete=doc.discrete)
 
 
 def plot_loops(gains: Mapping[str, Any], plants: Sequence[Plant], names: Sequence[str],
@@ -115,15 +111,13 @@ def plot_loops(gains: Mapping[str, Any], plants: Sequence[Plant], names: Sequenc
         Frequency range (``fmax_hz`` defaults to the Nyquist frequency of a digital
         controller, else 10 kHz).
     """
-    disc = gains.get("discrete")
+    doc = gains_from_dict(gains)
     if fmax_hz is None:
-        fmax_hz = 0.5 / float(disc["ts"]) * 0.999 if disc else 1e4
+        fmax_hz = 0.5 / doc.discrete.ts_s * 0.999 if doc.discrete is not None else 1e4
     f = np.geomspace(fmin_hz, fmax_hz, 3000)
     fig, (a1, a2) = _figure(2)
-    loop = gains.get("loop") or {}
-    delay = float(loop.get("compute_delay_samples", 1.0)) if isinstance(loop, Mapping) else 1.0
     for i, (p, n) in enumerate(zip(plants, names)):
-        L = loop_response(gains, p, f, delay)
+        L = loop_response(doc, p, f)
         a1.semilogx(f, 20 * np.log10(np.abs(L)), lw=1.0, color=f"C{i % 10}", label=n)
         a2.semilogx(f, np.degrees(np.unwrap(np.angle(L))), lw=1.0, color=f"C{i % 10}")
     a1.axhline(0.0, color="k", lw=0.6)

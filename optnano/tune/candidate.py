@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from optnano.tune.controller import Controller
-from optnano.tune.discretise import DiscreteController
-from optnano.tune.margins import LoopMargins
+from optnano.linsys.controller import Controller
+from optnano.linsys.discretise import DiscreteController
+from optnano.linsys.margins import LoopMargins
 from optnano.tune.solver import SolveOutcome
 
 __all__ = ["Candidate"]

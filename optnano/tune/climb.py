@@ -20,10 +20,10 @@ import casadi as ca
 import numpy as np
 
 from optnano.tune.candidate import Candidate
-from optnano.tune.problem import (Constraints, GridRows, NlpLayout, Objective, build_nlp, full_nlp,
-                                  grid_bounds)
+from optnano.tune.nlp import GridRows, NlpLayout, build_nlp, full_nlp, grid_bounds
 from optnano.tune.solver import IpoptSolver, SolveOutcome, SolverStatus
-from optnano.tune.structures import ControllerStructure
+from optnano.tune.spec import Constraints, Objective
+from optnano.tune.structures.base import ControllerStructure
 
 __all__ = ["NlpGrid", "NlpBundle", "nlp_bundle", "grid_function", "subset_size",
            "solve_generated", "trust_region", "RunFn", "FinishFn"]

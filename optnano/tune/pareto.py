@@ -8,9 +8,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from optnano.errors import InfeasibleError, InputError
-from optnano.tune.controller import Controller
-from optnano.tune.discretise import DiscreteController
-from optnano.tune.problem import Constraints, Objective
+from optnano.linsys.controller import Controller
+from optnano.linsys.discretise import DiscreteController
+from optnano.tune.spec import Constraints, Objective
 from optnano.tune.tuner import Tuner
 
 __all__ = ["ParetoPoint", "pareto", "pareto_csv"]

@@ -1,4 +1,4 @@
-"""The tuner's typed result and its gains document (``schema optnano.gains/1``)."""
+"""The tuner's typed result; ``to_dict()`` is its gains document (``schema optnano.gains/1``)."""
 
 from __future__ import annotations
 
@@ -7,42 +7,19 @@ from typing import Any
 
 import numpy as np
 
-from optnano.tune.controller import Controller
-from optnano.tune.discretise import DiscreteController
-from optnano.tune.loop import LoopSpec
-from optnano.tune.margins import LoopMargins
-from optnano.tune.problem import Constraints, Objective
+from optnano.gains import GAINS_SCHEMA, controller_dict, discrete_dict
+from optnano.linsys.controller import Controller
+from optnano.linsys.discretise import DiscreteController
+from optnano.linsys.loop import LoopSpec
+from optnano.linsys.margins import LoopMargins
 from optnano.tune.solver import SolverStatus
-from optnano.tune.structures import ControllerStructure, Structure
+from optnano.tune.spec import Constraints, Objective
+from optnano.tune.structures.base import ControllerStructure, Structure
 
 __all__ = ["TuneResult", "GAINS_SCHEMA", "controller_dict", "discrete_dict"]
 
-GAINS_SCHEMA = "optnano.gains/1"
-
 _OBJECTIVE_UNITS = {Objective.MAX_CROSSOVER: "Hz", Objective.MAX_INTEGRAL_GAIN: "controller units/s",
                     Objective.MIN_NOISE: "output RMS per unit input noise density (e.g. m per A/sqrt(Hz))"}
-
-
-def _pairs(roots: np.ndarray) -> list[list[float]]:
-    return [[float(r.real), float(r.imag)] for r in np.asarray(roots, dtype=complex)]
-
-
-def controller_dict(ctrl: Controller) -> dict[str, Any]:
-    """The gains document's ``continuous`` object."""
-    num, den = ctrl.num_den()
-    return {"num": num, "den": den, "zeros": _pairs(ctrl.zeros), "poles": _pairs(ctrl.poles),
-            "gain": float(ctrl.gain)}
-
-
-def discrete_dict(dc: DiscreteController) -> dict[str, Any]:
-    """The gains document's ``discrete`` object (sections with the gain folded in)."""
-    out: dict[str, Any] = {"ts": float(dc.ts_s), "method": dc.method.value,
-                           "sos": [[float(v) for v in row] for row in dc.sos]}
-    if dc.prewarp_rad_s:
-        out["prewarp_hz"] = float(dc.prewarp_rad_s / (2 * np.pi))
-    out["poles"] = _pairs(dc.poles)
-    out["max_pole_abs"] = float(np.max(np.abs(dc.poles))) if dc.poles.size else 0.0
-    return out
 
 
 @dataclass

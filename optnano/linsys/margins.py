@@ -17,6 +17,8 @@ from typing import Any, Callable
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from optnano.linsys.statespace import feedback_a
+
 __all__ = ["LoopMargins", "loop_margins", "closed_loop_poles_discrete",
            "closed_loop_poles_continuous"]
 
@@ -206,35 +208,10 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
     )
 
 
-def _feedback_a(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Dp: np.ndarray,
-                Ac: np.ndarray, Bc: np.ndarray, Cc: np.ndarray, Dc: np.ndarray) -> np.ndarray:
-    """State matrix of the loop u = C(e), e = -y, y = P(u) (unity negative feedback)."""
-    Ap, Bp, Cp, Dp, Ac, Bc, Cc, Dc = (np.atleast_2d(np.asarray(v, dtype=float))
-                                      for v in (Ap, Bp, Cp, Dp, Ac, Bc, Cc, Dc))
-    if Ac.size == 0:
-        Ac, Bc, Cc = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
-    dd = 1.0 + float((Dc @ Dp)[0, 0])
-    if abs(dd) < 1e-14:
-        return np.full((1, 1), np.inf)
-    # u = (Cc xc - Dc Cp xp) / dd
-    Ku_p = -(Dc @ Cp) / dd
-    Ku_c = Cc / dd
-    n_p, n_c = Ap.shape[0], Ac.shape[0]
-    A = np.zeros((n_p + n_c, n_p + n_c))
-    A[:n_p, :n_p] = Ap + Bp @ Ku_p
-    A[:n_p, n_p:] = Bp @ Ku_c
-    # e = -(Cp xp + Dp u)
-    e_p = -(Cp + Dp @ Ku_p)
-    e_c = -(Dp @ Ku_c)
-    A[n_p:, :n_p] = Bc @ e_p
-    A[n_p:, n_p:] = Ac + Bc @ e_c
-    return A
-
-
 def closed_loop_poles_discrete(plant_ss: Any, ctrl_ss: tuple[np.ndarray, ...]) -> np.ndarray:
     """Closed-loop poles (z) of a sampled plant (``StateSpaceData``) and a discrete controller."""
     Ac, Bc, Cc, Dc = ctrl_ss
-    A = _feedback_a(plant_ss.A, plant_ss.B, plant_ss.C, plant_ss.D, Ac, Bc, Cc, Dc)
+    A = feedback_a(plant_ss.A, plant_ss.B, plant_ss.C, plant_ss.D, Ac, Bc, Cc, Dc)
     if not np.all(np.isfinite(A)):
         return np.array([np.inf])
     return np.linalg.eigvals(A)
@@ -246,8 +223,6 @@ def closed_loop_poles_continuous(plant: Any, ctrl: Any, w_top: float) -> tuple[n
     The Padé order is chosen so that its phase is accurate up to ``w_top`` (rad/s, the highest
     frequency where the loop gain matters): order >= w_top * delay + 4, at most 20.
     """
-    from scipy.signal import zpk2ss
-
     ss = plant.state_space()
     Ap, Bp, Cp, Dp = ss.A, ss.B, ss.C, ss.D
     order = 0
@@ -264,8 +239,8 @@ def closed_loop_poles_continuous(plant: Any, ctrl: Any, w_top: float) -> tuple[n
         A[:n1, :n1], A[n1:, :n1], A[n1:, n1:] = Aq, Bp @ Cq, Ap
         Ap, Bp = A, np.vstack([Bq, Bp @ Dq])
         Cp, Dp = np.hstack([Dp @ Cq, Cp]), Dp @ Dq
-    Ac, Bc, Cc, Dc = (np.atleast_2d(v) for v in zpk2ss(ctrl.zeros, ctrl.poles, ctrl.gain))
-    A = _feedback_a(Ap, Bp, Cp, Dp, Ac, Bc, Cc, Dc)
+    Ac, Bc, Cc, Dc = ctrl.state_space()
+    A = feedback_a(Ap, Bp, Cp, Dp, Ac, Bc, Cc, Dc)
     if not np.all(np.isfinite(A)):
         return np.array([np.inf]), order
     return np.linalg.eigvals(A), order

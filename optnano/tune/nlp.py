@@ -1,4 +1,4 @@
-"""The tuning problem: constraints, objective, and the smooth NLP on a frequency grid.
+"""The tuning NLP: the smooth margin, sensitivity and bandwidth constraints on a frequency grid.
 
 Constraints on every plant p and grid point w_i, with a = log |L| and phi = arg L:
 
@@ -21,18 +21,17 @@ solver serves every start, every subset of rows (constraint generation) and ever
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum, IntEnum
+from enum import IntEnum
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from optnano.enums import parse_enum
-from optnano.errors import InputError
 from optnano.plants import symbolic as sym
-from optnano.tune.structures import ControllerStructure
+from optnano.tune.spec import Constraints, Objective
+from optnano.tune.structures.base import ControllerStructure
 
-__all__ = ["Objective", "Constraints", "GridData", "RowKind", "row_kinds", "GridRows", "grid_rows",
+__all__ = ["GridData", "RowKind", "row_kinds", "GridRows", "grid_rows",
            "NlpLayout", "build_nlp", "full_nlp", "grid_bounds", "pack_parameters"]
 
 #: slope (log-log) and width (log frequency) of the smooth "loop gain above 1 below t" bound
@@ -41,66 +40,6 @@ _STEP_SLOPE, _STEP_EPS, _STEP_SHIFT = 40.0, 0.02, 4.0
 #: grid points, so the optimiser cannot park a plateau of |L| = 1 below the crossover
 _GAIN_FLOOR = 0.02
 _DELTA = 0.05
-
-
-class Objective(str, Enum):
-    """What the tuner maximises or minimises (worst case over the plants)."""
-
-    MAX_CROSSOVER = "max-crossover"
-    MAX_INTEGRAL_GAIN = "max-integral-gain"
-    MIN_NOISE = "min-noise"
-
-    @classmethod
-    def parse(cls, value: "str | Objective") -> "Objective":
-        """From a command-line string; InputError lists the known names."""
-        return parse_enum(cls, value, "--objective")
-
-
-@dataclass(frozen=True)
-class Constraints:
-    """Bounds every loop must meet, on every plant, at every crossing.
-
-    Attributes
-    ----------
-    gm_db : float
-        Lower bound on the gain margin, dB (> 0).
-    pm_deg : float
-        Lower bound on the phase margin, deg (0 < pm < 90).
-    ms_db : float or None
-        Upper bound on the peak sensitivity, dB (> 0), or None.
-    bandwidth_hz : float or None
-        Required bandwidth (loop gain >= 1 below it), Hz; needed by ``min-noise``.
-    """
-
-    gm_db: float = 6.0
-    pm_deg: float = 30.0
-    ms_db: float | None = None
-    bandwidth_hz: float | None = None
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.gm_db) and self.gm_db > 0):
-            raise InputError(f"--gm must be a gain margin > 0 dB (received {self.gm_db!r}).")
-        if not (np.isfinite(self.pm_deg) and 0 < self.pm_deg < 90):
-            raise InputError(f"--pm must lie between 0 and 90 deg (received {self.pm_deg!r}).")
-        if self.ms_db is not None and not (np.isfinite(self.ms_db) and self.ms_db > 0):
-            raise InputError(f"--ms must be a peak sensitivity > 0 dB (received {self.ms_db!r}).")
-        if self.bandwidth_hz is not None and not (np.isfinite(self.bandwidth_hz) and self.bandwidth_hz > 0):
-            raise InputError(f"--bandwidth must be > 0 Hz (received {self.bandwidth_hz!r}).")
-
-    def tightened(self, d_gm_db: float, d_pm_deg: float, d_ms_db: float) -> "Constraints":
-        """The same constraints made stricter (the tuner's back-off after a verification)."""
-        return Constraints(gm_db=self.gm_db + d_gm_db, pm_deg=min(self.pm_deg + d_pm_deg, 89.0),
-                           ms_db=None if self.ms_db is None else max(self.ms_db - d_ms_db, 1e-3),
-                           bandwidth_hz=self.bandwidth_hz)
-
-    def to_dict(self) -> dict[str, float]:
-        """The gains document's ``constraints`` object."""
-        out = {"gm_db": float(self.gm_db), "pm_deg": float(self.pm_deg)}
-        if self.ms_db is not None:
-            out["ms_db"] = float(self.ms_db)
-        if self.bandwidth_hz is not None:
-            out["bandwidth_hz"] = float(self.bandwidth_hz)
-        return out
 
 
 @dataclass

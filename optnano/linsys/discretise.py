@@ -18,7 +18,8 @@ from scipy import signal
 
 from optnano.enums import parse_enum
 from optnano.errors import InputError, ModelError
-from optnano.tune.controller import Controller
+from optnano.linsys.controller import Controller
+from optnano.linsys.statespace import transmission_zeros
 
 __all__ = ["DiscreteMethod", "DiscreteController", "discretise", "tustin_warp"]
 
@@ -168,10 +169,7 @@ def discretise(ctrl: Controller, ts_s: float, method: DiscreteMethod | str = Dis
             fs = prewarp_rad_s / (2.0 * np.tan(prewarp_rad_s * ts_s / 2.0))
         zd, pd, kd = signal.bilinear_zpk(z, p, k, fs)
     elif m is DiscreteMethod.ZOH:
-        A, B, C, D = signal.zpk2ss(z, p, k)
-        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), ts_s, method="zoh")
-        from optnano.tune.loop import transmission_zeros
-
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete(ctrl.state_space(), ts_s, method="zoh")
         # zeros from the Rosenbrock pencil, poles mapped exactly, the gain matched at one
         # point of the unit circle (no polynomial form: ss2zpk warns BadCoefficients)
         zd = transmission_zeros(Ad, Bd, Cd, Dd)

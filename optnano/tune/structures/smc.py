@@ -51,9 +51,10 @@ import numpy as np
 from optnano.errors import InputError, ModelError
 from optnano.plants.base import Plant
 from optnano.plants.mbk import MBK
-from optnano.tune.controller import Controller
-from optnano.tune.structures import (_RATIOS, ControllerStructure, ParamVector, Structure, StructureContext,
-                                     _freq_bounds, _lm_first, _lm_second, _ph_first, _ph_second)
+from optnano.linsys.controller import Controller
+from optnano.tune.structures.base import (RATIOS, ControllerStructure, ParamVector, Structure,
+                                          StructureContext, freq_bounds)
+from optnano.tune.structures.factors import lm_first, lm_second, ph_first, ph_second
 
 __all__ = ["SmcSpec", "SMC", "smc_plants"]
 
@@ -208,8 +209,8 @@ class SMC(ControllerStructure):
     # -- the structure interface ---------------------------------------------------------
     def logpolar(self, w: Any, x: ParamVector, lx: ParamVector) -> tuple[Any, Any]:
         _, wz, zz, lam, wf = x
-        lm = lx[0] + _lm_second(w, wz, zz) - _lm_first(w, lam) - _lm_first(w, wf)
-        ph = _ph_second(w, wz, zz) - _ph_first(w, lam) - _ph_first(w, wf)
+        lm = lx[0] + lm_second(w, wz, zz) - lm_first(w, lam) - lm_first(w, wf)
+        ph = ph_second(w, wz, zz) - ph_first(w, lam) - ph_first(w, wf)
         return lm, ph
 
     def controller(self, x: ParamVector) -> Controller:
@@ -227,7 +228,7 @@ class SMC(ControllerStructure):
         # lambda from the error bound once the gain is set (scale_gain)
         top = ctx.w_max_rad_s * (0.9 if ctx.ts_s else 2.5)
         lam = 1.01 * ctx.w_min_rad_s / 5.0
-        wzs = [r * wc_rad_s for r in _RATIOS] + list(ctx.resonances_rad_s)
+        wzs = [r * wc_rad_s for r in RATIOS] + list(ctx.resonances_rad_s)
         out = []
         for wz in wzs:
             for zz in (0.05, 1.5):
@@ -247,7 +248,7 @@ class SMC(ControllerStructure):
 
     def log_bounds(self, ctx: StructureContext, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = super().log_bounds(ctx, ref)
-        flo, fhi = _freq_bounds(ctx)
+        flo, fhi = freq_bounds(ctx)
         lo[1], hi[1] = flo, fhi
         lo[2], hi[2] = np.log(1e-3), np.log(20.0)
         lo[3], hi[3] = np.log(ctx.w_min_rad_s / 5.0), fhi

@@ -103,6 +103,20 @@ class Controller:
         val = self.gain * np.prod(-z) / np.prod(-p) if p.size else self.gain * np.prod(-z)
         return float(np.real(val))
 
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A real state-space realisation (A, B, C, D) with exactly one state per pole.
+
+        A controller without poles (a pure gain) has no state: A is 0 x 0 (``scipy.signal.zpk2ss``
+        would give A = [[0]], a spurious pole at s = 0).
+        """
+        if self.poles.size == 0:
+            return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[self.gain]])
+        from scipy.signal import zpk2ss
+
+        A, B, C, D = (np.atleast_2d(np.asarray(v, dtype=float)) for v in
+                      zpk2ss(self.zeros, self.poles, self.gain))
+        return A, B, C, D
+
     def to_control(self):  # type: ignore[no-untyped-def]
         """A python-control ``TransferFunction`` (continuous)."""
         import control

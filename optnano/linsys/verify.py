@@ -15,16 +15,18 @@ import numpy as np
 
 from optnano.errors import InputError
 from optnano.plants.base import Plant
-from optnano.tune.controller import Controller
-from optnano.tune.discretise import DiscreteController
-from optnano.tune.loop import LoopSpec, SampledPlant, design_grid, sample_plant
-from optnano.tune.margins import (LoopMargins, closed_loop_poles_continuous,
+from optnano.linsys.controller import Controller
+from optnano.linsys.discretise import DiscreteController
+from optnano.linsys.features import design_grid
+from optnano.linsys.loop import LoopSpec, loop_response, sampled_loop_plant
+from optnano.linsys.sampled import SampledPlant
+from optnano.linsys.margins import (LoopMargins, closed_loop_poles_continuous,
                                   closed_loop_poles_discrete, loop_margins)
 
 __all__ = ["verify_controller", "noise_figures"]
 
 
-def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence[str],
+def verify_controller(ctrl: Controller | None, plants: Sequence[Plant], names: Sequence[str],
                       loop: LoopSpec, discrete: DiscreteController | None = None,
                       n_dense: int = 20000, *, sampled: Sequence[SampledPlant] | None = None,
                       grid: np.ndarray | None = None) -> list[LoopMargins]:
@@ -32,8 +34,8 @@ def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence
 
     Parameters
     ----------
-    ctrl : Controller
-        The continuous controller (used directly for an analogue loop).
+    ctrl : Controller or None
+        The continuous controller (used for an analogue loop; may be None for a digital one).
     plants, names : sequences
         Plants and their names (for the report).
     loop : LoopSpec
@@ -43,7 +45,7 @@ def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence
     n_dense : int
         Points of the dense log grid the crossings are bracketed on.
     sampled : sequence of SampledPlant, optional
-        The plants already sampled by :func:`sample_plant` at ``loop`` (a tuner verifying
+        The plants already sampled by :func:`optnano.linsys.sampled.sample_plant` at ``loop`` (a tuner verifying
         many candidates samples once); default: sampled here.
     grid : numpy.ndarray, optional
         :func:`design_grid` of the plants (rad/s), merged into the dense grid; default: built here.
@@ -53,6 +55,8 @@ def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence
     if discrete is not None and loop.ts_s is not None and abs(discrete.ts_s - loop.ts_s) > 1e-12 * loop.ts_s:
         raise InputError(f"the discrete controller's sample time {discrete.ts_s} s differs from "
                          f"--ts {loop.ts_s} s.")
+    if not loop.digital and ctrl is None:
+        raise InputError("an analogue loop needs the continuous controller to verify.")
     if grid is None:
         grid = design_grid(list(plants), loop)
     if sampled is not None and len(sampled) != len(plants):
@@ -62,11 +66,10 @@ def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence
     for i, (plant, name) in enumerate(zip(plants, names)):
         if loop.digital:
             assert loop.ts_s is not None and discrete is not None
-            sp = (sampled[i] if sampled is not None
-                  else sample_plant(plant, loop.ts_s, loop.compute_delay_samples * loop.ts_s))
+            sp = sampled[i] if sampled is not None else sampled_loop_plant(plant, loop)
 
-            def L_digital(w: np.ndarray, sp: SampledPlant = sp) -> np.ndarray:
-                return discrete.freqresp_w(w) * sp.freqresp_w(w)
+            def L_digital(w: np.ndarray, sp: SampledPlant = sp, plant: Plant = plant) -> np.ndarray:
+                return loop_response(plant, w, loop, discrete=discrete, sampled=sp)
 
             poles = closed_loop_poles_discrete(sp.ss, discrete.state_space())
             rho = float(np.max(np.abs(poles))) if poles.size else 0.0
@@ -77,10 +80,11 @@ def verify_controller(ctrl: Controller, plants: Sequence[Plant], names: Sequence
             w_hi = grid[-1] * 10.0
 
             def L_analogue(w: np.ndarray, plant: Plant = plant) -> np.ndarray:
-                return ctrl.freqresp_w(w) * plant.freqresp(w / (2 * np.pi))
+                return loop_response(plant, w, loop, controller=ctrl)
 
             m0 = loop_margins(L_analogue, w_lo, w_hi, plant=name, extra_w=grid, n_dense=n_dense)
             w_top = 2 * np.pi * max(m0.gain_crossings_hz + m0.phase_crossings_hz + [grid[-1] / (2 * np.pi) / 100])
+            assert ctrl is not None  # checked above
             poles, order = closed_loop_poles_continuous(plant, ctrl, w_top)
             sigma = float(np.max(poles.real)) if poles.size else -np.inf
             scale = float(np.max(np.abs(poles))) if poles.size else 1.0

@@ -1,0 +1,162 @@
+"""Sampled plants: the exact zero-order-hold discretisation of a continuous plant with delay.
+
+The plant is discretised *exactly* (ZOH with the fractional part of the total delay, Franklin &
+Powell's modified z-transform), so the frequency response and the closed-loop poles computed
+from it are those of the real sampled-data loop, aliasing included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from optnano.errors import ModelError
+from optnano.plants.base import Plant, StateSpaceData
+
+__all__ = ["SampledPlant", "ModalSampled", "sample_plant", "MODAL_COND_MAX"]
+
+
+@dataclass(frozen=True)
+class ModalSampled:
+    """The sampled plant in the eigenbasis of its ZOH transition matrix Phi, for fast
+    frequency responses:
+
+    P_d(z) = sum_i c_i (g0_i z^-d + g1_i z^-(d+1)) / (z - mu_i) + D z^-idx.
+    """
+
+    mu: np.ndarray
+    c: np.ndarray
+    g0: np.ndarray
+    g1: np.ndarray
+    d: int
+    direct: float
+    idx: int
+
+    def freqresp_z(self, z: np.ndarray) -> np.ndarray:
+        """P_d(z) at the points ``z`` (complex)."""
+        inv = 1.0 / (z[:, None] - self.mu[None, :])
+        zd = z ** (-self.d)
+        out = zd * (inv @ (self.c * self.g0)) + zd / z * (inv @ (self.c * self.g1))
+        if self.direct != 0.0:
+            out = out + self.direct * z ** (-self.idx)
+        return out
+
+
+#: the eigenbasis is used when its condition number is below this (else a batched solve)
+MODAL_COND_MAX = 1e6
+
+
+@dataclass(frozen=True)
+class SampledPlant:
+    """A discrete-time state-space plant: x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k].
+
+    ``modal`` (when the transition matrix has a well-conditioned eigenbasis) gives the same
+    frequency response in O(n) per frequency instead of a linear solve.
+    """
+
+    ss: StateSpaceData
+    ts_s: float
+    modal: ModalSampled | None = None
+
+    def freqresp_w(self, w_rad_s: np.ndarray) -> np.ndarray:
+        """P_d(exp(j w ts)) at angular frequencies ``w_rad_s`` (rad/s), complex."""
+        w = np.asarray(w_rad_s, dtype=float).ravel()
+        z = np.exp(1j * w * self.ts_s)
+        if self.modal is not None:
+            return self.modal.freqresp_z(z)
+        return self.freqresp_solve(w)
+
+    def freqresp_solve(self, w_rad_s: np.ndarray) -> np.ndarray:
+        """P_d(exp(j w ts)) by a batched linear solve of the full state space (the reference)."""
+        w = np.asarray(w_rad_s, dtype=float).ravel()
+        z = np.exp(1j * w * self.ts_s)
+        A, B, C, D = self.ss.A, self.ss.B, self.ss.C, self.ss.D
+        n = A.shape[0]
+        M = z[:, None, None] * np.eye(n)[None] - A[None]
+        X = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (w.size,) + B.shape))
+        return (np.einsum("on,wni->woi", C, X) + D[None])[:, 0, 0]
+
+
+def _zoh_integral(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(exp(A h), int_0^h exp(A eta) d eta B) from one augmented matrix exponential."""
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A * h, B * h
+    E = expm(M)
+    return E[:n, :n], E[:n, n:]
+
+
+def sample_plant(plant: Plant, ts_s: float, extra_delay_s: float = 0.0) -> SampledPlant:
+    """Exact ZOH discretisation of ``plant`` with its delay plus ``extra_delay_s``.
+
+    The total delay tau = d ts + tau' (0 <= tau' < ts) becomes d + 1 input-delay states; the
+    fractional part splits the held input between two samples (Gamma_1, Gamma_0).
+
+    Parameters
+    ----------
+    plant : Plant
+        Continuous plant (its ``delay_s`` is included).
+    ts_s : float
+        Sample time, s.
+    extra_delay_s : float
+        Further delay, s (the computation delay).
+    """
+    ss = plant.state_space()
+    A, B, C, D = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (ss.A, ss.B, ss.C, ss.D))
+    if B.shape[1] != 1 or C.shape[0] != 1:
+        raise ModelError("the tuner needs a single-input single-output plant "
+                         f"(received {C.shape[0]} outputs, {B.shape[1]} inputs).")
+    tau = float(plant.delay_s) + float(extra_delay_s)
+    d = int(np.floor(tau / ts_s + 1e-12))
+    frac = max(tau - d * ts_s, 0.0)
+    if frac < 1e-12 * ts_s:
+        frac = 0.0
+    nx = A.shape[0]
+    Phi, _ = _zoh_integral(A, B, ts_s)
+    _, G0 = _zoh_integral(A, B, ts_s - frac)
+    if frac > 0:
+        _, Gf = _zoh_integral(A, B, frac)
+        G1 = _zoh_integral(A, B, ts_s - frac)[0] @ Gf
+    else:
+        G1 = np.zeros_like(B)
+    nd = d + 1  # delay states: u[k-1], ..., u[k-d-1]
+    n = nx + nd
+    Ad = np.zeros((n, n))
+    Bd = np.zeros((n, 1))
+    Cd = np.zeros((1, n))
+    Dd = np.zeros((1, 1))
+    Ad[:nx, :nx] = Phi
+    # x[k+1] = Phi x + Gamma_0 u[k-d] + Gamma_1 u[k-d-1]
+    if d == 0:
+        Bd[:nx] = G0
+    else:
+        Ad[:nx, nx + d - 1: nx + d] = G0
+    Ad[:nx, nx + d: nx + d + 1] = G1
+    Bd[nx, 0] = 1.0  # u[k-1] <- u[k]
+    for i in range(1, nd):
+        Ad[nx + i, nx + i - 1] = 1.0
+    Cd[0, :nx] = C[0]
+    idx = d if frac == 0.0 else d + 1
+    if np.any(D != 0.0):  # y(k ts) = C x + D u(k ts - tau)
+        if idx == 0:
+            Dd[0, 0] = D[0, 0]
+        else:
+            Cd[0, nx + idx - 1] += D[0, 0]
+    return SampledPlant(StateSpaceData(Ad, Bd, Cd, Dd), float(ts_s),
+                        _modal(Phi, G0, G1, C, float(D[0, 0]), d, idx))
+
+
+def _modal(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, C: np.ndarray, direct: float,
+           d: int, idx: int) -> ModalSampled | None:
+    """The eigenbasis form of the sampled plant, or None if Phi's is ill-conditioned."""
+    if Phi.shape[0] == 0:
+        return None
+    mu, V = np.linalg.eig(Phi)
+    cond = np.linalg.cond(V)
+    if not (np.isfinite(cond) and cond < MODAL_COND_MAX):
+        return None
+    Vi = np.linalg.inv(V)
+    return ModalSampled(mu, (C.astype(complex) @ V).ravel(), (Vi @ G0).ravel(),
+                        (Vi @ G1).ravel(), d, direct, idx)

@@ -1,0 +1,71 @@
+"""The verification stage: a parameter vector becomes a verified :class:`Candidate`.
+
+The controller is discretised as it will be written, checked on the exact loop of every plant
+(:func:`optnano.linsys.verify.verify_controller`: dense grid, refined crossings, closed-loop
+poles), and scored by the objective on those verified figures only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from optnano.errors import InputError
+from optnano.linsys.controller import Controller
+from optnano.linsys.discretise import DiscreteController
+from optnano.linsys.verify import noise_figures, verify_controller
+from optnano.tune.candidate import Candidate
+from optnano.tune.setup import TuneProblem
+from optnano.tune.solver import SolveOutcome, SolverStatus
+from optnano.tune.spec import Constraints, Objective
+
+__all__ = ["evaluate", "noise", "as_given"]
+
+
+def as_given(note: str) -> SolveOutcome:
+    """The outcome recorded for a point verified as it stands (a seed, a fallback)."""
+    return SolveOutcome(np.zeros(0), float("nan"), SolverStatus.SOLVED, note, 0, 0.0)
+
+
+def noise(problem: TuneProblem, ctrl: Controller, dc: DiscreteController | None) -> dict[str, Any]:
+    """Worst-case amplifier-noise figures of T_dx on the design grid."""
+    cr = dc.freqresp_w(problem.w) if dc is not None else ctrl.freqresp_w(problem.w)
+    rms, area = [], []
+    for pl, pn in zip(problem.p_loop, problem.p_noise):
+        r, a = noise_figures(cr * pl, pn, problem.w / (2 * np.pi))
+        rms.append(r)
+        area.append(a)
+    return {"rms_worst": float(max(rms)), "area_ratio_worst": float(max(area)),
+            "rms": rms, "area_ratio": area}
+
+
+def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: Constraints,
+             objective: Objective, prewarp: float = 0.0) -> Candidate | None:
+    """The verified candidate of parameters ``x`` (None if they form no valid controller)."""
+    st = problem.structure
+    try:
+        ctrl = st.controller(x)
+        named = getattr(st, "named_gains", None)
+        if callable(named):  # e.g. smc: the named gains must exist for this C(s)
+            named(x)
+        dc = problem.discrete(ctrl, problem.grid_crossover(x))
+    except InputError:
+        return None
+    margins = verify_controller(ctrl, problem.plants, problem.names, problem.loop, dc,
+                                sampled=problem.sampled or None, grid=problem.w_verify)
+    feasible = all(m.meets(cons.gm_db, cons.pm_deg, cons.ms_db) for m in margins)
+    viol = sum(m.violation(cons.gm_db, cons.pm_deg, cons.ms_db) for m in margins)
+    cross = [m.crossover_hz for m in margins]
+    nz = noise(problem, ctrl, dc)
+    if objective is Objective.MAX_CROSSOVER:
+        value = float(min(cross)) if all(np.isfinite(cross)) else 0.0
+    elif objective is Objective.MAX_INTEGRAL_GAIN:
+        value = ctrl.integral_gain()
+    else:
+        value = nz["rms_worst"]
+        if cons.bandwidth_hz and not all(c >= cons.bandwidth_hz * (1 - 1e-6) for c in cross):
+            feasible = False
+            viol += 1.0
+    return Candidate(np.asarray(x, float), ctrl, dc, margins, value, feasible, viol, outcome,
+                     nz, prewarp)

@@ -1,0 +1,73 @@
+"""What a tuning asks for: the margin constraints and the objective."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from optnano.enums import parse_enum
+from optnano.errors import InputError
+
+__all__ = ["Objective", "Constraints"]
+
+
+class Objective(str, Enum):
+    """What the tuner maximises or minimises (worst case over the plants)."""
+
+    MAX_CROSSOVER = "max-crossover"
+    MAX_INTEGRAL_GAIN = "max-integral-gain"
+    MIN_NOISE = "min-noise"
+
+    @classmethod
+    def parse(cls, value: "str | Objective") -> "Objective":
+        """From a command-line string; InputError lists the known names."""
+        return parse_enum(cls, value, "--objective")
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Bounds every loop must meet, on every plant, at every crossing.
+
+    Attributes
+    ----------
+    gm_db : float
+        Lower bound on the gain margin, dB (> 0).
+    pm_deg : float
+        Lower bound on the phase margin, deg (0 < pm < 90).
+    ms_db : float or None
+        Upper bound on the peak sensitivity, dB (> 0), or None.
+    bandwidth_hz : float or None
+        Required bandwidth (loop gain >= 1 below it), Hz; needed by ``min-noise``.
+    """
+
+    gm_db: float = 6.0
+    pm_deg: float = 30.0
+    ms_db: float | None = None
+    bandwidth_hz: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.gm_db) and self.gm_db > 0):
+            raise InputError(f"--gm must be a gain margin > 0 dB (received {self.gm_db!r}).")
+        if not (np.isfinite(self.pm_deg) and 0 < self.pm_deg < 90):
+            raise InputError(f"--pm must lie between 0 and 90 deg (received {self.pm_deg!r}).")
+        if self.ms_db is not None and not (np.isfinite(self.ms_db) and self.ms_db > 0):
+            raise InputError(f"--ms must be a peak sensitivity > 0 dB (received {self.ms_db!r}).")
+        if self.bandwidth_hz is not None and not (np.isfinite(self.bandwidth_hz) and self.bandwidth_hz > 0):
+            raise InputError(f"--bandwidth must be > 0 Hz (received {self.bandwidth_hz!r}).")
+
+    def tightened(self, d_gm_db: float, d_pm_deg: float, d_ms_db: float) -> "Constraints":
+        """The same constraints made stricter (the tuner's back-off after a verification)."""
+        return Constraints(gm_db=self.gm_db + d_gm_db, pm_deg=min(self.pm_deg + d_pm_deg, 89.0),
+                           ms_db=None if self.ms_db is None else max(self.ms_db - d_ms_db, 1e-3),
+                           bandwidth_hz=self.bandwidth_hz)
+
+    def to_dict(self) -> dict[str, float]:
+        """The gains document's ``constraints`` object."""
+        out = {"gm_db": float(self.gm_db), "pm_deg": float(self.pm_deg)}
+        if self.ms_db is not None:
+            out["ms_db"] = float(self.ms_db)
+        if self.bandwidth_hz is not None:
+            out["bandwidth_hz"] = float(self.bandwidth_hz)
+        return out

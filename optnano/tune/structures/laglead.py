@@ -1,0 +1,67 @@
+"""The lag-lead family: k (s + z1)(s + z2) / (s (s + p1)(s + p2)), frequencies in rad/s."""
+
+from __future__ import annotations
+
+from itertools import combinations_with_replacement
+from typing import Any
+
+import numpy as np
+
+from optnano.linsys.controller import Controller
+from optnano.plants import symbolic as sym
+from optnano.tune.structures.base import (RATIOS, ControllerStructure, ParamVector, Structure,
+                                          StructureContext, freq_bounds)
+from optnano.tune.structures.factors import HALF_PI, lm_first, ph_first
+
+__all__ = ['LagLead']
+
+
+class LagLead(ControllerStructure):
+    """k (s + z1)(s + z2) / (s (s + p1)(s + p2)), frequencies in rad/s."""
+
+    structure = Structure.LAG_LEAD
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return ("k", "z1", "z2", "p1", "p2")
+
+    def logpolar(self, w: Any, x: ParamVector, lx: ParamVector) -> tuple[Any, Any]:
+        _, z1, z2, p1, p2 = x
+        lm = (lx[0] + lm_first(w, z1) + lm_first(w, z2) - sym.log(w)
+              - lm_first(w, p1) - lm_first(w, p2))
+        ph = (ph_first(w, z1) + ph_first(w, z2) - HALF_PI
+              - ph_first(w, p1) - ph_first(w, p2))
+        return lm, ph
+
+    def controller(self, x: ParamVector) -> Controller:
+        k, z1, z2, p1, p2 = (float(v) for v in x)
+        return Controller(np.array([-z1, -z2]), np.array([0.0, -p1, -p2]), k)
+
+    def starts(self, wc_rad_s: float, ctx: StructureContext) -> list[np.ndarray]:
+        # every ordering z1 <= z2 <= p1 <= p2 of corners at wc * {1/10, 1/3, 1, 3, 10}
+        top = ctx.w_max_rad_s * 2.5
+        out = []
+        for z1, z2, p1, p2 in combinations_with_replacement(RATIOS, 4):
+            c = np.minimum(np.array([z1, z2, p1, p2]) * wc_rad_s, top)
+            out.append(np.concatenate([[1.0], c]))
+        return out
+
+    def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
+        y = np.array(x, dtype=float)
+        y[0] *= factor
+        return y
+
+    def log_integral_gain(self, lx: ParamVector) -> Any:
+        return lx[0] + lx[1] + lx[2] - lx[3] - lx[4]
+
+    def log_bounds(self, ctx: StructureContext, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = super().log_bounds(ctx, ref)
+        flo, fhi = freq_bounds(ctx)
+        lo[1:5], hi[1:5] = flo, fhi
+        return lo, hi
+
+    def linear_constraints(self) -> list[tuple[np.ndarray, float, float]]:
+        # z1 <= z2 and p1 <= p2 remove the swap symmetry; z2 <= p1 keeps the lead a lead.
+        return [(np.array([0, -1, 1, 0, 0.0]), 0.0, np.inf),
+                (np.array([0, 0, 0, -1, 1.0]), 0.0, np.inf),
+                (np.array([0, 0, -1, 1, 0.0]), 0.0, np.inf)]
