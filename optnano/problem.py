@@ -15,18 +15,26 @@ the package ``optnano_problems``, are loaded by name (``load_problem("piezo_2dof
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import Enum
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from optnano.errors import ModelError
+from optnano import schema
+from optnano.errors import InputError, ModelError
 from optnano.plants.base import Plant
+from optnano.problem_sections import (
+    PLANT_SECTIONS,
+    ExportSection,
+    FrfSection,
+    IdentifySection,
+    PlantType,
+    TunePlant,
+    TuneSection,
+)
+from optnano.schema import Context, Sourcing
+from optnano.yaml_reader import read_yaml
 
 __all__ = [
     "DEFAULT_PROBLEM",
@@ -37,80 +45,57 @@ __all__ = [
     "default_problem",
     "list_problems",
     "load_problem",
+    "register_section",
 ]
 
 SCHEMA = "optnano.problem/1"
 DEFAULT_PROBLEM = "piezo_2dof"
 
 
-class PlantType(str, Enum):
-    """How the ``plant`` section builds the true plant."""
-
-    COUPLED2DOF = "coupled2dof"
-    MBK = "mbk"
-    XY_LUMPED = "xy-lumped"
-    TF = "tf"
-
-
-class TunePlant(str, Enum):
-    """Entries of ``tune.plants``: the identified model, or every true plant of :meth:`Problem.plants`."""
-
-    IDENTIFIED = "identified"
-    PHYSICAL = "physical"
-
-
-# top-level key -> (required, expected type, description for messages)
-_TOP: dict[str, tuple[bool, type, str]] = {
-    "schema": (True, str, "a string"), "name": (True, str, "a string"),
-    "title": (True, str, "a string"), "description": (False, str, "a string"),
-    "facts": (False, dict, "a mapping"), "plant": (True, dict, "a mapping"),
-    "frf": (False, dict, "a mapping"), "identify": (False, dict, "a mapping"),
-    "tune": (False, dict, "a mapping"), "trajectories": (False, list, "a list"),
-    "export": (False, dict, "a mapping"),
-}
-_SECTION_KEYS: dict[str, set[str]] = {
-    "frf": {"synth", "file", "quantity"},
-    "identify": {"model", "quantity", "fmin_hz", "fmax_hz", "method"},
-    "tune": {"structure", "gm_db", "pm_deg", "ms_db", "ts_s", "objective", "plants", "bandwidth_hz"},
-    "export": {"formats", "name"},
-}
-_EXPORT_FORMATS = ("c", "json", "toml", "csv")
-_LEAF_KEYS = {"value", "unit", "source", "note"}
-_PLANT_KEYS: dict[PlantType, set[str]] = {
-    PlantType.COUPLED2DOF: {"type", "primary_axis", "x", "y", "c_xy", "c_yx"},
-    PlantType.MBK: {"type", "m", "b", "k", "first_resonance_hz", "damping_ratio",
-                    "static_gain_m_per_v", "delay_s"},
-    PlantType.XY_LUMPED: {"type", "input", "y_ms_m", "mass_stage_kg", "mass_voice_coil_kg",
-                          "mass_motion_stage_kg", "beam_length_m", "beam_thickness_m",
-                          "beam_height_m", "youngs_modulus_pa", "actuator_constant_n_per_a",
-                          "zeta_rigid", "zeta_flex", "include_axial_load"},
-    PlantType.TF: {"type", "num", "den", "delay_s"},
+# top-level key -> the section that checks it (registered sections join these)
+_CORE_SECTIONS: dict[str, type] = {"frf": FrfSection, "identify": IdentifySection,
+                                   "tune": TuneSection, "export": ExportSection}
+_STRINGS = {"schema": True, "name": True, "title": True, "description": False}
+#: sections defined in other modules: top-level key -> "module:Class" (imported when a file has
+#: the section) or the class; add an entry here, or call :func:`register_section`
+_EXTRA_SECTIONS: dict[str, str | type] = {
 }
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that reads YAML 1.2 floats (``1e-3``, ``70.0e9``) as numbers, not strings."""
+def register_section(name: str, section: str | type) -> None:
+    """Add a top-level section to problem files, checked at load like the built-in ones.
+
+    Parameters
+    ----------
+    name : str
+        The top-level key (``"stage"``, ``"mpc"``).
+    section : dataclass type or ``"module:Class"``
+        A frozen dataclass of :mod:`optnano.schema` fields; a string is imported when a file
+        with that section is loaded (so registering costs no import).
+
+    After loading, ``problem.section(name)`` is the checked instance (None when the file has
+    no such section) and ``problem.raw_sections[name]`` the checked values as a plain dict.
+    """
+    if name in _CORE_SECTIONS or name in _STRINGS or name in ("facts", "plant", "trajectories"):
+        raise ValueError(f"{name!r} is a built-in section of problem files.")
+    _EXTRA_SECTIONS[name] = section
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)$
-                   |^[-+]?(?:[0-9][0-9_]*)\.[0-9_]*$|^[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?$
-                   |^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$""", re.VERBOSE),
-    list("-+0123456789."),
-)
+def _section_class(name: str) -> type:
+    if name in _CORE_SECTIONS:
+        return _CORE_SECTIONS[name]
+    entry = _EXTRA_SECTIONS[name]
+    if isinstance(entry, str):
+        import importlib
+
+        module, _, attr = entry.partition(":")
+        entry = getattr(importlib.import_module(module), attr)
+        _EXTRA_SECTIONS[name] = entry
+    return entry
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _has_number(v: Any) -> bool:
-    return any(_has_number(x) for x in v) if isinstance(v, list) else _is_number(v)
-
-
-def _is_leaf(v: Any) -> bool:
-    return isinstance(v, dict) and "value" in v and set(v) <= _LEAF_KEYS
+def _known_top() -> list[str]:
+    return [*_STRINGS, "facts", "plant", *_CORE_SECTIONS, "trajectories", *_EXTRA_SECTIONS]
 
 
 @dataclass
@@ -148,6 +133,16 @@ class Problem:
     tune: dict[str, Any] = field(default_factory=dict)
     trajectories: list[dict[str, Any]] = field(default_factory=list)
     export: dict[str, Any] = field(default_factory=dict)
+    sections: dict[str, Any] = field(default_factory=dict)
+    raw_sections: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def section(self, name: str) -> Any:
+        """The checked section ``name`` (a dataclass instance), or None if the file has none.
+
+        Built-in sections (``frf``, ``identify``, ``tune``, ``export``, ``plant``) are always
+        there (defaults filled in); registered sections only when written.
+        """
+        return self.sections.get(name)
 
     @property
     def plant_type(self) -> PlantType:
@@ -192,93 +187,8 @@ def _where(path: str, field_name: str) -> str:
     return f"{path}: field {field_name}"
 
 
-def _unwrap(node: Any, dotted: str, path: str, need: str, prov: dict[str, str],
-            units: dict[str, str]) -> Any:
-    """Replace ``{value, unit, source}`` leaves by their value; record sources and units.
-
-    ``need`` says which plain leaves are refused: ``"all"`` (facts), ``"numbers"`` (plant) or
-    ``"none"`` (pipeline sections).
-    """
-    if _is_leaf(node):
-        src, unit = node.get("source"), node.get("unit", "")
-        if not isinstance(src, str) or not src.strip():
-            raise ModelError(f"{_where(path, dotted)} needs a non-empty source "
-                             "(a seed section or equation, or 'assumed: <why>').")
-        if not isinstance(unit, str):
-            raise ModelError(f"{_where(path, dotted)}.unit must be a string (received {unit!r}).")
-        value = node["value"]
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ModelError(f"{_where(path, dotted)}.value must be finite (received {value!r}).")
-        prov[dotted], units[dotted] = src.strip(), unit
-        return value
-    if isinstance(node, dict):
-        if "value" in node:
-            extra = sorted(set(node) - _LEAF_KEYS)
-            raise ModelError(f"{_where(path, dotted)} has unknown keys {extra}; a sourced value "
-                             f"takes only {sorted(_LEAF_KEYS)}.")
-        return {str(k): _unwrap(v, f"{dotted}.{k}", path, need, prov, units)
-                for k, v in node.items()}
-    if isinstance(node, list) and any(isinstance(x, dict) for x in node):
-        return [_unwrap(v, f"{dotted}[{i}]", path, need, prov, units) for i, v in enumerate(node)]
-    if need == "all" or (need == "numbers" and _has_number(node)):
-        raise ModelError(f"{_where(path, dotted)} is a plain value ({node!r}); a physical value "
-                         "must be written {value: ..., unit: ..., source: ...}.")
-    return node
-
-
-def _check_keys(section: Mapping[str, Any], known: set[str], where: str, path: str) -> None:
-    unknown = sorted(set(section) - known)
-    if unknown:
-        raise ModelError(f"{path}: {where} has unknown key(s) {', '.join(unknown)}; "
-                         f"known keys: {', '.join(sorted(known))}.")
-
-
-def _validate_pipeline(p: Problem) -> None:
-    path = p.path
-    for name in ("frf", "identify", "tune", "export"):
-        _check_keys(getattr(p, name), _SECTION_KEYS[name], name, path)
-    if "synth" in p.frf:
-        synth = p.frf["synth"]
-        if not isinstance(synth, dict):
-            raise ModelError(f"{_where(path, 'frf.synth')} must be a mapping.")
-        from optnano.errors import InputError
-        from optnano.frf.settings import SynthSettings
-
-        try:  # the keys and types the generator takes, from the generator itself
-            SynthSettings.from_dict(synth, where=f"{path}: frf.synth")
-        except InputError as exc:
-            raise ModelError(str(exc)) from None
-        lo, hi = synth.get("fmin_hz", 1.0), synth.get("fmax_hz", 2.0)
-        if not (_is_number(lo) and _is_number(hi) and 0 < lo < hi):
-            raise ModelError(f"{_where(path, 'frf.synth')}: expected numbers 0 < fmin_hz < fmax_hz "
-                             f"(received {lo!r}, {hi!r}).")
-        pts = synth.get("points", 2)
-        if not isinstance(pts, int) or isinstance(pts, bool) or pts < 2:
-            raise ModelError(f"{_where(path, 'frf.synth.points')} must be an integer >= 2 "
-                             f"(received {pts!r}).")
-    if "file" in p.frf:
-        if not isinstance(p.frf["file"], str):
-            raise ModelError(f"{_where(path, 'frf.file')} must be a path string.")
-        p.frf["file"] = str((Path(path).parent / p.frf["file"]).resolve())
-    if "model" in p.identify and not isinstance(p.identify["model"], str):
-        raise ModelError(f"{_where(path, 'identify.model')} must be a string such as 'mbk'.")
-    if "plants" in p.tune:
-        plants = p.tune["plants"]
-        known = [t.value for t in TunePlant]
-        if not isinstance(plants, list) or not plants or any(x not in known for x in plants):
-            raise ModelError(f"{_where(path, 'tune.plants')} must be a non-empty list of "
-                             f"{', '.join(known)} (received {plants!r}).")
-    for i, tr in enumerate(p.trajectories):
-        if not isinstance(tr, dict) or not isinstance(tr.get("kind"), str):
-            raise ModelError(f"{_where(path, f'trajectories[{i}]')} must be a mapping with a "
-                             "string 'kind' (poly, circle, ruckig).")
-    formats = p.export.get("formats", [])
-    if not isinstance(formats, list) or any(f not in _EXPORT_FORMATS for f in formats):
-        raise ModelError(f"{_where(path, 'export.formats')} must be a list of "
-                         f"{', '.join(_EXPORT_FORMATS)} (received {formats!r}).")
-    name = p.export.get("name", "optnano_ctrl")
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-        raise ModelError(f"{_where(path, 'export.name')} must be a C identifier (received {name!r}).")
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _num(spec: Mapping[str, Any], key: str, where: str, path: str, default: Any = None) -> float:
@@ -372,37 +282,110 @@ def _build_system(spec: Mapping[str, Any], path: str) -> tuple[Plant, list[Plant
         raise ModelError(msg if msg.startswith(path) else f"{path}: plant: {msg}") from None
 
 
-def _parse(doc: Any, path: str) -> Problem:
-    if not isinstance(doc, dict):
-        raise ModelError(f"{path}: a problem file must be a YAML mapping at the top level.")
-    _check_keys(doc, set(_TOP), "the top level", path)
-    for key, (required, typ, what) in _TOP.items():
+def _check_synth(synth: dict[str, Any], path: str) -> None:
+    from optnano.frf.settings import SynthSettings
+
+    try:  # the keys and types the generator takes, from the generator itself
+        SynthSettings.from_dict(synth, where=f"{path}: field frf.synth")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
+    lo, hi = synth.get("fmin_hz", 1.0), synth.get("fmax_hz", 2.0)
+    if not (_is_number(lo) and _is_number(hi) and 0 < lo < hi):
+        raise ModelError(f"{_where(path, 'frf.synth')}: expected numbers 0 < fmin_hz < fmax_hz "
+                         f"(received {lo!r}, {hi!r}).")
+    pts = synth.get("points", 2)
+    if not isinstance(pts, int) or isinstance(pts, bool) or pts < 2:
+        raise ModelError(f"{_where(path, 'frf.synth.points')} must be an integer >= 2 "
+                         f"(received {pts!r}).")
+
+
+def _check_trajectories(raw: Any, ctx: Context) -> list[dict[str, Any]]:
+    """Every entry read (units converted) and built now, so a bad field fails before any work."""
+    from optnano.trajectory.spec import build_path
+
+    if not isinstance(raw, list):
+        raise ModelError(f"{ctx.where('trajectories')} must be a list (received "
+                         f"{type(raw).__name__}).")
+    out = []
+    for i, entry in enumerate(raw):
+        where = f"trajectories[{i}]"
+        if not isinstance(entry, dict) or not isinstance(entry.get("kind"), str):
+            raise ModelError(f"{ctx.where(where)} must be a mapping with a string 'kind' "
+                             "(poly, circle, lissajous, ruckig).")
+        spec = schema.free_mapping(entry, where, ctx)
+        try:
+            build_path(spec, where=f"{ctx.file}: {where}")
+        except InputError as exc:
+            raise ModelError(str(exc)) from None
+        out.append(spec)
+    return out
+
+
+def _check_plant(raw: Any, ctx: Context) -> tuple[Any, dict[str, Any]]:
+    if not isinstance(raw, dict):
+        raise ModelError(f"{ctx.where('plant')} must be a mapping (received {type(raw).__name__}).")
+    known_types = [t.value for t in PlantType]
+    ptype = raw.get("type")
+    if ptype not in known_types:
+        raise ModelError(f"{ctx.where('plant.type')} is {ptype!r}; expected one of "
+                         f"{', '.join(known_types)}.")
+    ctx.sourcing = Sourcing.NUMBERS
+    try:
+        section: Any = schema.build(PLANT_SECTIONS[PlantType(ptype)], raw, "plant", ctx)
+    finally:
+        ctx.sourcing = Sourcing.NONE
+    return section, schema.given(section, raw)
+
+
+def _check_top(doc: dict[str, Any], path: str) -> None:
+    known = _known_top()
+    unknown = sorted(str(k) for k in set(doc) - set(known))
+    if unknown:
+        raise ModelError(f"{path}: unknown key(s) {', '.join(unknown)} at the top level; known "
+                         f"keys: {', '.join(known)}.")
+    for key, required in _STRINGS.items():
         if key not in doc:
             if required:
                 raise ModelError(f"{path}: required field {key} is missing.")
-            continue
-        if not isinstance(doc[key], typ):
-            raise ModelError(f"{_where(path, key)} must be {what} (received {type(doc[key]).__name__}).")
+        elif not isinstance(doc[key], str):
+            raise ModelError(f"{_where(path, key)} must be a string (received "
+                             f"{type(doc[key]).__name__}).")
+    if "plant" not in doc:
+        raise ModelError(f"{path}: required field plant is missing.")
     if doc["schema"] != SCHEMA:
         raise ModelError(f"{_where(path, 'schema')} is {doc['schema']!r}; expected {SCHEMA!r}.")
-    known_types = [t.value for t in PlantType]
-    ptype = doc["plant"].get("type")
-    if ptype not in known_types:
-        raise ModelError(f"{_where(path, 'plant.type')} is {ptype!r}; expected one of "
-                         f"{', '.join(known_types)}.")
-    _check_keys(doc["plant"], _PLANT_KEYS[PlantType(ptype)], f"plant (type {ptype})", path)
-    prov: dict[str, str] = {}
-    units: dict[str, str] = {}
-    sections = {k: _unwrap(doc.get(k, [] if k == "trajectories" else {}), k, path,
-                           {"facts": "all", "plant": "numbers"}.get(k, "none"), prov, units)
-                for k in ("facts", "plant", "frf", "identify", "tune", "trajectories", "export")}
-    plant = sections["plant"]
+
+
+def _parse(doc: Any, path: str) -> Problem:
+    """Check the whole document by the schema (nothing is built or run before it passes)."""
+    if not isinstance(doc, dict):
+        raise ModelError(f"{path}: a problem file must be a YAML mapping at the top level.")
+    _check_top(doc, path)
+    ctx = Context(file=path)
+    ctx.sourcing = Sourcing.ALL
+    facts = schema.free_mapping(doc.get("facts", {}), "facts", ctx)
+    ctx.sourcing = Sourcing.NONE
+    plant_section, plant = _check_plant(doc["plant"], ctx)
+    sections: dict[str, Any] = {"plant": plant_section}
+    raw_sections: dict[str, dict[str, Any]] = {"plant": plant}
+    for name in [*_CORE_SECTIONS, *_EXTRA_SECTIONS]:
+        if name not in doc and name not in _CORE_SECTIONS:
+            continue
+        raw = doc.get(name, {})
+        section: Any = schema.build(_section_class(name), raw, name, ctx)
+        sections[name], raw_sections[name] = section, schema.given(section, raw)
+    trajectories = _check_trajectories(doc.get("trajectories", []), ctx)
+    frf = raw_sections["frf"]
+    if "synth" in frf:
+        _check_synth(frf["synth"], path)
+    if "file" in frf:
+        frf["file"] = str((Path(path).parent / frf["file"]).resolve())
     problem = Problem(name=doc["name"], title=doc["title"], path=path,
-                      description=str(doc.get("description", "")).strip(), facts=sections["facts"],
-                      provenance=prov, units=units, plant_spec=plant, frf=sections["frf"],
-                      identify=sections["identify"], tune=sections["tune"],
-                      trajectories=sections["trajectories"], export=sections["export"])
-    _validate_pipeline(problem)
+                      description=str(doc.get("description", "")).strip(), facts=facts,
+                      provenance=ctx.provenance, units=ctx.units, plant_spec=plant, frf=frf,
+                      identify=raw_sections["identify"], tune=raw_sections["tune"],
+                      trajectories=trajectories, export=raw_sections["export"],
+                      sections=sections, raw_sections=raw_sections)
     _build_system(plant, path)  # fail now, at load time, on a plant that cannot be built
     return problem
 
@@ -445,15 +428,10 @@ def load_problem(path_or_name: str | Path) -> Problem:
         entry = bundled[key]
         source, read = str(entry), entry.read_text
     try:
-        doc = yaml.load(read(encoding="utf-8"), Loader=_Loader)
+        text = read(encoding="utf-8")
     except UnicodeDecodeError as exc:
         raise ModelError(f"{source}: not a UTF-8 text file ({exc.reason}).") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ModelError(f"{source}: not valid YAML{where} "
-                         f"({getattr(exc, 'problem', None) or exc}).") from None
-    return _parse(doc, source)
+    return _parse(read_yaml(text, source), source)
 
 
 def default_problem() -> Problem:

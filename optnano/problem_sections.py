@@ -1,0 +1,219 @@
+"""The typed sections of a problem file (``optnano.problem/1``), checked by :mod:`optnano.schema`.
+
+One frozen dataclass per section (and per plant type); a field's SI unit is declared with
+:func:`~optnano.schema.quantity` or read from its name (``fmin_hz`` is in Hz).  Relations
+between fields are checked in ``__post_init__``.  Sections defined elsewhere (the simulator's
+stage, MPC) are dataclasses of the same kind, registered with
+:func:`optnano.problem.register_section`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+from optnano.schema import quantity
+
+__all__ = ["PlantType", "TunePlant", "FrfSection", "IdentifySection", "TuneSection",
+           "ExportSection", "MbkAxisSection", "MbkPlantSection", "Coupled2dofPlantSection",
+           "XyLumpedPlantSection", "TfPlantSection", "PLANT_SECTIONS", "EXPORT_FORMATS"]
+
+EXPORT_FORMATS = ("c", "json", "toml", "csv")
+
+
+class PlantType(str, Enum):
+    """How the ``plant`` section builds the true plant."""
+
+    COUPLED2DOF = "coupled2dof"
+    MBK = "mbk"
+    XY_LUMPED = "xy-lumped"
+    TF = "tf"
+
+
+class TunePlant(str, Enum):
+    """Entries of ``tune.plants``: the identified model, or every true plant of the problem."""
+
+    IDENTIFIED = "identified"
+    PHYSICAL = "physical"
+
+
+@dataclass(frozen=True)
+class FrfSection:
+    """``frf``: where the frequency-response data comes from."""
+
+    synth: dict[str, Any] | None = None
+    """Synthetic data settings (the keys of :class:`optnano.frf.settings.SynthSettings`)."""
+    file: str | None = None
+    """A measured FRF file, relative to the problem file."""
+    quantity: str | None = None
+    """What the file's response measures (displacement, velocity, acceleration)."""
+
+
+@dataclass(frozen=True)
+class IdentifySection:
+    """``identify``: the model fitted to the data."""
+
+    model: str = "mbk"
+    """Model name: mbk, modes:N, modes:auto, tf:NZ/NP, each optionally +delay."""
+    quantity: str | None = None
+    """What the data measures."""
+    fmin_hz: float | None = None
+    """Lowest frequency used, Hz."""
+    fmax_hz: float | None = None
+    """Highest frequency used, Hz."""
+    method: str = "fit"
+    """fit (IPOPT) or resonance (the seeds' eq. (8) estimate)."""
+
+    def __post_init__(self) -> None:
+        for name in ("fmin_hz", "fmax_hz"):
+            v = getattr(self, name)
+            if v is not None and v <= 0:
+                raise ValueError(f"{name} must be > 0 Hz (received {v!r}).")
+        if self.fmin_hz is not None and self.fmax_hz is not None and self.fmin_hz >= self.fmax_hz:
+            raise ValueError(f"expected fmin_hz < fmax_hz (received {self.fmin_hz!r}, "
+                             f"{self.fmax_hz!r}).")
+
+
+@dataclass(frozen=True)
+class TuneSection:
+    """``tune``: the controller structure, the margins it must meet and the loop."""
+
+    structure: str = "lag-lead"
+    """lag-lead, pid, lag-lead+notch or smc."""
+    gm_db: float = quantity("dB", 6.0)
+    """Lowest gain margin, dB."""
+    pm_deg: float = quantity("deg", 45.0)
+    """Lowest phase margin, deg."""
+    ms_db: float | None = quantity("dB", None)
+    """Highest peak sensitivity, dB."""
+    ts_s: float | None = None
+    """Sample period of the digital controller, s."""
+    objective: str = "max-crossover"
+    """max-crossover, max-integral-gain or min-noise."""
+    plants: list[TunePlant] = field(default_factory=lambda: [TunePlant.IDENTIFIED])
+    """The plants the controller must hold on."""
+    bandwidth_hz: float | None = None
+    """Lowest closed-loop bandwidth, Hz."""
+
+    def __post_init__(self) -> None:
+        from optnano.tune import Objective, Structure
+
+        for name, enum in (("structure", Structure), ("objective", Objective)):
+            known = [str(m.value) for m in enum]
+            if str(getattr(self, name)).lower() not in known:
+                raise ValueError(f"{name} is {getattr(self, name)!r}; expected one of "
+                                 f"{', '.join(known)}.")
+        if not self.plants:
+            raise ValueError("plants must not be empty (identified, physical).")
+        if self.ts_s is not None and self.ts_s <= 0:
+            raise ValueError(f"ts_s must be > 0 s (received {self.ts_s!r}).")
+        if self.bandwidth_hz is not None and self.bandwidth_hz <= 0:
+            raise ValueError(f"bandwidth_hz must be > 0 Hz (received {self.bandwidth_hz!r}).")
+
+
+@dataclass(frozen=True)
+class ExportSection:
+    """``export``: the files written for a real-time controller."""
+
+    formats: list[str] = field(default_factory=lambda: ["c", "json"])
+    """Any of c, json, toml, csv."""
+    name: str = "optnano_ctrl"
+    """The C identifier of the controller."""
+
+    def __post_init__(self) -> None:
+        bad = [f for f in self.formats if f not in EXPORT_FORMATS]
+        if bad:
+            raise ValueError(f"formats must be a list of {', '.join(EXPORT_FORMATS)} "
+                             f"(received {self.formats!r}).")
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", self.name):
+            raise ValueError(f"name must be a C identifier (received {self.name!r}).")
+
+
+# -- plant sections ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MbkAxisSection:
+    """One m-b-k axis: either ``m, b, k`` or the resonance form."""
+
+    first_resonance_hz: float | None = None
+    """Undamped natural frequency, Hz."""
+    damping_ratio: float | None = quantity("1", None)
+    """Damping ratio, 1."""
+    static_gain_m_per_v: float | None = None
+    """Static gain 1/k, m/V."""
+    m: float | None = quantity("kg", None)
+    """Mass, kg."""
+    b: float | None = quantity("N*s/m", None)
+    """Damping, N s/m."""
+    k: float | None = quantity("N/m", None)
+    """Stiffness, N/m."""
+
+
+@dataclass(frozen=True)
+class MbkPlantSection(MbkAxisSection):
+    """``plant`` of type mbk."""
+
+    type: str = "mbk"
+    delay_s: float = 0.0
+    """Transport delay, s."""
+
+
+@dataclass(frozen=True)
+class Coupled2dofPlantSection:
+    """``plant`` of type coupled2dof: two m-b-k axes coupled at the output."""
+
+    type: str
+    x: MbkAxisSection
+    y: MbkAxisSection
+    primary_axis: str = "x"
+    """The axis the pipeline identifies and tunes (x or y)."""
+    c_xy: float = quantity("1", 0.0)
+    """Output coupling of x from y, 1."""
+    c_yx: float = quantity("1", 0.0)
+    """Output coupling of y from x, 1."""
+
+    def __post_init__(self) -> None:
+        if self.primary_axis not in ("x", "y"):
+            raise ValueError(f"primary_axis must be x or y (received {self.primary_axis!r}).")
+
+
+@dataclass(frozen=True)
+class XyLumpedPlantSection:
+    """``plant`` of type xy-lumped: the XY seed's 5-DOF lumped model (defaults: the seed's)."""
+
+    type: str
+    input: str = "current"
+    """current (the seed's P(s), m/A) or force (the mechanism, m/N)."""
+    y_ms_m: float | list[float] = 0.0
+    """Y offset(s) of the motion stage, m: one plant per offset."""
+    mass_stage_kg: float | None = None
+    mass_voice_coil_kg: float | None = None
+    mass_motion_stage_kg: float | None = None
+    beam_length_m: float | None = None
+    beam_thickness_m: float | None = None
+    beam_height_m: float | None = None
+    youngs_modulus_pa: float | None = None
+    actuator_constant_n_per_a: float | None = None
+    zeta_rigid: float | None = quantity("1", None)
+    zeta_flex: float | None = quantity("1", None)
+    include_axial_load: bool = True
+
+
+@dataclass(frozen=True)
+class TfPlantSection:
+    """``plant`` of type tf: num(s)/den(s), descending powers of s."""
+
+    type: str
+    num: list[float]
+    den: list[float]
+    delay_s: float = 0.0
+    """Transport delay, s."""
+
+
+#: plant.type -> its section
+PLANT_SECTIONS: dict[PlantType, type] = {
+    PlantType.COUPLED2DOF: Coupled2dofPlantSection, PlantType.MBK: MbkPlantSection,
+    PlantType.XY_LUMPED: XyLumpedPlantSection, PlantType.TF: TfPlantSection,
+}
