@@ -19,6 +19,7 @@ __all__ = ["register", "run"]
 EXAMPLE = """examples:
   optnano plant xy_stage --list                      # the physical plants of a problem
   optnano plant xy_stage --which 1 -o xy_5mm.json    # the 5-DOF model at y = 5 mm
+  optnano plant piezo_2dof --coupled -o plant.json  # both axes with the eq. (10) coupling
   optnano plant xy_stage --printed -o eq5.json       # the seed's printed P(s), eq. (5)
   optnano plant xy_stage --printed-controller -o eq6.json   # its C(s), eq. (6), as gains
   optnano tune --check eq6.json --plant eq5.json     # ... and what that loop gives
@@ -35,6 +36,8 @@ def register(sub: Any) -> None:
     p.add_argument("problem", help="a problem file (YAML) or the name of a bundled problem")
     p.add_argument("--list", action="store_true", help="list the plants and their modes")
     p.add_argument("--which", type=int, default=0, help="index of the plant to write (see --list)")
+    p.add_argument("--coupled", action="store_true",
+                   help="the problem's coupled multi-axis plant as one ss document with axes")
     p.add_argument("--printed", action="store_true", help="the seed's printed plant instead")
     p.add_argument("--printed-controller", action="store_true",
                    help="the seed's printed controller, as a gains document")
@@ -70,7 +73,17 @@ def run(args: argparse.Namespace) -> int:
     if not args.out:
         raise InputError("-o/--out PATH is required (or --list).")
     check_writable(args.out)
-    if args.printed_controller:
+    if args.coupled:
+        from optnano.linsys.mimo import mimo_from_plant
+
+        system = problem.system()
+        if not callable(getattr(system, "mimo", None)):
+            raise InputError(f"{problem.path}: plant type {problem.plant_type.value} has no "
+                             "coupled axes; --coupled needs a coupled plant (e.g. coupled2dof).")
+        doc = system.to_dict()
+        doc.update(mimo_from_plant(system).to_dict())
+        what = "coupled plant (axes " + ", ".join(doc["axes"]) + ")"
+    elif args.printed_controller:
         doc = printed_controller_document(problem)
         what = "printed controller"
     elif args.printed:

@@ -13,7 +13,6 @@ from typing import Any
 
 from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError
-from optnano.plants import load_model
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
                           Tuner, check, load_gains, save_gains, tune)
 from optnano.tune.pareto import pareto, pareto_csv
@@ -46,6 +45,8 @@ def register(sub: Any) -> None:
         epilog=EPILOG, formatter_class=Formatter)
     p.add_argument("--plant", action="append", metavar="MODEL", default=[],
                    help="a model document (model.json, any kind); repeat for several plants")
+    p.add_argument("--axis", default=None, metavar="NAME",
+                   help="the axis to tune of a coupled (multi-axis ss) plant document, e.g. x")
     p.add_argument("--structure", default="lag-lead", choices=[s.value for s in Structure],
                    help="controller structure")
     p.add_argument("--gm", type=float, default=6.0, metavar="DB", help="gain margin lower bound, dB")
@@ -88,7 +89,10 @@ def register(sub: Any) -> None:
 def _plants(args: argparse.Namespace) -> tuple[list[Any], list[str]]:
     if not args.plant:
         raise InputError("give at least one --plant MODEL (a model document).")
-    return [load_model(path) for path in args.plant], [str(path) for path in args.plant]
+    from optnano.linsys.mimo import load_axis_plant
+
+    return ([load_axis_plant(path, args.axis) for path in args.plant],
+            [str(path) for path in args.plant])
 
 
 def _smc_spec(args: argparse.Namespace, plant: Any) -> SmcSpec:

@@ -162,6 +162,14 @@ class Coupled2DOF(Plant):
         g = np.array([self.x.static_gain, self.y.static_gain])
         return np.diag(1.0 / g) @ np.linalg.inv(self.coupling_matrix()) @ np.diag(g)
 
+    def mimo(self) -> Any:
+        """The plant's own MIMO interface: a :class:`~optnano.linsys.mimo.MimoSystem` with
+        axes ``("x", "y")`` (inputs u_x, u_y in V; outputs X, Y in m), delay carried over."""
+        from optnano.linsys.mimo import MimoSystem
+
+        ss = self.state_space()
+        return MimoSystem(ss.A, ss.B, ss.C, ss.D, self.delay_s, _AXES, dict(self.units))
+
     def parameters_dict(self) -> dict[str, Any]:
         ss = self.state_space()
         return {"A": ss.A.tolist(), "B": ss.B.tolist(), "C": ss.C.tolist(), "D": ss.D.tolist()}
@@ -169,6 +177,7 @@ class Coupled2DOF(Plant):
     def to_dict(self) -> dict[str, Any]:
         """Model document of kind ``ss`` (2 x 2) plus an informational ``coupled2dof`` object."""
         doc = super().to_dict()
+        doc["axes"] = list(_AXES)
         doc["coupled2dof"] = {
             "x": self.x.parameters_dict(), "y": self.y.parameters_dict(),
             "c_xy": self.c_xy, "c_yx": self.c_yx,
