@@ -1,115 +1,116 @@
-"""Benchmark: optnano's tuner against scipy's differential evolution (one run, a table).
+"""Benchmark: the lag-lead tuner against the stored global reference over the full family.
 
-Same structure (lag-lead), same constraints, same objective (max-crossover, worst case over the
-plants), same design grid and margin region, stability checked by closed-loop poles for every
-DE candidate that meets the grid constraints.  Both answers are then verified on the exact loop
-by the same independent verifier, and the verified crossover is what the table compares.
+The reference (``tests/data/tune_reference.json``, written once by ``bench/tune_reference.py``)
+is scipy's differential evolution over the WHOLE lag-lead family on lightly damped m-b-k axes,
+two- and three-mode stages and non-collocated stages with a right-half-plane zero, at 5 and
+10 kHz, evaluated without any optnano code (python-control's ZOH plant, scipy's Tustin,
+margins on a dense grid, closed-loop poles).  It also stores the crossover the restricted tuner
+(z1 <= z2 <= p1 <= p2) gave before this search covered the full family.
 
-DE budget: popsize 20, maxiter 600 (bounded; seed 1), polish off: tens of seconds per case, the
-evolutionary baseline the issue compares with.  optnano: median of 3 runs in one process (the
-first pays the CasADi solver builds; later runs reuse the cached solvers), and the first run's
-time is shown too.
+For every case this runs ``optnano.tune`` (median time of ``--repeat`` runs in one process; the
+first pays the CasADi builds), re-checks its discrete controller independently (the sections
+by ``scipy.signal.sosfreqz`` on the python-control plant, every crossing on a 200,000-point
+grid, poles of the closed loop's characteristic polynomial), and prints the crossover beside
+the reference's and the old one, their ratio, and the distribution (worst, median) per split.
 
-    python bench/tune.py
+    python bench/tune.py                 # every case (held-out and test splits)
+    python bench/tune.py --split heldout
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
 import sys
 import time
 import warnings
+from pathlib import Path
+from typing import Any
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy import signal
 
-from optnano.plants import mbk_from_resonance
-from optnano.tune import Constraints, LoopSpec, Objective, tune
-from optnano.tune.nlp import margin_region
-from optnano.tune.structures import LagLead
-from optnano.tune.tuner import Tuner
-from optnano.linsys.verify import verify_controller
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import tune_reference as ref  # noqa: E402  (the independent evaluator, no optnano code)
+
+from optnano.plants import plant_from_dict  # noqa: E402
+from optnano.tune import Constraints, tune  # noqa: E402
 
 warnings.filterwarnings("ignore")
-TS = 2e-4
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "tune_reference.json"
 
 
-def cases():
-    out = [("piezo m-b-k, 1 kHz, zeta 0.02, 5 kHz", [mbk_from_resonance(1000.0, 0.02, 1 / 1.2e5)],
-            Constraints(gm_db=10.0, pm_deg=45.0))]
-    try:
-        from optnano.plants.lumped import xy_seed_plant
-
-        out.append(("XY 5-DOF, y = 0 and 5 mm, 5 kHz", [xy_seed_plant(0.0), xy_seed_plant(5e-3)],
-                    Constraints(gm_db=12.9, pm_deg=37.2)))
-    except ImportError:  # pragma: no cover
-        print("optnano.plants.lumped not available: XY case skipped", file=sys.stderr)
-    return out
-
-
-def de_tune(plants, cons, maxiter=600, popsize=20):
-    st = LagLead()
-    tu = Tuner(plants, st, LoopSpec(TS), [f"p{i}" for i in range(len(plants))])
-    G = cons.gm_db * np.log(10) / 20
-    omc = 1 - np.cos(np.radians(cons.pm_deg))
-    aP = [np.log(np.abs(p)) for p in tu.p_loop]
-    phP = [np.angle(p) for p in tu.p_loop]
-    wmid = np.sqrt(tu.w[0] * tu.w[-1])
-    lo, hi = st.log_bounds(tu.ctx, np.array([1.0, wmid, wmid, wmid, wmid]))
-    # gain range: +-10 (natural log) around the gain giving |L(wmid)| = 1 on the first plant
-    c1 = st.response(np.array([wmid]), np.array([1.0, wmid, wmid, wmid, wmid]))[0]
-    k0 = -np.log(abs(c1 * np.interp(wmid, tu.w, np.abs(tu.p_loop[0]))))
-    lo[0], hi[0] = k0 - 10, k0 + 10
-    n_eval = [0]
-
-    def cost(lx):
-        n_eval[0] += 1
-        x = np.exp(lx)
-        if not (x[1] <= x[2] <= x[3] <= x[4]):
-            return 1e3
-        lm, ph = st.logpolar(tu.w, x, lx)
-        worst, cross = np.inf, np.inf
-        for ap, pp in zip(aP, phP):
-            a = lm + ap
-            worst = min(worst, float(np.min(margin_region(a, np.cos(ph + pp), G, omc))))
-            neg = np.nonzero(a < 0)[0]
-            cross = min(cross, tu.w[neg[0]] if neg.size else tu.w[-1])
-        if worst < 0:
-            return 100.0 - worst
-        if not tu._stable_quick(st.controller(x), cross):
-            return 50.0
-        return -np.log(cross)
-
-    res = differential_evolution(cost, list(zip(lo, hi)), maxiter=maxiter, popsize=popsize,
-                                 seed=1, polish=False, tol=0, updating="deferred")
-    x = np.exp(res.x)
-    ctrl = st.controller(x)
-    dc = tu._discrete(ctrl, tu._grid_crossover(x, None))
-    ms = verify_controller(ctrl, plants, [f"p{i}" for i in range(len(plants))], LoopSpec(TS), dc)
-    ok = all(m.meets(cons.gm_db, cons.pm_deg, None) for m in ms)
-    return min(m.crossover_hz for m in ms) if ok else float("nan"), n_eval[0], ok
+def independent_check(case: dict[str, Any], sos: np.ndarray) -> dict[str, Any]:
+    """Margins at every crossing and stability of the written sections, without optnano."""
+    ev = ref.Evaluator(case["model"], case["ts_s"], 0.0, 0.0, n=200000)
+    _, C = signal.sosfreqz(sos, worN=ev.w * case["ts_s"])
+    L = C * ev.P
+    a = np.log(np.abs(L))
+    gc = np.nonzero(np.sign(a[:-1]) != np.sign(a[1:]))[0]
+    pms = [float(np.degrees(abs(np.angle(-L[i])))) for i in gc]
+    im = L.imag
+    pc = np.nonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (L.real[:-1] < 0))[0]
+    gms = [abs(float(-20 * np.log10(abs(L[i])))) for i in pc]
+    if L.real[-1] < 0:
+        gms.append(abs(float(-20 * np.log10(abs(L[-1])))))
+    z, p, k = signal.sos2zpk(sos)
+    char = np.polyadd(np.polymul(np.real(np.poly(p)), ev.den_p),
+                      np.polymul(k * np.real(np.poly(z)), ev.num_p))
+    stable = bool(np.max(np.abs(np.roots(char))) < 1 - 1e-9)
+    ok = stable and min(gms, default=99) >= case["gm_db"] - 0.02 and min(pms, default=99) >= case["pm_deg"] - 0.05
+    return {"crossover_hz": float(ev.w[gc[0]] / (2 * np.pi)) if gc.size else float("nan"),
+            "gm_db": min(gms, default=float("inf")), "pm_deg": min(pms, default=float("inf")),
+            "stable": stable, "ok": ok}
 
 
-def main() -> None:
-    rows = []
-    for name, plants, cons in cases():
-        times, vals = [], []
-        for _ in range(3):
-            t = time.perf_counter()
-            r = tune(plants, "lag-lead", cons, ts_s=TS, objective=Objective.MAX_CROSSOVER)
-            times.append(time.perf_counter() - t)
-            vals.append(r.objective_value)
+def run_case(case: dict[str, Any], repeat: int) -> dict[str, Any]:
+    plant = plant_from_dict(case["model"])
+    cons = Constraints(case["gm_db"], case["pm_deg"])
+    times, r = [], None
+    for _ in range(repeat):
         t = time.perf_counter()
-        de_val, n_eval, de_ok = de_tune(plants, cons)
-        de_t = time.perf_counter() - t
-        rows.append((name, statistics.median(vals), statistics.median(times), times[0], de_val, de_t,
-                     n_eval, de_ok))
-    print(f"{'case':40s} {'optnano Hz':>11s} {'time s':>8s} {'1st run s':>9s} {'DE Hz':>9s} {'DE s':>8s} "
-          f"{'DE evals':>9s} {'obj ratio':>9s} {'speed-up':>9s}")
-    for name, v, t, t1, dv, dt, ne, ok in rows:
-        print(f"{name:40s} {v:11.3f} {t:8.2f} {t1:9.2f} {dv:9.3f} {dt:8.1f} {ne:9d} {v / dv:9.3f} {dt / t:9.1f}"
-              + ("" if ok else "  (DE answer failed verification)"))
+        r = tune([plant], "lag-lead", cons, ts_s=case["ts_s"])
+        times.append(time.perf_counter() - t)
+    assert r is not None and r.discrete is not None
+    chk = independent_check(case, r.discrete.sos)
+    return {"hz": float(r.objective_value), "time_s": statistics.median(times),
+            "first_s": times[0], "check": chk, "at_bounds": r.info.get("at_bounds", [])}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=["all", "heldout", "test"], default="all")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    data = json.loads(DATA.read_text())
+    cases = [c for c in data["cases"] if args.split in ("all", c["split"])]
+    print(f"reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
+          f"maxiter {data['maxiter']}")
+    head = (f"{'case':>18s} {'split':>8s} {'ref Hz':>8s} {'old Hz':>8s} {'new Hz':>8s} "
+            f"{'new/ref':>8s} {'old/ref':>8s} {'time s':>7s} {'1st s':>6s} {'indep. check':>28s}")
+    print(head)
+    ratios: dict[str, list[float]] = {}
+    for c in cases:
+        res = run_case(c, args.repeat)
+        rh = c["reference"]["crossover_hz_grid"]
+        old = c["old_optnano_hz"] or 0.0
+        ratio = res["hz"] / rh if rh > 0 else float("nan")
+        ratios.setdefault(c["split"], []).append(ratio)
+        ratios.setdefault("old " + c["split"], []).append(old / rh if rh > 0 else float("nan"))
+        chk = res["check"]
+        note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
+                + ("" if chk["ok"] else " FAIL"))
+        print(f"{c['name']:>18s} {c['split']:>8s} {rh:8.2f} {old:8.2f} {res['hz']:8.2f} "
+              f"{ratio:8.3f} {old / rh:8.3f} {res['time_s']:7.2f} {res['first_s']:6.2f} {note:>28s}"
+              + (f"  on bounds: {', '.join(b['parameter'] + ' ' + b['bound'] for b in res['at_bounds'])}"
+                 if res["at_bounds"] else ""))
+    print()
+    for split, vals in ratios.items():
+        print(f"{split:>14s}: crossover / reference  worst {min(vals):.3f}  median "
+              f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

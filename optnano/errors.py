@@ -15,6 +15,7 @@ __all__ = [
     "SolveError",
     "NotConvergedError",
     "InfeasibleError",
+    "UnboundedError",
 ]
 
 
@@ -60,3 +61,8 @@ class InfeasibleError(SolveError):
     def __init__(self, message: str, best: dict | None = None) -> None:
         super().__init__(message)
         self.best = dict(best or {})
+
+
+class UnboundedError(SolveError):
+    """The objective has no finite optimum: nothing in the problem limits it (for a tuner: a
+    continuous loop without delay, where any crossover meets the margins)."""

@@ -12,6 +12,8 @@ from optnano.plants.base import Plant
 
 __all__ = ["transmission_zeros", "plant_features", "design_grid", "lightly_damped_modes"]
 
+#: phase lag (rad) of the plants' delay at the top of a continuous loop's grid
+DELAY_PHASE_RAD = 20.0
 #: damping ratio below which a pole or zero counts as lightly damped (a notch candidate)
 LIGHT_DAMPING = 0.1
 
@@ -40,7 +42,8 @@ def design_grid(plants: Sequence[Plant], loop: LoopSpec, per_decade: int = 100,
 
     ``cluster_points`` points span +-5 damping ratios around each mode (rad/s, relative).
     The range runs from a fiftieth of the lowest plant feature (at most 0.5 Hz) to the Nyquist
-    frequency (digital) or a hundred times the highest feature (continuous).
+    frequency (digital) or a hundred times the highest feature (continuous; at least where a
+    plant's delay alone lags by ``DELAY_PHASE_RAD``).
     """
     feats = [plant_features(p) for p in plants]
     wn_all = np.concatenate([f[0] for f in feats]) if feats else np.zeros(0)
@@ -51,6 +54,9 @@ def design_grid(plants: Sequence[Plant], loop: LoopSpec, per_decade: int = 100,
         hi = loop.nyquist_rad_s
     else:
         hi = max(100.0 * wn_all.max() if wn_all.size else 2 * np.pi * 1e4, 200.0 * lo)
+        tau = max((float(p.delay_s) for p in plants), default=0.0)
+        if tau > 0:  # up to where the delay alone has turned the phase by DELAY_PHASE_RAD
+            hi = max(hi, DELAY_PHASE_RAD / tau)
     n = max(int(np.ceil(np.log10(hi / lo) * per_decade)), 50)
     grid = [np.geomspace(lo, hi, n)]
     u = np.linspace(-5.0, 5.0, max(int(cluster_points), 3))

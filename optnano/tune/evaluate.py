@@ -20,7 +20,10 @@ from optnano.tune.setup import TuneProblem
 from optnano.tune.solver import SolveOutcome, SolverStatus
 from optnano.tune.spec import Constraints, Objective
 
-__all__ = ["evaluate", "noise", "as_given"]
+__all__ = ["evaluate", "noise", "as_given", "eased_gain", "EASE_FACTORS"]
+
+#: gain factors tried by :func:`eased_gain` (a grid optimum verified on the dense grid)
+EASE_FACTORS = (1.0, 0.995, 0.98, 0.95, 0.9)
 
 
 def as_given(note: str) -> SolveOutcome:
@@ -69,3 +72,20 @@ def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: C
             viol += 1.0
     return Candidate(np.asarray(x, float), ctrl, dc, margins, value, feasible, viol, outcome,
                      nz, prewarp)
+
+
+def eased_gain(problem: TuneProblem, x: np.ndarray, prewarp: float, cons: Constraints,
+               objective: Objective) -> Candidate | None:
+    """``x`` verified as it stands, its gain eased by :data:`EASE_FACTORS` until it verifies.
+
+    A shape whose gain was set exactly at a margin on a coarse grid may miss it by a little
+    between the grid's points; a slightly lower gain then verifies.  Returns the first
+    feasible candidate (None if none is).
+    """
+    st = problem.structure
+    for f in EASE_FACTORS:
+        cand = evaluate(problem, st.scale_gain(x, f), as_given("global stage (verified as given)"),
+                        cons, objective, prewarp)
+        if cand is not None and cand.feasible:
+            return cand
+    return None

@@ -113,5 +113,6 @@ class TuneResult:
                        "time_s": float(self.time_s), "starts": self.info.get("starts"),
                        "solves": self.info.get("solves"), "iterations": self.info.get("iterations"),
                        "backoff_rounds": self.info.get("backoff_rounds"),
+                       "at_bounds": list(self.info.get("at_bounds", [])),
                        "verified": "dense grid + refined crossings + closed-loop poles"},
         }

@@ -24,8 +24,10 @@ from optnano.errors import InfeasibleError, InputError
 from optnano.linsys.discretise import DiscreteMethod
 from optnano.linsys.loop import LoopSpec
 from optnano.plants.base import Plant
+from optnano.tune.bounds import at_bounds, check_bounded
 from optnano.tune.candidate import Candidate
-from optnano.tune.evaluate import as_given, evaluate
+from optnano.tune.coarse import CoarseResult, global_starts
+from optnano.tune.evaluate import as_given, eased_gain, evaluate
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.recover import back_off, low_gain_fallback
 from optnano.tune.result import TuneResult
@@ -37,6 +39,10 @@ from optnano.tune.structures import (ControllerStructure, LagLead, LagLeadNotch,
 
 __all__ = ["tune", "Tuner"]
 
+#: global-stage starts below which the scan's starts are added
+_MIN_GLOBAL = 3
+#: starts solved from before a verified candidate ends the multi-start
+_LOCAL_STARTS = 3
 #: two verified optima within this relative distance end the multi-start
 _AGREE_REL = 5e-3
 #: stable starts climbed by trust regions when no free solve verified
@@ -61,10 +67,24 @@ class Tuner:
         self.problem: TuneProblem = build_problem(plants, structure, loop, names, method, per_decade)
         self.structure, self.loop, self.method = structure, loop, method
         self.per_decade, self.n_starts, self.max_backoff = int(per_decade), int(n_starts), int(max_backoff)
+        self.last_coarse: CoarseResult | None = None
 
     def starts(self, cons: Constraints, objective: Objective) -> list[Start]:
-        """Up to ``n_starts`` (parameters, prewarp rad/s) pairs (:func:`starting_points`)."""
-        return starting_points(self.problem, cons, objective, self.n_starts)
+        """Up to ``n_starts`` (parameters, prewarp rad/s) pairs: the global stage's best
+        distinct stable shapes (:func:`global_starts`), completed by the scan's
+        (:func:`starting_points`: shapes placed at candidate crossovers) when it has fewer
+        than :data:`_MIN_GLOBAL`."""
+        coarse = global_starts(self.problem, cons, objective, self.n_starts)
+        self.last_coarse = coarse
+        out = list(coarse.starts)
+        if len(out) >= _MIN_GLOBAL:
+            return out
+        for x, wc in starting_points(self.problem, cons, objective, self.n_starts):
+            if len(out) >= self.n_starts:
+                break
+            if all(np.max(np.abs(np.log(x) - np.log(y))) > 1e-3 for y, _ in out):
+                out.append((x, wc))
+        return out
 
     def seeds(self, cons: Constraints, objective: Objective) -> list[Start]:
         """Seeds of :meth:`solve` for this structure: (parameters, prewarp rad/s) pairs.
@@ -113,6 +133,8 @@ class Tuner:
         chosen = local.best(cands)
         if chosen is None:
             raise _infeasible(self.structure, cons, cands)
+        check_bounded(local, chosen)
+        info["at_bounds"] = at_bounds(local, chosen)
         return chosen, info
 
     # -- the stages of solve ------------------------------------------------------------------
@@ -129,9 +151,17 @@ class Tuner:
         return out
 
     def _multistart(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
-        """Free solves from the scan's starts until two agree on a verified optimum."""
+        """The best start verified as it stands (its gain eased until it verifies), then free
+        solves from the starts until two agree on a verified optimum, or :data:`_LOCAL_STARTS`
+        were solved from and one verified."""
         out: list[Candidate] = []
-        for x, wc in starts:
+        if starts:
+            x, wc = starts[0]
+            near = eased_gain(self.problem, x, wc, local.cons, local.objective)
+            out += [near] if near is not None else []
+        for i, (x, wc) in enumerate(starts):
+            if i >= _LOCAL_STARTS and any(c.feasible for c in out):
+                break
             out += local.solve_from(x, wc)
             vals = sorted(local.sign * c.value for c in out if c.feasible)
             if len(vals) >= 2 and abs(vals[1] - vals[0]) <= _AGREE_REL * max(abs(vals[0]), 1e-300):

@@ -20,12 +20,14 @@ from optnano.errors import InputError
 from optnano.linsys.controller import Controller
 
 __all__ = ["Structure", "StructureContext", "ControllerStructure", "ParamVector", "RATIOS",
-           "freq_bounds"]
+           "freq_bounds", "corner_values", "sorted_pairs", "COARSE_CORNERS_PER_DECADE"]
 
 #: a structure's parameter vector: a NumPy array, a sequence of floats, or (symbolic
 #: evaluation) a sequence of CasADi expressions
 ParamVector = Union[Sequence[Any], np.ndarray]
 
+#: corner frequencies per decade of the global stage's first coarse grid
+COARSE_CORNERS_PER_DECADE = 2.0
 #: corner frequencies of the starting points, relative to the candidate crossover
 RATIOS = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -99,6 +101,42 @@ class ControllerStructure(ABC):
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         """Parameters whose response is ``factor`` times that of ``x``."""
 
+    def shape_grid(self, ctx: StructureContext) -> np.ndarray:
+        """Shapes of the global stage's exhaustive coarse grid, one per row (unit gain).
+
+        The default stacks the starts at corner frequencies spread over the design range;
+        structures override it with every placement of their corners on
+        :func:`corner_values` (the gain is then found per shape, exactly).
+        """
+        rows = [x for wc in corner_values(ctx, 2.0) for x in self.starts(float(wc), ctx)]
+        return np.array(rows, dtype=float)
+
+    #: parameters that only scale the response (re-found per shape by the global stage)
+    gain_params: tuple[int, ...] = (0,)
+
+    def neighbours(self, x: np.ndarray, factor: float) -> np.ndarray:
+        """Shapes around ``x`` for the global stage's refinement, one per row: every
+        parameter that is not a pure gain times {1/factor, 1, factor} (all combinations for up
+        to five such parameters, else one at a time)."""
+        x = np.asarray(x, float)
+        free = [i for i in range(x.size) if i not in self.gain_params]
+        steps = np.array([1.0 / factor, 1.0, factor])
+        if len(free) <= 5:
+            grids = np.meshgrid(*([steps] * len(free)), indexing="ij")
+            mult = np.stack([g.ravel() for g in grids], axis=1)
+        else:
+            mult = np.ones((2 * len(free) + 1, len(free)))
+            for j in range(len(free)):
+                mult[1 + 2 * j, j], mult[2 + 2 * j, j] = 1.0 / factor, factor
+        out = np.repeat(x[None], len(mult), axis=0)
+        out[:, free] *= mult
+        return out
+
+    def min_gain_factor(self, x: np.ndarray) -> float:
+        """The least factor of :meth:`scale_gain` that meets the structure's own linear
+        constraints on ``x`` (0 when the gain is free)."""
+        return 0.0
+
     def log_integral_gain(self, lx: ParamVector) -> Any:
         """log of the integral gain lim s C(s) (s -> 0) as a function of the log-parameters."""
         raise InputError(f"structure {self.structure.value} has no integral gain; "
@@ -129,7 +167,42 @@ class ControllerStructure(ABC):
         return np.exp(lm) * (np.cos(ph) + 1j * np.sin(ph))
 
 
+def corner_values(ctx: StructureContext, per_decade: float = 4.0) -> np.ndarray:
+    """Candidate corner frequencies (rad/s) of the global stage's coarse grid.
+
+    Log-spaced at ``per_decade`` over the corner bounds (:func:`freq_bounds`: from twice the
+    grid's lowest frequency to three times its highest), with every lightly damped plant mode
+    and the frequencies a factor 2 either side of it (a lag below a resonance, a lead or
+    roll-off above it).
+    """
+    lo, hi = np.exp(freq_bounds(ctx))
+    n = max(int(np.ceil(np.log10(hi / lo) * per_decade)) + 1, 3)
+    vals = list(np.geomspace(lo, hi * 0.999, n))
+    for r in ctx.resonances_rad_s:
+        vals += [r / 2.0, r, 2.0 * r]
+    v = np.unique(np.clip(np.array(vals), lo, hi * 0.999))
+    keep = np.concatenate([[True], np.diff(np.log(v)) > 0.15])  # merge near-duplicates
+    return v[keep]
+
+
+#: the highest corner, relative to the top of the design grid: a continuous loop's grid already
+#: runs a hundred times above the plant's features; a digital loop's stops at the Nyquist
+#: frequency, and a Tustin corner 12 times above it still maps inside the unit circle
+#: (z = -0.90 with the usual prewarp)
+TOP_CORNER_CONTINUOUS, TOP_CORNER_DIGITAL = 3.0, 12.0
+
+
 def freq_bounds(ctx: StructureContext) -> tuple[float, float]:
-    """Log-bounds (rad/s) of a corner frequency: inside the design grid."""
-    # corners stay inside the design grid (below it the loop gain would go unchecked)
-    return np.log(ctx.w_min_rad_s * 2.0), np.log(ctx.w_max_rad_s * 3.0)
+    """Log-bounds (rad/s) of a corner frequency.
+
+    From twice the design grid's lowest frequency (below it the loop gain would go unchecked)
+    to :data:`TOP_CORNER_DIGITAL` (digital) or :data:`TOP_CORNER_CONTINUOUS` times its top.
+    """
+    top = TOP_CORNER_DIGITAL if ctx.ts_s else TOP_CORNER_CONTINUOUS
+    return np.log(ctx.w_min_rad_s * 2.0), np.log(ctx.w_max_rad_s * top)
+
+
+def sorted_pairs(values: np.ndarray) -> np.ndarray:
+    """Every pair (a, b) of ``values`` with a <= b, as rows (the swap symmetry removed)."""
+    i, j = np.triu_indices(len(values))
+    return np.stack([values[i], values[j]], axis=1)

@@ -1,4 +1,9 @@
-"""The lag-lead family: k (s + z1)(s + z2) / (s (s + p1)(s + p2)), frequencies in rad/s."""
+"""The lag-lead family: k (s + z1)(s + z2) / (s (s + p1)(s + p2)), frequencies in rad/s.
+
+The whole family: the zeros and the poles in any order (a lead, zeros below poles; a lag, a pole
+below the zeros, that rolls the loop off before a resonance; or both), the swap symmetry removed
+by z1 <= z2 and p1 <= p2 only.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +15,8 @@ import numpy as np
 from optnano.linsys.controller import Controller
 from optnano.plants import symbolic as sym
 from optnano.tune.structures.base import (RATIOS, ControllerStructure, ParamVector, Structure,
-                                          StructureContext, freq_bounds)
+                                          COARSE_CORNERS_PER_DECADE, StructureContext,
+                                          corner_values, freq_bounds, sorted_pairs)
 from optnano.tune.structures.factors import HALF_PI, lm_first, ph_first
 
 __all__ = ['LagLead']
@@ -38,13 +44,33 @@ class LagLead(ControllerStructure):
         return Controller(np.array([-z1, -z2]), np.array([0.0, -p1, -p2]), k)
 
     def starts(self, wc_rad_s: float, ctx: StructureContext) -> list[np.ndarray]:
-        # every ordering z1 <= z2 <= p1 <= p2 of corners at wc * {1/10, 1/3, 1, 3, 10}
+        # zeros and poles in any order (z1 <= z2, p1 <= p2) at wc * {1/10, 1/3, 1, 3, 10}:
+        # lead shapes (zeros below poles) and gain-stabilising lag shapes (a pole below)
         top = ctx.w_max_rad_s * 2.5
         out = []
-        for z1, z2, p1, p2 in combinations_with_replacement(RATIOS, 4):
-            c = np.minimum(np.array([z1, z2, p1, p2]) * wc_rad_s, top)
-            out.append(np.concatenate([[1.0], c]))
+        for z1, z2 in combinations_with_replacement(RATIOS, 2):
+            for p1, p2 in combinations_with_replacement(RATIOS, 2):
+                c = np.minimum(np.array([z1, z2, p1, p2]) * wc_rad_s, top)
+                out.append(np.concatenate([[1.0], c]))
         return out
+
+    def shape_grid(self, ctx: StructureContext) -> np.ndarray:
+        # every placement of the zeros and of the poles on the corner values, in any order
+        return self.grid_on(corner_values(ctx, COARSE_CORNERS_PER_DECADE))
+
+    def neighbours(self, x: np.ndarray, factor: float) -> np.ndarray:
+        out = super().neighbours(x, factor)
+        out[:, 1:3].sort(axis=1)  # z1 <= z2, p1 <= p2: the swap symmetry stays removed
+        out[:, 3:5].sort(axis=1)
+        return np.unique(out, axis=0)
+
+    @staticmethod
+    def grid_on(corners: np.ndarray) -> np.ndarray:
+        """Unit-gain shapes with (z1 <= z2) and (p1 <= p2) each a pair of ``corners``."""
+        pairs = sorted_pairs(np.asarray(corners, float))
+        iz, ip = np.meshgrid(np.arange(len(pairs)), np.arange(len(pairs)), indexing="ij")
+        zs, ps = pairs[iz.ravel()], pairs[ip.ravel()]
+        return np.column_stack([np.ones(len(zs)), zs, ps])
 
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)
@@ -61,7 +87,7 @@ class LagLead(ControllerStructure):
         return lo, hi
 
     def linear_constraints(self) -> list[tuple[np.ndarray, float, float]]:
-        # z1 <= z2 and p1 <= p2 remove the swap symmetry; z2 <= p1 keeps the lead a lead.
+        # z1 <= z2 and p1 <= p2 remove the swap symmetry, and nothing else: a pole may lie
+        # below the zeros (a lag that rolls the loop off before a resonance)
         return [(np.array([0, -1, 1, 0, 0.0]), 0.0, np.inf),
-                (np.array([0, 0, 0, -1, 1.0]), 0.0, np.inf),
-                (np.array([0, 0, -1, 1, 0.0]), 0.0, np.inf)]
+                (np.array([0, 0, 0, -1, 1.0]), 0.0, np.inf)]

@@ -1,0 +1,346 @@
+"""The global stage: an exhaustive coarse grid of shapes, each with its exact best gain.
+
+Every shape of the structure's coarse grid (:meth:`ControllerStructure.shape_grid`: e.g. for the
+lag-lead every placement of the two zeros and of the two poles on corner frequencies spread over
+the design range and around each lightly damped mode, in any order) is evaluated at unit gain
+on a coarse frequency grid, L0 = C0 P for every plant.  With L = k L0 the margins constrain the
+gain level t = -log k alone, and exactly:
+
+* a gain crossing (|L| = 1, i.e. log |L0| = t) inside a grid segment where the phase of L0
+  lies within PM of -180 deg forbids the levels of that part of the segment;
+* a phase crossing (L0 on the negative real axis, at log |L0| = a) forbids (a - G, a + G);
+* an Ms bound forbids, at each point, the levels where k L0 falls inside the circle of radius
+  1 / Ms around -1.
+
+The largest gain allowed (the smallest free level, found for all shapes at once by sorting the
+forbidden intervals) gives each shape's crossover; the best shapes, stable by their closed-loop
+poles and distinct from one another, seed the local NLP.  Nothing is approximated but the
+grid: every crossing between grid points is linearly interpolated, in log magnitude and phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from optnano.errors import InputError
+from optnano.linsys.features import design_grid
+from optnano.tune.setup import TuneProblem
+from optnano.tune.spec import Constraints, Objective
+
+__all__ = ["CoarseResult", "global_starts", "forbidden_levels", "free_levels",
+           "nyquist_stable_levels",
+           "COARSE_PER_DECADE", "COARSE_CLUSTER"]
+
+#: the coarse grid: points per decade and per lightly damped mode
+COARSE_PER_DECADE, COARSE_CLUSTER = 16, 9
+#: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
+_CHUNK_ELEMENTS = 4_000_000
+#: how far inside the free set the chosen level lies (nats: 0.2 % of gain), and the free
+#: components per shape whose stability is counted (the first stable one is taken)
+_INSIDE, _COMPONENTS = 2e-3, 4
+#: refinement passes (corner factor of each) and the shapes refined around in each
+#: (and how far apart, log, the shapes refined around must be: one per basin)
+_REFINE, _REFINE_TOP, _REFINE_GAP = (2.0 ** 0.5, 2.0 ** 0.25), 8, 1.2
+#: shapes whose stability is checked before giving up
+_MAX_STABILITY_CHECKS = 40
+
+
+@dataclass
+class CoarseResult:
+    """The global stage's answer.
+
+    Attributes
+    ----------
+    starts : list of (numpy.ndarray, float)
+        Parameters (gain set) and their coarse crossover (rad/s), best first.
+    n_shapes : int
+        Shapes evaluated.
+    best_crossover_rad_s : float
+        The best stable shape's coarse crossover (nan if none).
+    """
+
+    starts: list[tuple[np.ndarray, float]]
+    n_shapes: int
+    best_crossover_rad_s: float
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - x, 2 * np.pi)
+
+
+def forbidden_levels(a: np.ndarray, psi: np.ndarray, gm_nat: float, pm_rad: float,
+                     ms_inv: float | None, nyquist_real: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Forbidden gain levels t = -log k of each shape: (lo, hi) arrays of shape (S, M).
+
+    Parameters
+    ----------
+    a, psi : numpy.ndarray
+        (S, P, N): log |L0| and the phase distance of L0 from -180 deg (rad, wrapped) of S shapes
+        on P plants at N increasing frequencies.
+    gm_nat, pm_rad : float
+        Gain margin (natural log) and phase margin (rad).
+    ms_inv : float or None
+        1 / Ms (the radius around -1 that |1 + L| must stay out of), or None.
+    nyquist_real : bool
+        The last point is the Nyquist frequency of a digital loop (L real there).
+    """
+    a0, a1 = a[..., :-1], a[..., 1:]
+    p0 = psi[..., :-1]
+    dp = _wrap(psi[..., 1:] - p0)
+    da = a1 - a0
+    # PM: the part u of each segment where |p0 + u dp| < PM, mapped to levels a0 + u da
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u1 = (-pm_rad - p0) / dp
+        u2 = (pm_rad - p0) / dp
+    flat = np.abs(dp) < 1e-12
+    ulo = np.where(flat, np.where(np.abs(p0) < pm_rad, 0.0, 1.0), np.clip(np.minimum(u1, u2), 0.0, 1.0))
+    uhi = np.where(flat, np.where(np.abs(p0) < pm_rad, 1.0, 0.0), np.clip(np.maximum(u1, u2), 0.0, 1.0))
+    has = uhi > ulo
+    la, lb = a0 + ulo * da, a0 + uhi * da
+    pm_lo = np.where(has, np.minimum(la, lb), np.inf)
+    pm_hi = np.where(has, np.maximum(la, lb), np.inf)
+    # GM: phase crossings (psi changes sign near 0) at the interpolated level
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = -p0 / dp
+    cross = (~flat) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(p0) < 0.5 * np.pi)
+    apc = a0 + np.where(cross, u0, 0.0) * da
+    gm_lo = np.where(cross, apc - gm_nat, np.inf)
+    gm_hi = np.where(cross, apc + gm_nat, np.inf)
+    parts_lo, parts_hi = [pm_lo, gm_lo], [pm_hi, gm_hi]
+    if nyquist_real:
+        end = np.abs(psi[..., -1:]) < 0.5 * np.pi
+        parts_lo.append(np.where(end, a[..., -1:] - gm_nat, np.inf))
+        parts_hi.append(np.where(end, a[..., -1:] + gm_nat, np.inf))
+    if ms_inv is not None:
+        # |1 + m e^{j(pi + psi)}| < r with m = |L| = exp(a - t): m^2 - 2 m cos psi + 1 - r^2 < 0
+        c = np.cos(psi)
+        disc = c * c - 1.0 + ms_inv ** 2
+        ok = disc > 0
+        sq = np.sqrt(np.where(ok, disc, 0.0))
+        m_lo, m_hi = c - sq, c + sq
+        ok &= m_hi > 0
+        with np.errstate(divide="ignore"):
+            lo_ = a - np.log(np.where(ok, m_hi, 1.0))
+            hi_ = a - np.log(np.where(ok & (m_lo > 0), m_lo, 0.0))
+        parts_lo.append(np.where(ok, lo_, np.inf))
+        parts_hi.append(np.where(ok, hi_, np.inf))
+    S = a.shape[0]
+    return (np.concatenate([p.reshape(S, -1) for p in parts_lo], axis=1),
+            np.concatenate([p.reshape(S, -1) for p in parts_hi], axis=1))
+
+
+def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np.ndarray:
+    """Per row, the left ends (ascending, >= t_min) of the first ``n`` components of the set
+    covered by no open interval (lo, hi) of that row; (S, n), inf where there are fewer."""
+    S = lo.shape[0]
+    order = np.argsort(lo, axis=1)
+    lo_s = np.take_along_axis(lo, order, axis=1)
+    hi_s = np.take_along_axis(hi, order, axis=1)
+    # the frontier of contiguous coverage from t_min: an interval starting beyond it leaves a
+    # free component [frontier, its start)
+    front = np.maximum(np.maximum.accumulate(hi_s, axis=1), t_min[:, None])
+    prev = np.concatenate([t_min[:, None], front[:, :-1]], axis=1)
+    gap = lo_s > prev
+    first = np.argsort(~gap, axis=1, kind="stable")[:, :n]
+    rows = np.arange(S)[:, None]
+    ends = np.where(gap[rows, first], prev[rows, first], np.inf)
+    ends = np.concatenate([ends, front[:, -1:]], axis=1)  # free above the last interval
+    return np.sort(ends, axis=1)[:, :n]
+
+
+def nyquist_stable_levels(a: np.ndarray, psi: np.ndarray, t: np.ndarray, n_int: np.ndarray,
+                          n_unstable: np.ndarray) -> np.ndarray:
+    """Closed-loop stability of k L0 at the levels t = -log k (the Nyquist count on the grid).
+
+    The count of :func:`optnano.linsys.margins.nyquist_stable`, in closed form for many levels:
+    the unwrapped phase change of 1 + L along the grid is its principal change plus 2 pi per
+    counter-clockwise crossing of the negative real axis left of -1 (a phase crossing of L0
+    with log |L0| > t).
+
+    Parameters
+    ----------
+    a, psi : numpy.ndarray
+        (S, P, N): log |L0| and the phase distance from -180 deg.
+    t : numpy.ndarray
+        (S, K) levels.
+    n_int, n_unstable : numpy.ndarray
+        (P,) integrators of the loop and open-loop poles outside the stability region.
+
+    Returns
+    -------
+    numpy.ndarray of bool, (S, K): stable on every plant.
+    """
+    p0 = psi[..., :-1]
+    dp = _wrap(psi[..., 1:] - p0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u0 = -p0 / dp
+    cross = (np.abs(dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(p0) < 0.5 * np.pi)
+    apc = np.where(cross, a[..., :-1] + np.where(cross, u0, 0.0) * (a[..., 1:] - a[..., :-1]), -np.inf)
+    s = np.sign(dp) * cross  # +1: L crosses the negative real axis counter-clockwise
+    tt = t[:, :, None, None]  # (S, K, 1, 1)
+    n_ccw = np.sum(s[:, None] * (apc[:, None] > tt), axis=3)  # (S, K, P)
+    arg_l = np.angle(-np.exp(1j * psi))  # arg L0
+    def principal(i: int) -> np.ndarray:
+        m = np.exp(a[:, None, :, i] - t[:, :, None])
+        return np.angle(1.0 + m * np.exp(1j * arg_l[:, None, :, i]))
+    phi0, phi1 = principal(0), principal(-1)
+    delta = (phi1 - phi0) + 2 * np.pi * n_ccw
+    k = np.round((2 * phi0 + n_int[None, None] * np.pi) / (2 * np.pi))
+    arc = 2 * phi0 - 2 * np.pi * k
+    winding = (2 * delta + arc) / (2 * np.pi)
+    ok = (np.abs(winding - np.round(winding)) < 0.1) & (np.round(winding) == n_unstable[None, None])
+    return np.all(ok, axis=2)
+
+
+def _crossover(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Worst-case (over plants) lowest crossover, rad/s, of each shape at level t; (S,)."""
+    below = a < t[:, None, None]
+    idx = np.argmax(below, axis=2)  # (S, P)
+    none = ~below.any(axis=2)
+    i = np.clip(idx, 1, w.size - 1)
+    S, P = idx.shape
+    ss, pp = np.meshgrid(np.arange(S), np.arange(P), indexing="ij")
+    a_prev, a_here = a[ss, pp, i - 1], a[ss, pp, i]
+    tt = t[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.clip((a_prev - tt) / (a_prev - a_here), 0.0, 1.0)
+    wc = np.exp(np.log(w[i - 1]) + f * np.log(w[i] / w[i - 1]))
+    wc = np.where(none, w[-1], np.where(idx == 0, w[0], wc))
+    return np.min(wc, axis=1)
+
+
+def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
+                    aP: np.ndarray, phP: np.ndarray, cons: Constraints,
+                    t_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(level t, coarse crossover rad/s) of each shape; t = inf where no level is free."""
+    st = problem.structure
+    cols = [shapes[:, j:j + 1] for j in range(shapes.shape[1])]
+    lm, ph = st.logpolar(w_ctrl[None, :], cols, [np.log(c) for c in cols])
+    a = lm[:, None, :] + aP[None]
+    psi = _wrap(ph[:, None, :] + phP[None] + np.pi)
+    G = cons.gm_db * np.log(10.0) / 20.0
+    ms_inv = None if cons.ms_db is None else 10.0 ** (-cons.ms_db / 20.0)
+    lo, hi = forbidden_levels(a, psi, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital)
+    # a crossover inside the grid on every plant: t above each plant's lowest log |L0|
+    t_min = np.max(np.min(a, axis=2), axis=1)
+    cand = free_levels(lo, hi, t_min, _COMPONENTS) + _INSIDE
+    # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
+    t_max = np.minimum(np.min(a[:, :, 0], axis=1), t_cap)
+    ok = np.isfinite(cand) & (cand < t_max[:, None])
+    ok &= nyquist_stable_levels(a, psi, np.where(ok, cand, 0.0), problem.n_int_ctrl
+                                + np.array(problem.n_int_plant), np.array(problem.n_unstable))
+    first = np.argmax(ok, axis=1)
+    t = np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
+    wc = np.where(np.isfinite(t), _crossover(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
+    return t, wc
+
+
+def _distinct(x: np.ndarray, chosen: list[np.ndarray], gap: float) -> bool:
+    """True if some shape parameter of ``x`` differs from each chosen one by > ``gap`` (log)."""
+    lx = np.log(x[1:]) if x.size > 1 else np.log(x)
+    return all(np.max(np.abs(lx - (np.log(c[1:]) if c.size > 1 else np.log(c)))) > gap
+               for c in chosen)
+
+
+def _levels(problem: TuneProblem, shapes: np.ndarray, grid: "_CoarseGrid",
+            cons: Constraints) -> tuple[np.ndarray, np.ndarray]:
+    """(level t, coarse crossover rad/s) of every shape, in chunks."""
+    st = problem.structure
+    t_cap = np.array([-np.log(f) if f > 0 else np.inf
+                      for f in (st.min_gain_factor(x) for x in shapes)])
+    chunk = max(1, _CHUNK_ELEMENTS // (3 * grid.aP.shape[0] * grid.w.size))
+    t_all, wc_all = [], []
+    for i in range(0, len(shapes), chunk):
+        t, wc = _evaluate_chunk(problem, shapes[i:i + chunk], grid.w, grid.w_ctrl, grid.aP,
+                                grid.phP, cons, t_cap[i:i + chunk])
+        t_all.append(t)
+        wc_all.append(wc)
+    return np.concatenate(t_all), np.concatenate(wc_all)
+
+
+@dataclass
+class _CoarseGrid:
+    w: np.ndarray
+    w_ctrl: np.ndarray
+    aP: np.ndarray
+    phP: np.ndarray
+
+
+def _scores(problem: TuneProblem, shapes: np.ndarray, t: np.ndarray, wc: np.ndarray,
+            cons: Constraints, objective: Objective) -> np.ndarray:
+    """What the stage ranks by (higher is better; -inf where no level is free)."""
+    ok = np.isfinite(t)
+    if objective is Objective.MIN_NOISE and cons.bandwidth_hz:
+        ok &= wc >= 2 * np.pi * cons.bandwidth_hz
+    score = np.log(np.maximum(wc, 1e-300))
+    if objective is Objective.MAX_INTEGRAL_GAIN:
+        st = problem.structure
+        lig = []
+        for x in shapes:
+            try:
+                lig.append(float(st.log_integral_gain(np.log(x))))
+            except InputError:
+                lig.append(-np.inf)
+        score = np.array(lig) - t
+    return np.where(ok, score, -np.inf)
+
+
+def _pick(problem: TuneProblem, shapes: np.ndarray, t: np.ndarray, wc: np.ndarray,
+          score: np.ndarray, n_keep: int, check: bool,
+          gap: float = 0.35) -> list[tuple[np.ndarray, float]]:
+    """The best ``n_keep`` distinct shapes, gains set (stable by closed-loop poles if ``check``)."""
+    st = problem.structure
+    chosen: list[np.ndarray] = []
+    out: list[tuple[np.ndarray, float]] = []
+    checks = 0
+    for j in np.argsort(-score):
+        if not np.isfinite(score[j]) or len(out) >= n_keep or checks >= _MAX_STABILITY_CHECKS:
+            break
+        x = st.scale_gain(shapes[j], float(np.exp(-t[j])))
+        if not _distinct(x, chosen, gap):
+            continue
+        if check:
+            checks += 1
+            try:
+                if not problem.stable(st.controller(x), float(wc[j])):
+                    continue
+            except InputError:
+                continue
+        chosen.append(x)
+        out.append((x, float(wc[j])))
+    return out
+
+
+def global_starts(problem: TuneProblem, cons: Constraints, objective: Objective,
+                  n_keep: int) -> CoarseResult:
+    """The ``n_keep`` best distinct stable shapes of the coarse grid, their gains set.
+
+    The structure's shape grid is evaluated first; the best shapes are then refined twice on
+    finer grids around them (:meth:`ControllerStructure.neighbours`).  For ``max-crossover``
+    (and ``min-noise``, restricted to crossovers above the bandwidth) shapes rank by coarse
+    crossover; for ``max-integral-gain`` by integral gain.
+    """
+    st = problem.structure
+    w = design_grid(problem.plants, problem.loop, per_decade=COARSE_PER_DECADE,
+                    cluster_points=COARSE_CLUSTER)
+    p_loop = np.array(problem.responses(w)[0])
+    grid = _CoarseGrid(w, problem.warp(None, w), np.log(np.abs(p_loop)), np.angle(p_loop))
+    shapes = np.asarray(st.shape_grid(problem.ctx), dtype=float)
+    n_shapes = len(shapes)
+    t, wc = _levels(problem, shapes, grid, cons)
+    score = _scores(problem, shapes, t, wc, cons, objective)
+    for factor in _REFINE:
+        top = _pick(problem, shapes, t, wc, score, _REFINE_TOP, check=False, gap=_REFINE_GAP)
+        if not top:
+            break
+        fine = np.concatenate([st.neighbours(st.scale_gain(x, 1.0), factor) for x, _ in top])
+        tf, wcf = _levels(problem, fine, grid, cons)
+        sf = _scores(problem, fine, tf, wcf, cons, objective)
+        shapes, t, wc, score = (np.concatenate([shapes, fine]), np.concatenate([t, tf]),
+                                np.concatenate([wc, wcf]), np.concatenate([score, sf]))
+        n_shapes += len(fine)
+    out = _pick(problem, shapes, t, wc, score, n_keep, check=True)
+    best = out[0][1] if out else float("nan")
+    return CoarseResult(out, n_shapes, best)
