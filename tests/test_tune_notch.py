@@ -33,8 +33,10 @@ def test_notch_never_worse_than_plain_and_verified():
     plain = tune([PIEZO], "lag-lead", CONS, ts_s=TS)
     notch = tune([PIEZO], "lag-lead+notch", CONS, ts_s=TS)
     assert notch.objective_value >= plain.objective_value * (1 - 1e-9)
-    # the notch lets the loop cross well above the plain lag-lead (GM-limited by the peak)
-    assert notch.objective_value > 1.5 * plain.objective_value
+    # the plain lag-lead over its whole family (a double lag below the 1 kHz peak) already
+    # crosses at 229 Hz, 1.5x what the lead-only family reached; the notch adds a little more
+    assert plain.objective_value > 220.0
+    assert notch.objective_value > 1.02 * plain.objective_value
     m = notch.margins[0]
     assert m.stable and m.meets(10.0, 45.0, None)
     # independent route: python-control's ZOH c2d of the plant, one sample of delay, the

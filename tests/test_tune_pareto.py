@@ -35,11 +35,11 @@ def _monotone(points, rel=1e-4):
 @pytest.fixture(scope="module")
 def points():
     tuner = Tuner([PIEZO], make_structure("lag-lead"), LoopSpec(TS, 1.0), ["piezo"])
-    return pareto(tuner, Constraints(gm_db=10, pm_deg=45), bandwidths_hz=[20.0, 60.0, 84.0, 200.0])
+    return pareto(tuner, Constraints(gm_db=10, pm_deg=45), bandwidths_hz=[20.0, 60.0, 84.0, 300.0])
 
 
 def test_every_feasible_point_is_an_independently_verified_design(points):
-    assert [p.feasible for p in points] == [True, True, True, False]  # 200 Hz: beyond reach
+    assert [p.feasible for p in points] == [True, True, True, False]  # 300 Hz: beyond reach (the max-crossover is 229 Hz)
     assert np.isnan(points[-1].noise_rms) and points[-1].controller is None
     for p in points[:3]:
         assert p.discrete is not None and p.controller is not None

@@ -31,10 +31,13 @@ from optnano.tune.spec import Constraints, Objective
 
 __all__ = ["CoarseResult", "global_starts", "forbidden_levels", "free_levels",
            "nyquist_stable_levels",
-           "COARSE_PER_DECADE", "COARSE_CLUSTER"]
+           "COARSE_PER_DECADE", "COARSE_CLUSTER", "COARSE_CLUSTER_MANY"]
 
-#: the coarse grid: points per decade and per lightly damped mode
-COARSE_PER_DECADE, COARSE_CLUSTER = 16, 9
+#: the coarse grid: points per decade and per lightly damped mode (fewer with many plants)
+COARSE_PER_DECADE, COARSE_CLUSTER, COARSE_CLUSTER_MANY = 16, 9, 5
+#: with this many plants or more the first grid is screened on the first plant alone, and the
+#: best fraction of its shapes (at least a minimum number) evaluated on every plant
+_SCREEN_PLANTS, _SCREEN_FRACTION, _SCREEN_MIN = 4, 0.3, 200
 #: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
 _CHUNK_ELEMENTS = 4_000_000
 #: how far inside the free set the chosen level lies (nats: 0.2 % of gain), and the free
@@ -43,6 +46,8 @@ _INSIDE, _COMPONENTS = 2e-3, 4
 #: refinement passes (corner factor of each) and the shapes refined around in each
 #: (and how far apart, log, the shapes refined around must be: one per basin)
 _REFINE, _REFINE_TOP, _REFINE_GAP = (2.0 ** 0.5, 2.0 ** 0.25), 8, 1.2
+#: the pattern search's steps on the design grid
+_PATTERN, _PATTERN_TOP_MANY = (2.0 ** 0.125, 2.0 ** 0.0625), 3
 #: shapes whose stability is checked before giving up
 _MAX_STABILITY_CHECKS = 40
 
@@ -248,6 +253,8 @@ def _levels(problem: TuneProblem, shapes: np.ndarray, grid: "_CoarseGrid",
             cons: Constraints) -> tuple[np.ndarray, np.ndarray]:
     """(level t, coarse crossover rad/s) of every shape, in chunks."""
     st = problem.structure
+    if len(shapes) == 0:
+        return np.zeros(0), np.zeros(0)
     t_cap = np.array([-np.log(f) if f > 0 else np.inf
                       for f in (st.min_gain_factor(x) for x in shapes)])
     chunk = max(1, _CHUNK_ELEMENTS // (3 * grid.aP.shape[0] * grid.w.size))
@@ -298,13 +305,13 @@ def _pick(problem: TuneProblem, shapes: np.ndarray, t: np.ndarray, wc: np.ndarra
     for j in np.argsort(-score):
         if not np.isfinite(score[j]) or len(out) >= n_keep or checks >= _MAX_STABILITY_CHECKS:
             break
-        x = st.scale_gain(shapes[j], float(np.exp(-t[j])))
+        x = st.with_gain(shapes[j], float(np.exp(-t[j])))
         if not _distinct(x, chosen, gap):
             continue
         if check:
             checks += 1
             try:
-                if not problem.stable(st.controller(x), float(wc[j])):
+                if not st.valid(x) or not problem.stable(st.controller(x), float(wc[j])):
                     continue
             except InputError:
                 continue
@@ -323,20 +330,53 @@ def global_starts(problem: TuneProblem, cons: Constraints, objective: Objective,
     crossover; for ``max-integral-gain`` by integral gain.
     """
     st = problem.structure
+    many = len(problem.plants) >= _SCREEN_PLANTS
     w = design_grid(problem.plants, problem.loop, per_decade=COARSE_PER_DECADE,
-                    cluster_points=COARSE_CLUSTER)
+                    cluster_points=COARSE_CLUSTER_MANY if many else COARSE_CLUSTER)
     p_loop = np.array(problem.responses(w)[0])
     grid = _CoarseGrid(w, problem.warp(None, w), np.log(np.abs(p_loop)), np.angle(p_loop))
     shapes = np.asarray(st.shape_grid(problem.ctx), dtype=float)
     n_shapes = len(shapes)
+    if many:  # screen on the first plant alone, keep the best fraction for all plants
+        one = _CoarseGrid(w, grid.w_ctrl, grid.aP[:1], grid.phP[:1])
+        t1, wc1 = _levels(problem, shapes, one, cons)
+        s1 = _scores(problem, shapes, t1, wc1, cons, objective)
+        keep = np.argsort(-s1)[:max(_SCREEN_MIN, int(_SCREEN_FRACTION * len(shapes)))]
+        shapes = shapes[keep[np.isfinite(s1[keep])]]
     t, wc = _levels(problem, shapes, grid, cons)
     score = _scores(problem, shapes, t, wc, cons, objective)
-    for factor in _REFINE:
+    for factor in (None,) + _REFINE:
         top = _pick(problem, shapes, t, wc, score, _REFINE_TOP, check=False, gap=_REFINE_GAP)
         if not top:
             break
-        fine = np.concatenate([st.neighbours(st.scale_gain(x, 1.0), factor) for x, _ in top])
+        base = np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top])
+        fine = (st.expand(base, problem.ctx) if factor is None
+                else np.concatenate([st.neighbours(x, factor) for x in base]).reshape(
+                    -1, len(st.names)))
+        if not len(fine):
+            continue
         tf, wcf = _levels(problem, fine, grid, cons)
+        sf = _scores(problem, fine, tf, wcf, cons, objective)
+        shapes, t, wc, score = (np.concatenate([shapes, fine]), np.concatenate([t, tf]),
+                                np.concatenate([wc, wcf]), np.concatenate([score, sf]))
+        n_shapes += len(fine)
+    # last, a pattern search around the best distinct shapes on the NLP's design grid (where
+    # the levels are closer to the verified ones): their neighbours at shrinking steps
+    fine_grid = _CoarseGrid(problem.w, problem.warp(None), np.log(np.abs(np.array(problem.p_loop))),
+                            np.angle(np.array(problem.p_loop)))
+    n_top = _PATTERN_TOP_MANY if many else _REFINE_TOP
+    top = _pick(problem, shapes, t, wc, score, n_top, check=False, gap=_REFINE_GAP)
+    shapes = np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top]).reshape(
+        -1, len(st.names))
+    t, wc = _levels(problem, shapes, fine_grid, cons)
+    score = _scores(problem, shapes, t, wc, cons, objective)
+    for factor in _PATTERN:
+        top = _pick(problem, shapes, t, wc, score, n_top, check=False, gap=_REFINE_GAP)
+        if not top:
+            break
+        fine = np.concatenate([st.neighbours(st.with_gain(x, 1.0 / x[st.gain_params[0]]), factor)
+                               for x, _ in top]).reshape(-1, len(st.names))
+        tf, wcf = _levels(problem, fine, fine_grid, cons)
         sf = _scores(problem, fine, tf, wcf, cons, objective)
         shapes, t, wc, score = (np.concatenate([shapes, fine]), np.concatenate([t, tf]),
                                 np.concatenate([wc, wcf]), np.concatenate([score, sf]))

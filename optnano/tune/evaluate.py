@@ -84,7 +84,7 @@ def eased_gain(problem: TuneProblem, x: np.ndarray, prewarp: float, cons: Constr
     """
     st = problem.structure
     for f in EASE_FACTORS:
-        cand = evaluate(problem, st.scale_gain(x, f), as_given("global stage (verified as given)"),
+        cand = evaluate(problem, st.with_gain(x, f), as_given("global stage (verified as given)"),
                         cons, objective, prewarp)
         if cand is not None and cand.feasible:
             return cand

@@ -29,6 +29,8 @@ REPAIR_ROUNDS = 3
 #: grid rows whose value is below this at the start join the first constraint subset (a row
 #: is >= 0 when met; lower levels mean smaller NLPs and more constraint-generation rounds)
 SUBSET_LEVEL = 0.3
+#: trust-region rounds of a climb; with more than MANY_PLANTS plants
+CLIMB_ROUNDS, CLIMB_ROUNDS_MANY, MANY_PLANTS = 8, 3, 3
 #: a verified violation at least this large means an unstable loop (LoopMargins.violation)
 UNSTABLE_VIOLATION = 50.0
 
@@ -66,6 +68,7 @@ class LocalSearch:
         self.c_nlp = cons.tightened(*DESIGN_MARGIN)
         self.iterations = 0
         self.solves = 0
+        self._climbed: set[tuple[float, ...]] = set()
 
     # -- pieces of one solve ----------------------------------------------------------------
     def _data(self, prewarp: float | None) -> tuple[GridData, GridData]:
@@ -161,9 +164,16 @@ class LocalSearch:
         return self.repaired(self.finish(self.run(x_start, prewarp, c), prewarp), c)
 
     def climb(self, x_start: np.ndarray, prewarp: float) -> list[Candidate]:
-        """Verified candidates of a trust-region climb from ``x_start``."""
+        """Verified candidates of a trust-region climb from ``x_start`` (fewer rounds with many
+        plants, where each solve costs more)."""
+        key = tuple(np.round(np.log(np.asarray(x_start, float)), 9))
+        if key in self._climbed:  # a climb is deterministic: the same start, the same result
+            return []
+        self._climbed.add(key)
+        rounds = CLIMB_ROUNDS_MANY if len(self.problem.plants) > MANY_PLANTS else CLIMB_ROUNDS
         return trust_region(x_start, prewarp, self.run, self.finish, self.c_nlp, self.sign,
-                            lambda x: self.problem.grid_crossover(x), float(self.problem.w[0]))
+                            lambda x: self.problem.grid_crossover(x), float(self.problem.w[0]),
+                            rounds=rounds)
 
     def best(self, cands: list[Candidate]) -> Candidate | None:
         """The feasible candidate with the best verified value (None if none is feasible)."""

@@ -66,8 +66,9 @@ def pareto(tuner: Tuner, constraints: Constraints, n_points: int = 8,
 
     Without ``bandwidths_hz`` the sweep runs from a fifth of the maximum crossover (found
     first, by ``max-crossover``) up to that maximum, log-spaced.  Every solve is seeded as
-    :func:`optnano.tune.tune` seeds it (:meth:`Tuner.seeds`, from the max-crossover design of
-    the simpler structure where there is one).
+    :func:`optnano.tune.tune` seeds it (:meth:`Tuner.seeds`), and by every verified design of a
+    higher bandwidth (and the max-crossover design): the sweep runs from the top down, so a
+    lower bandwidth can never get a noisier answer than a higher one.
 
     Parameters
     ----------
@@ -88,25 +89,31 @@ def pareto(tuner: Tuner, constraints: Constraints, n_points: int = 8,
     if n_points < 2 and bandwidths_hz is None:
         raise InputError(f"--pareto-points must be >= 2 (received {n_points}).")
     seeds = tuner.seeds(constraints, Objective.MAX_CROSSOVER)
+    best = None
     if bandwidths_hz is None:
         best, _ = tuner.solve(constraints, Objective.MAX_CROSSOVER, seeds)
         top = best.value
         bandwidths_hz = list(np.geomspace(top / 5.0, top * 0.999, n_points))
-    out = []
-    for bw in bandwidths_hz:
+    # the feasible sets are nested (a design meeting a bandwidth meets every lower one): sweep
+    # from the highest bandwidth down, each verified design seeding the points below it, so
+    # that the noise found cannot rise as the required bandwidth falls
+    found = [(best.x, best.prewarp)] if best is not None else []
+    by_bw: dict[float, ParetoPoint] = {}
+    for bw in sorted((float(b) for b in bandwidths_hz), reverse=True):
         c = Constraints(constraints.gm_db, constraints.pm_deg, constraints.ms_db, float(bw))
         try:
-            cand, _ = tuner.solve(c, Objective.MIN_NOISE, seeds)
+            cand, _ = tuner.solve(c, Objective.MIN_NOISE, seeds + found)
         except InfeasibleError:
-            out.append(ParetoPoint(float(bw), False))
+            by_bw[bw] = ParetoPoint(float(bw), False)
             continue
+        found.append((cand.x, cand.prewarp))
         ms = cand.margins
-        out.append(ParetoPoint(
+        by_bw[bw] = ParetoPoint(
             float(bw), True, float(min(m.crossover_hz for m in ms)), cand.noise["rms_worst"],
             cand.noise["area_ratio_worst"], float(min(abs(m.gm_db) for m in ms)),
             float(min(abs(m.pm_deg) for m in ms)), float(max(m.ms_db for m in ms)),
-            cand.ctrl, cand.discrete))
-    return out
+            cand.ctrl, cand.discrete)
+    return [by_bw[float(b)] for b in bandwidths_hz]
 
 
 def pareto_csv(points: Sequence[ParetoPoint]) -> str:

@@ -26,8 +26,9 @@ from optnano.tune.structures.base import ControllerStructure, StructureContext
 
 __all__ = ["TuneProblem", "build_problem"]
 
-#: points per decade of the NLP's design grid, and per lightly damped mode (+-5 zeta)
-DESIGN_PER_DECADE, DESIGN_CLUSTER = 40, 11
+#: points per decade of the NLP's design grid (fewer with more than MANY_PLANTS plants: the
+#: NLP's rows grow with plants x points), and per lightly damped mode (+-5 zeta)
+DESIGN_PER_DECADE, DESIGN_PER_DECADE_MANY, DESIGN_CLUSTER, MANY_PLANTS = 40, 24, 11, 3
 
 
 @dataclass
@@ -169,6 +170,8 @@ def build_problem(plants: Sequence[Plant], structure: ControllerStructure, loop:
     if not plants:
         raise InputError("tune needs at least one plant.")
     plants = list(plants)
+    if len(plants) > MANY_PLANTS and per_decade == DESIGN_PER_DECADE:
+        per_decade = DESIGN_PER_DECADE_MANY
     w = design_grid(plants, loop, per_decade=per_decade, cluster_points=DESIGN_CLUSTER)
     sampled = [sampled_loop_plant(p, loop) for p in plants] if loop.digital else []
     p_loop, p_noise = _responses(plants, sampled, loop, w)

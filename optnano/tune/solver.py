@@ -99,7 +99,7 @@ class IpoptSolver:
         IPOPT's iteration limit.
     """
 
-    def __init__(self, nlp: dict[str, Any], max_iter: int = 200) -> None:
+    def __init__(self, nlp: dict[str, Any], max_iter: int = 150) -> None:
         opts: dict[str, Any] = {
             "expand": True,
             "print_time": False,

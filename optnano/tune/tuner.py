@@ -16,7 +16,7 @@ Only if nothing verifies does :class:`InfeasibleError` carry the best margins re
 from __future__ import annotations
 
 import time
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence, TypeVar
 
 import numpy as np
 
@@ -43,6 +43,11 @@ __all__ = ["tune", "Tuner"]
 _MIN_GLOBAL = 3
 #: starts solved from before a verified candidate ends the multi-start
 _LOCAL_STARTS = 3
+#: the local NLP runs on up to this many plants (beyond, its rows make each solve cost
+#: seconds, and the global stage's pattern search is refined enough)
+_NLP_MAX_PLANTS = 3
+#: free solves in a row that improve on nothing verified end the multi-start
+_LOCAL_MISSES = 2
 #: two verified optima within this relative distance end the multi-start
 _AGREE_REL = 5e-3
 #: stable starts climbed by trust regions when no free solve verified
@@ -51,6 +56,20 @@ _TRUST_STARTS = 3
 _REWARP_LOG = 0.01
 
 Start = tuple[np.ndarray, float]
+_T = TypeVar("_T")
+
+
+class _StageClock:
+    """Wall time per named stage of one solve (``info["stages_s"]``)."""
+
+    def __init__(self) -> None:
+        self.times: dict[str, float] = {}
+
+    def run(self, name: str, fn: Callable[[], _T]) -> _T:
+        t = time.perf_counter()
+        out = fn()
+        self.times[name] = self.times.get(name, 0.0) + time.perf_counter() - t
+        return out
 
 
 class Tuner:
@@ -118,18 +137,27 @@ class Tuner:
         if objective is Objective.MIN_NOISE and not cons.bandwidth_hz:
             raise InputError("--objective min-noise needs a required bandwidth (--bandwidth HZ).")
         seeds = [(np.asarray(x, float), float(w)) for x, w in seeds]
-        starts = self.starts(cons, objective)
+        clock = _StageClock()
+        starts = clock.run("global", lambda: self.starts(cons, objective))
         local = LocalSearch(self.problem, cons, objective, (seeds + starts)[0][0])
-        cands = self._seeded(local, seeds) + self._multistart(local, starts)
+        cands = clock.run("seeds", lambda: self._seeded(local, seeds))
+        seed = local.best(cands)
+        tried = starts + ([(seed.x, seed.prewarp)] if seed else [])
+        if len(self.problem.plants) <= _NLP_MAX_PLANTS:
+            cands += clock.run("local", lambda: self._multistart(local, tried))
+        else:  # the NLP's rows grow with the plants: the global stage's verified best only
+            cands += clock.run("local", lambda: self._eased(local, tried))
         if not any(c.feasible for c in cands):
-            cands += self._climb_starts(local, starts)
-        cands += self._rewarp(local, cands)
-        more, rounds = back_off(local, cands, self.max_backoff)
+            cands += clock.run("climb", lambda: self._climb_starts(local, starts))
+        cands += clock.run("rewarp", lambda: self._rewarp(local, cands))
+        cands += clock.run("polish", lambda: self._polish(local, cands))
+        more, rounds = clock.run("back-off", lambda: back_off(local, cands, self.max_backoff))
         cands += more
         if not any(c.feasible for c in cands):
-            cands += self._fallback(local, cands, starts)
+            cands += clock.run("fallback", lambda: self._fallback(local, cands, starts))
         info = {"time_s": time.perf_counter() - t0, "iterations": local.iterations,
-                "solves": local.solves, "starts": len(seeds) + len(starts), "backoff_rounds": rounds}
+                "solves": local.solves, "starts": len(seeds) + len(starts), "backoff_rounds": rounds,
+                "stages_s": dict(clock.times)}
         chosen = local.best(cands)
         if chosen is None:
             raise _infeasible(self.structure, cons, cands)
@@ -139,34 +167,63 @@ class Tuner:
 
     # -- the stages of solve ------------------------------------------------------------------
     def _seeded(self, local: LocalSearch, seeds: list[Start]) -> list[Candidate]:
-        """Each seed verified as given, then climbed from by trust regions (a free IPOPT run
-        from a verified point may jump to an encircling loop)."""
+        """Each seed verified as given (the answer is never worse than a verified seed); the
+        best verified one joins the starts of the local stage."""
         out = []
         for x, wc in seeds:
             cand = evaluate(self.problem, x, as_given("seed (verified as given)"), local.cons,
                             local.objective, wc)
             out += [cand] if cand is not None else []
-        for x, wc in seeds:
-            out += local.climb(x, wc)
+        return out
+
+    def _eased(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
+        """The starts verified as they stand (their gains eased until they verify), until one
+        does."""
+        out: list[Candidate] = []
+        for x, wc in starts:
+            near = eased_gain(self.problem, x, wc, local.cons, local.objective)
+            if near is not None:
+                return [near]
         return out
 
     def _multistart(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
         """The best start verified as it stands (its gain eased until it verifies), then free
         solves from the starts until two agree on a verified optimum, or :data:`_LOCAL_STARTS`
-        were solved from and one verified."""
+        were solved from and one verified.  If the free solve from the best start improves on
+        nothing verified (IPOPT jumped to an encircling loop, or fell back), the verified best
+        start is climbed from by trust regions instead."""
         out: list[Candidate] = []
+        near = None
         if starts:
             x, wc = starts[0]
             near = eased_gain(self.problem, x, wc, local.cons, local.objective)
             out += [near] if near is not None else []
+        misses = 0
         for i, (x, wc) in enumerate(starts):
-            if i >= _LOCAL_STARTS and any(c.feasible for c in out):
+            if (i >= _LOCAL_STARTS or misses >= _LOCAL_MISSES) and any(c.feasible for c in out):
                 break
-            out += local.solve_from(x, wc)
+            best = local.best(out)
+            got = local.solve_from(x, wc)
+            out += got
+            better = [c for c in got if c.feasible and (best is None or local.sign * c.value
+                                                         < local.sign * best.value)]
+            misses = 0 if better else misses + 1
+            if i == 0 and near is not None and not any(
+                    c.feasible and local.sign * c.value < local.sign * near.value for c in got):
+                out += local.climb(near.x, near.prewarp)
             vals = sorted(local.sign * c.value for c in out if c.feasible)
             if len(vals) >= 2 and abs(vals[1] - vals[0]) <= _AGREE_REL * max(abs(vals[0]), 1e-300):
                 break
         return out
+
+    def _polish(self, local: LocalSearch, cands: list[Candidate]) -> list[Candidate]:
+        """A trust-region climb from the best verified candidate when it is a verified start
+        (a seed or the global stage's best, not an NLP optimum): its neighbourhood is then
+        unexplored by the local NLP."""
+        best = local.best(cands)
+        if best is None or best.outcome.iterations > 0 or len(self.problem.plants) > _NLP_MAX_PLANTS:
+            return []
+        return local.climb(best.x, best.prewarp)
 
     def _climb_starts(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
         """IPOPT's iterates need not be feasible, so from a stable start it may end on a loop

@@ -132,6 +132,21 @@ class ControllerStructure(ABC):
         out[:, free] *= mult
         return out
 
+    def expand(self, shapes: np.ndarray, ctx: StructureContext) -> np.ndarray:
+        """More shapes built on the best of the first coarse grid (rows), for the global
+        stage's second pass (none by default; the notch structure places its notches here)."""
+        return np.zeros((0, len(self.names)))
+
+    def with_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
+        """Parameters whose response is exactly ``factor`` times that of ``x`` (unlike
+        :meth:`scale_gain`, which may also move other parameters to keep a constraint)."""
+        return self.scale_gain(x, factor)
+
+    def valid(self, x: np.ndarray) -> bool:
+        """Whether numeric parameters ``x`` form a controller of the family (e.g. smc: the
+        sliding-mode gains exist); checked by the global stage before a shape is kept."""
+        return True
+
     def min_gain_factor(self, x: np.ndarray) -> float:
         """The least factor of :meth:`scale_gain` that meets the structure's own linear
         constraints on ``x`` (0 when the gain is free)."""

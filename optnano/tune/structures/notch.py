@@ -9,11 +9,16 @@ import numpy as np
 from optnano.errors import InputError
 from optnano.linsys.controller import Controller
 from optnano.tune.structures.base import (ControllerStructure, ParamVector, Structure,
-                                          StructureContext, freq_bounds)
+                                          StructureContext, corner_values, freq_bounds)
 from optnano.tune.structures.factors import lm_second, ph_second
 from optnano.tune.structures.laglead import LagLead
 
-__all__ = ['LagLeadNotch']
+__all__ = ['LagLeadNotch', 'NOTCH_SHAPES', 'NOTCH_MODES', 'NOTCH_BASE_CORNERS_PER_DECADE']
+
+#: (zeta_z, zeta_p) of the notches the global stage tries at each mode: narrow and deep, wide
+NOTCH_SHAPES = ((0.02, 0.3), (0.1, 0.7), (0.4, 0.95))
+#: lightly damped modes (lowest first) a notch is tried at, and the lag-lead corners per decade
+NOTCH_MODES, NOTCH_BASE_CORNERS_PER_DECADE = 4, 1.25
 
 
 class LagLeadNotch(ControllerStructure):
@@ -67,6 +72,41 @@ class LagLeadNotch(ControllerStructure):
                     notches += [wn, 0.02, 0.3]
                 out.append(np.concatenate([base, notches]))
         return out
+
+    def shape_grid(self, ctx: StructureContext) -> np.ndarray:
+        # the lag-lead's placements with the notches off (zeta_z = zeta_p: exactly the plain
+        # lag-lead) and on at each lightly damped mode; :meth:`expand` then places notches
+        # anywhere on the best of them
+        base = self._base.grid_on(corner_values(ctx, NOTCH_BASE_CORNERS_PER_DECADE))
+        modes = list(ctx.resonances_rad_s)[:NOTCH_MODES]
+        variants = [self._notches(modes[0] if modes else ctx.w_max_rad_s * 0.7, 0.5, 0.5)]
+        for wn in modes:
+            for zz, zp in NOTCH_SHAPES[:2]:
+                variants.append(self._notches(wn, zz, zp, modes))
+        return np.concatenate([np.column_stack([base, np.repeat([v], len(base), axis=0)])
+                               for v in variants])
+
+    def _notches(self, wn: float, zz: float, zp: float,
+                 modes: Sequence[float] = ()) -> list[float]:
+        """Notch 1 at ``wn``, notch i > 1 at the next modes above it (off if none)."""
+        out = [wn, zz, zp]
+        above = [m for m in modes if m > wn]
+        for i in range(1, self.n_notches):
+            out += [above[i - 1], zz, zp] if i - 1 < len(above) else [wn, 0.5, 0.5]
+        return out
+
+    def expand(self, shapes: np.ndarray, ctx: StructureContext) -> np.ndarray:
+        # notch 1 anywhere on the corner values, deep and narrow to shallow and wide (a
+        # lead-lag of its own), on the lag-lead part of each shape given
+        wns = list(corner_values(ctx, NOTCH_BASE_CORNERS_PER_DECADE)) + list(ctx.resonances_rad_s)
+        rows = []
+        for x in shapes:
+            for wn in wns:
+                for zz, zp in NOTCH_SHAPES:
+                    y = np.array(x, dtype=float)
+                    y[5:8] = (wn, zz, zp)
+                    rows.append(y)
+        return np.array(rows).reshape(-1, len(self.names))
 
     def from_lag_lead(self, x_lag_lead: ParamVector, modes_rad_s: Sequence[float]
                       ) -> list[np.ndarray]:

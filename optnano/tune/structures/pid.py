@@ -9,10 +9,14 @@ import numpy as np
 
 from optnano.linsys.controller import Controller
 from optnano.plants import symbolic as sym
-from optnano.tune.structures.base import (RATIOS, ControllerStructure, ParamVector, Structure,
-                                          StructureContext, freq_bounds)
+from optnano.tune.structures.base import (COARSE_CORNERS_PER_DECADE, RATIOS, ControllerStructure,
+                                          ParamVector, Structure, StructureContext,
+                                          corner_values, freq_bounds, sorted_pairs)
 
-__all__ = ['PID']
+__all__ = ['PID', 'PID_PAIR_DAMPING']
+
+#: damping ratios of the complex zero pairs on the global stage's grid
+PID_PAIR_DAMPING = (0.15, 0.5)
 
 
 class PID(ControllerStructure):
@@ -55,6 +59,44 @@ class PID(ControllerStructure):
                 out.append(np.array([rp / wc_rad_s, 1.0, 0.1 * rp / wc_rad_s ** 2,
                                      min(rd * wc_rad_s, top)]))
         return out
+
+    #: kp, ki and kd scale together
+    gain_params = (0, 1, 2)
+
+    @staticmethod
+    def from_zeros(a: np.ndarray, b: np.ndarray, wd: np.ndarray) -> np.ndarray:
+        """Unit-gain (kp, ki, kd, wd) rows of (s + a)(s + b) / (s (s + wd)) (a, b may be a
+        complex pair given as their sum a + b and product a b: see :meth:`from_poly`)."""
+        return PID.from_poly(a + b, a * b, wd)
+
+    @staticmethod
+    def from_poly(s1: np.ndarray, s0: np.ndarray, wd: np.ndarray) -> np.ndarray:
+        """Unit-gain rows of (s^2 + s1 s + s0) / (s (s + wd)); rows with kp or kd <= 0 dropped."""
+        ki = s0 / wd
+        kp = (s1 - ki) / wd
+        kd = (1.0 - kp) / wd
+        out = np.column_stack([kp, ki, kd, wd])
+        return out[(kp > 0) & (kd > 0)]
+
+    def shape_grid(self, ctx: StructureContext) -> np.ndarray:
+        # real zeros a <= b and a lightly to well damped pair, the filter pole anywhere
+        c = corner_values(ctx, COARSE_CORNERS_PER_DECADE)
+        pairs = sorted_pairs(c)
+        rows = []
+        for wd in c:
+            rows.append(self.from_zeros(pairs[:, 0], pairs[:, 1], np.full(len(pairs), wd)))
+            for zeta in PID_PAIR_DAMPING:
+                rows.append(self.from_poly(2 * zeta * c, c * c, np.full(len(c), wd)))
+        return np.concatenate(rows)
+
+    def neighbours(self, x: np.ndarray, factor: float) -> np.ndarray:
+        # move the zeros (through the numerator's coefficients) and the filter pole
+        kp, ki, kd, wd = (float(v) for v in x)
+        g = kp + kd * wd
+        s1, s0 = (kp * wd + ki) / g, ki * wd / g
+        steps = np.array([1.0 / factor, 1.0, factor])
+        m1, m0, md = (v.ravel() for v in np.meshgrid(steps, steps, steps, indexing="ij"))
+        return self.from_poly(s1 * m1, s0 * m0, wd * md)
 
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)

@@ -53,10 +53,15 @@ from optnano.plants.base import Plant
 from optnano.plants.mbk import MBK
 from optnano.linsys.controller import Controller
 from optnano.tune.structures.base import (RATIOS, ControllerStructure, ParamVector, Structure,
-                                          StructureContext, freq_bounds)
+                                          StructureContext, corner_values, freq_bounds)
 from optnano.tune.structures.factors import lm_first, lm_second, ph_first, ph_second
 
-__all__ = ["SmcSpec", "SMC", "smc_plants"]
+__all__ = ["SmcSpec", "SMC", "smc_plants", "SMC_ZETAS", "SMC_LAMBDA_STEPS", "SMC_CORNERS_PER_DECADE"]
+
+#: the global stage's grid: zero-pair damping ratios, lambda above its bound, corners per decade
+SMC_ZETAS = (0.05, 0.3, 1.0, 2.0)
+SMC_LAMBDA_STEPS = (1.0, 10.0, 100.0)
+SMC_CORNERS_PER_DECADE = 1.5
 
 
 def _nonneg(name: str, v: float) -> float:
@@ -236,6 +241,36 @@ class SMC(ControllerStructure):
                     wf = min(max(rd * wc_rad_s, 1.5 * wz), top)
                     out.append(np.array([1.0, wz, zz, max(lam, 1e-3 * wc_rad_s), wf]))
         return out
+
+    def shape_grid(self, ctx: StructureContext) -> np.ndarray:
+        # zero pairs anywhere (real for zeta_z >= 1, lightly damped at and around each mode),
+        # the lag pole lambda near its bound or higher, the velocity filter pole anywhere
+        c = corner_values(ctx, SMC_CORNERS_PER_DECADE)
+        lo, hi = np.exp(self.log_bounds(ctx, np.ones(5))[0]), np.exp(self.log_bounds(ctx, np.ones(5))[1])
+        lams = [lo[3] * 1.01 * f for f in SMC_LAMBDA_STEPS if lo[3] * 1.01 * f < hi[3]]
+        wfs = c[c < hi[4]]
+        grids = np.meshgrid(c, np.array(SMC_ZETAS), np.array(lams), wfs, indexing="ij")
+        wz, zz, lam, wf = (g.ravel() for g in grids)
+        return np.column_stack([np.ones(wz.size), wz, zz, lam, wf])
+
+    def min_gain_factor(self, x: np.ndarray) -> float:
+        dc = self._dc_min()
+        if dc <= 0:
+            return 0.0
+        g, wz, _, lam, wf = (float(v) for v in x)
+        return dc * lam * wf / (g * wz * wz) * (1.0 + 1e-6)
+
+    def with_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
+        y = np.array(x, dtype=float)
+        y[0] *= factor
+        return y
+
+    def valid(self, x: np.ndarray) -> bool:
+        try:
+            self.smc_gains(x)
+        except ModelError:
+            return False
+        return True
 
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)
