@@ -242,7 +242,8 @@ def dense_check(model: dict[str, Any], ts: float, corners: np.ndarray, log_k: fl
             "stable": ev.stable(zd, pd, k), "gain_crossings": int(gc.size)}
 
 
-def reference(case: dict[str, Any], popsize: int, maxiter: int, seed: int) -> dict[str, Any]:
+def reference(case: dict[str, Any], popsize: int, maxiter: int, seed: int,
+              strategy: str = "best1bin") -> dict[str, Any]:
     """DE over log10 corners (z sorted, p sorted) for one case."""
     ts = case["ts_s"]
     ev = Evaluator(case["model"], ts, case["gm_db"], case["pm_deg"])
@@ -259,12 +260,13 @@ def reference(case: dict[str, Any], popsize: int, maxiter: int, seed: int) -> di
 
     t0 = time.perf_counter()
     res = differential_evolution(cost, [(lo, hi)] * 4, popsize=popsize, maxiter=maxiter,
-                                 seed=seed, tol=1e-8, polish=False, init="sobol",
+                                 seed=seed, tol=1e-8, polish=False, init="sobol", strategy=strategy,
                                  mutation=(0.5, 1.0), recombination=0.7)
     c = corners(res.x)
     log_k, fc, _ = ev.best_gain(c)
     zd, pd, kd = ev.controller(c)
-    out = {"corners_rad_s": [float(v) for v in c], "log_k_discrete": log_k,
+    out = {"corners_rad_s": [float(v) for v in c], "log_k_discrete": log_k, "seed": seed,
+           "strategy": strategy,
            "crossover_hz_grid": fc, "time_s": time.perf_counter() - t0, "nfev": int(res.nfev)}
     if fc > 0:
         out["dense"] = dense_check(case["model"], ts, c, log_k)
@@ -287,11 +289,34 @@ def old_optnano(case: dict[str, Any]) -> float | None:
     return float(r.objective_value)
 
 
+def second_pass() -> int:
+    """Another DE run per stored case (seed + 1000, strategy randtobest1bin), kept if better."""
+    doc = json.loads(OUT.read_text())
+    doc["runs"] = "best of two DE runs per case: best1bin (seed + i) and randtobest1bin (seed + 1000 + i)"
+    for i, rec in enumerate(doc["cases"]):
+        if "second" in rec:
+            continue
+        ref2 = reference(rec, doc["popsize"], doc["maxiter"], SEED + 1000 + i, "randtobest1bin")
+        rec["second"] = ref2
+        first = rec["reference"]
+        if ref2["crossover_hz_grid"] > first["crossover_hz_grid"]:
+            rec["first"], rec["reference"] = first, ref2
+        sys.stderr.write(f"{rec['name']:>18s}: second run {ref2['crossover_hz_grid']:8.2f} Hz "
+                         f"(first {first['crossover_hz_grid']:8.2f} Hz, {ref2['time_s']:.0f} s)\n")
+        OUT.write_text(json.dumps(doc, indent=1) + "\n")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small budget, not written")
     ap.add_argument("--only", default=None, help="run only the case of this name")
+    ap.add_argument("--second", action="store_true",
+                    help="a second DE run per stored case (another seed and strategy); the "
+                    "stored reference becomes the better of the runs")
     args = ap.parse_args()
+    if args.second:
+        return second_pass()
     pop, it = (8, 40) if args.quick else (POPSIZE, MAXITER)
     cases = family()
     if args.only:

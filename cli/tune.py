@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from optnano.atomic import atomic_write, check_writable
-from optnano.errors import InputError
+from optnano.errors import InputError, SolveError
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
                           Tuner, check, load_gains, save_gains, tune)
 from optnano.tune.pareto import pareto, pareto_csv
@@ -20,6 +20,9 @@ from optnano.tune.structures import make_structure
 from optnano_cli.common import Formatter, add_common_options, emit_json, progress
 
 __all__ = ["register", "run"]
+
+#: the margins tuned for when --gm / --pm are not given
+DEFAULT_GM_DB, DEFAULT_PM_DEG = 6.0, 30.0
 
 EPILOG = """examples:
   optnano tune --plant y0.json --plant y5.json --structure lag-lead --gm 12.9 --pm 37.2 \\
@@ -49,8 +52,12 @@ def register(sub: Any) -> None:
                    help="the axis to tune of a coupled (multi-axis ss) plant document, e.g. x")
     p.add_argument("--structure", default="lag-lead", choices=[s.value for s in Structure],
                    help="controller structure")
-    p.add_argument("--gm", type=float, default=6.0, metavar="DB", help="gain margin lower bound, dB")
-    p.add_argument("--pm", type=float, default=30.0, metavar="DEG", help="phase margin lower bound, deg")
+    p.add_argument("--gm", type=float, default=None, metavar="DB",
+                   help=f"gain margin lower bound, dB (default {DEFAULT_GM_DB} when tuning; with "
+                   "--check, exit 3 if the loop misses it)")
+    p.add_argument("--pm", type=float, default=None, metavar="DEG",
+                   help=f"phase margin lower bound, deg (default {DEFAULT_PM_DEG} when tuning; "
+                   "with --check, exit 3 if the loop misses it)")
     p.add_argument("--ms", type=float, default=None, metavar="DB",
                    help="peak sensitivity upper bound, dB (none by default)")
     p.add_argument("--ts", type=float, default=None, metavar="SECONDS",
@@ -118,19 +125,42 @@ def _print_margins(margins: list[Any]) -> None:
             f"({len(m.gain_crossings_hz)} gain / {len(m.phase_crossings_hz)} phase crossings)\n")
 
 
+def _check_misses(margins: list[Any], gm: float | None, pm: float | None,
+                  ms: float | None) -> list[str]:
+    """Why a checked loop fails: unstable on a plant, or a margin given that it misses."""
+    out = []
+    for m in margins:
+        if not m.stable:
+            out.append(f"the closed loop is unstable on {m.plant}")
+        elif not m.meets(gm, pm, ms):
+            need = ", ".join(t for t, v in (("GM >= %g dB" % gm if gm is not None else "", gm),
+                                            ("PM >= %g deg" % pm if pm is not None else "", pm),
+                                            ("Ms <= %g dB" % ms if ms is not None else "", ms))
+                             if v is not None)
+            out.append(f"{m.plant} misses {need} (GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, "
+                       f"{m.ms_text()})")
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     plants, names = _plants(args)
     if args.check:
         doc = load_gains(args.check)
         margins = check(doc, plants, names, ts_s=args.ts, compute_delay_samples=args.compute_delay,
                         method=args.discretise)
+        misses = _check_misses(margins, args.gm, args.pm, args.ms)
         if args.json:
-            emit_json({"gains": args.check, "margins": _summary_margins(margins)})
+            emit_json({"gains": args.check, "margins": _summary_margins(margins),
+                       "meets": not misses})
         else:
             sys.stderr.write(f"optnano tune --check {args.check}:\n")
             _print_margins(margins)
+        if misses:
+            raise SolveError(f"{args.check}: " + "; ".join(misses) + ".")
         return 0
-    cons = Constraints(gm_db=args.gm, pm_deg=args.pm, ms_db=args.ms, bandwidth_hz=args.bandwidth)
+    gm = DEFAULT_GM_DB if args.gm is None else args.gm
+    pm = DEFAULT_PM_DEG if args.pm is None else args.pm
+    cons = Constraints(gm_db=gm, pm_deg=pm, ms_db=args.ms, bandwidth_hz=args.bandwidth)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
     if args.pareto:
         check_writable(args.pareto)
@@ -164,4 +194,7 @@ def run(args: argparse.Namespace) -> int:
                          f"({result.to_dict()['objective']['units']}), status {result.status.value}, "
                          f"{result.time_s:.2f} s; wrote {out}\n")
         _print_margins(result.margins)
+        for b in result.info.get("at_bounds", []):
+            sys.stderr.write(f"  note: {b['parameter']} = {b['value']:.6g} sits on its {b['bound']} "
+                             "bound (the design range); the objective may improve beyond it\n")
     return 0

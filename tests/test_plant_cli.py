@@ -36,7 +36,7 @@ def test_write_plant_and_printed_equations(tmp_path, cli):
     doc = json.loads(eq6.read_text())
     assert doc["parameters"] == {"k": 170.0, "z1": 30.0, "z2": 71.0, "p1": 1150.0, "p2": 2515.0}
     r = cli("tune", "--check", eq6, "--plant", eq5, "--json")
-    assert r.code == 0, r
+    assert r.code == 3 and "unstable" in r.err, r  # the printed loop is unstable: a failed check
     assert "-58.4" in r.out or "-58.3" in r.out
 
 

@@ -29,7 +29,7 @@ def test_check_seed_eq6_on_eq5(cli, tmp_path):
         "continuous": {"zeros": [[-30, 0], [-71, 0]], "poles": [[0, 0], [-1150, 0], [-2515, 0]],
                        "gain": 170.0}}))
     r = cli("tune", "--check", tmp_path / "eq6.json", "--plant", tmp_path / "eq5.json", "--json")
-    assert r.code == 0, r
+    assert r.code == 3 and "unstable" in r.err, r  # a check that fails is exit 3
     m = json.loads(r.out)["margins"][0]
     assert abs(m["gm_db"] + 58.4) < 0.1 and m["stable"] is False
 
@@ -74,7 +74,7 @@ def test_check_unstable_loop_reports_no_ms(cli, tmp_path):
         "continuous": {"zeros": [[-30, 0], [-71, 0]], "poles": [[0, 0], [-1150, 0], [-2515, 0]],
                        "gain": 170.0}}))
     r = cli("tune", "--check", tmp_path / "eq6.json", "--plant", tmp_path / "eq5.json")
-    assert r.code == 0, r
+    assert r.code == 3, r
     assert "Ms n/a (closed loop unstable)" in r.err and "Ms 0.00" not in r.err and "UNSTABLE" in r.err
     r = cli("tune", "--check", tmp_path / "eq6.json", "--plant", tmp_path / "eq5.json", "--json")
     assert json.loads(r.out)["margins"][0]["ms_db"] is None
