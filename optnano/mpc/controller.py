@@ -1,0 +1,223 @@
+"""The MPC as a controller object: ``reset()`` and ``step(y, r_preview) -> u``.
+
+Every step: the observer's correction from the measured outputs, the QP's vectors from the
+estimate and the preview (one matrix-vector product, the matrices composed once), the QP solve
+(warm-started), the command clipped onto the bounds (so that a solver tolerance never shows as
+a violated bound), then the observer's prediction.  A step whose QP is infeasible or failed
+holds the last command and is counted; one that stops at the iteration bound applies its
+(clipped) iterate and is counted as inexact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from optnano.errors import InputError
+from optnano.mpc.condensed import build_condensed
+from optnano.mpc.design import MpcDesign
+from optnano.mpc.observer import state_scales
+from optnano.mpc.qp import QpForm, from_condensed
+from optnano.mpc.settings import SolverName
+from optnano.mpc.solvers import INF, QpBackend, QpStatus, make_backend
+from optnano.mpc.sparse import build_sparse
+
+__all__ = ["MpcController", "MpcStats", "StepMatrices", "build_form", "step_matrices"]
+
+
+@dataclass
+class MpcStats:
+    """What the controller has done since ``reset``."""
+
+    steps: int = 0
+    held: int = 0
+    """Steps whose QP was infeasible or failed: the last command was held."""
+    inexact: int = 0
+    """Steps that stopped at the iteration bound or solved inaccurately."""
+    max_iterations: int = 0
+    statuses: Counter = field(default_factory=Counter)
+
+    def to_dict(self) -> dict[str, object]:
+        return {"steps": self.steps, "held": self.held, "inexact": self.inexact,
+                "max_iterations": self.max_iterations,
+                "statuses": {k.value: v for k, v in self.statuses.items()}}
+
+
+def build_form(design: MpcDesign, solver: SolverName) -> QpForm:
+    """The QP form a backend needs: condensed for DAQP and osqp-condensed, sparse for OSQP."""
+    pred = design.prediction()
+    if solver is SolverName.OSQP:
+        n, nd = pred.n_plant, pred.n_dist
+        sx = state_scales(design.model.A[:n, :n], design.model.held * design.u_scale()[None, :])
+        d_scale = (design.u_scale() if design.observer.disturbance.value == "input"
+                   else np.abs(np.diag(design.model.C[:, :n] @ np.linalg.pinv(
+                       np.eye(n) - design.model.A[:n, :n]) @ design.model.held)) * design.u_scale())
+        x_scale = np.concatenate([sx, d_scale[:nd], np.tile(design.u_scale(), pred.n_buffer)])
+        return build_sparse(pred, design.horizon, design.weights, design.bounds, x_scale,
+                            design.u_scale())
+    return from_condensed(build_condensed(pred, design.horizon, design.weights, design.bounds))
+
+
+@dataclass(frozen=True)
+class StepMatrices:
+    """One step as matrix products, composed once.
+
+    With z = [xo; b; y; u_(k-1); r_(k+1..k+N)] (xo: the observer's predicted [x; d], b: the
+    buffered commands), ``W z = [q; shift; xo_next - Nu u_k]``: the QP's linear term, the shift
+    of its moving bound rows, and (with ``Nu u_k`` added) the next predicted estimate.
+    """
+
+    W: np.ndarray
+    Nu: np.ndarray
+    nq: int
+    ns: int
+    slices: dict[str, slice]
+
+
+def step_matrices(design: MpcDesign, form: QpForm) -> StepMatrices:
+    """The composed step of ``design`` for the QP ``form``."""
+    pred = design.prediction()
+    A_o, C_o = design.observer.augmented(design.model)
+    no, nu, ny, N = A_o.shape[0], pred.nu, pred.ny, design.horizon
+    nb = pred.n_buffer * nu
+    n = design.model.n_plant
+    L = design.observer.L
+    nz = no + nb + ny + nu + N * ny
+    Jx = np.zeros((no, nz))  # the corrected estimate [x; d](k|k)
+    Jx[:, :no] = np.eye(no) - L @ C_o
+    Jx[:, no:no + nb] = -L @ design.model.C[:, n:]
+    Jx[:, no + nb:no + nb + ny] = L
+    J = np.zeros((pred.nx + nu + N * ny, nz))  # p = [x; d; b; u_prev; R]
+    J[:no] = Jx
+    J[no:no + nb, no:no + nb] = np.eye(nb)
+    J[no + nb:, no + nb + ny:] = np.eye(nu + N * ny)
+    Nx = A_o @ Jx
+    Nx[:n, no:no + nb] += design.model.A[:n, n:]
+    Nu = np.zeros((no, nu))
+    Nu[:n] = design.model.B[:n]
+    W = np.ascontiguousarray(np.vstack([form.Fq @ J, form.Fs @ J, Nx]))
+    slices = {"xo": slice(0, no), "b": slice(no, no + nb), "y": slice(no + nb, no + nb + ny),
+              "u": slice(no + nb + ny, no + nb + ny + nu), "r": slice(no + nb + ny + nu, nz)}
+    return StepMatrices(W, Nu, form.Fq.shape[0], form.Fs.shape[0], slices)
+
+
+class MpcController:
+    """The MPC of a design, ready to run.
+
+    Parameters
+    ----------
+    design : MpcDesign
+    solver : SolverName, optional
+        Override the design's backend.
+    """
+
+    def __init__(self, design: MpcDesign, solver: SolverName | None = None) -> None:
+        self.design = design
+        self.solver_name = solver or design.solver
+        self.form = build_form(design, self.solver_name)
+        self.backend: QpBackend = make_backend(self.solver_name, self.form, design.tolerance,
+                                               design.max_iter)
+        self.horizon = design.horizon
+        pred = design.prediction()
+        self.nu, self.ny, self.nb = pred.nu, pred.ny, pred.n_buffer * pred.nu
+        self._compose(design)
+        self.stats = MpcStats()
+        self.reset()
+
+    @property
+    def ts_s(self) -> float:
+        return self.design.ts_s
+
+    def _compose(self, design: MpcDesign) -> None:
+        sm = step_matrices(design, self.form)
+        self._W, self._Nu, self._nq, self._ns = sm.W, sm.Nu, sm.nq, sm.ns
+        self._sl = sm.slices
+        self._z = np.zeros(sm.W.shape[1])
+        self._umin, self._umax = design.bounds.umin, design.bounds.umax
+        self._dumax = design.bounds.dumax
+        self._umin_l, self._umax_l = self._umin.tolist(), self._umax.tolist()
+        self._dumax_l = self._dumax.tolist()
+        self._lo = np.clip(self.form.l0, -INF, INF)
+        self._hi = np.clip(self.form.u0, -INF, INF)
+        rows = self.form.rows
+        contiguous = rows.size and np.all(np.diff(rows) == 1)
+        self._rows = slice(int(rows[0]), int(rows[-1]) + 1) if contiguous else rows
+        self._l0r, self._u0r = self._lo[self._rows].copy(), self._hi[self._rows].copy()
+
+    def _clip(self, u: np.ndarray, u_prev: np.ndarray) -> np.ndarray | None:
+        """u onto the box and the slew bound around u_prev (removes solver-tolerance excess);
+        None when u is not finite."""
+        out = u.tolist()
+        if not all(map(math.isfinite, out)):
+            return None
+        for i, (a, p) in enumerate(zip(out, u_prev.tolist())):
+            lo = max(self._umin_l[i], p - self._dumax_l[i])
+            hi = min(self._umax_l[i], p + self._dumax_l[i])
+            out[i] = lo if a < lo else (hi if a > hi else a)
+        return np.array(out)
+
+    def reset(self, u0: np.ndarray | None = None) -> None:
+        """Back to the initial state: zero estimate, every buffered command ``u0`` (default 0,
+        clipped onto the bounds)."""
+        u = np.zeros(self.nu) if u0 is None else np.asarray(u0, dtype=float).reshape(self.nu)
+        u = np.clip(u, self._umin, self._umax)
+        self._z[:] = 0.0
+        self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
+        self._z[self._sl["u"]] = u
+        self.stats = MpcStats()
+        self.last_status = QpStatus.SOLVED
+
+    def step(self, y: np.ndarray, r_preview: np.ndarray) -> np.ndarray:
+        """One sample: measured outputs y (ny, m) and the preview r_(k+1) ... r_(k+N) (N x ny, m)
+        -> the command u_k (nu, V), to be applied after the computation delay."""
+        z, sl = self._z, self._sl
+        z[sl["y"]] = y
+        R = np.asarray(r_preview, dtype=float).reshape(-1)
+        if R.size != self.horizon * self.ny:
+            raise InputError(f"r_preview must hold {self.horizon} x {self.ny} references "
+                             f"(received {R.size} values).")
+        z[sl["r"]] = R
+        w = self._W @ z
+        lo, hi, rs = self._lo, self._hi, self._rows
+        if self._ns:
+            sh = w[self._nq:self._nq + self._ns]
+            lo[rs] = self._l0r + sh
+            hi[rs] = self._u0r + sh
+        res = self.backend.solve(w[:self._nq], lo, hi)
+        u_prev = z[sl["u"]]
+        st = self.stats
+        st.steps += 1
+        st.statuses[res.status] += 1
+        if res.iterations > st.max_iterations:
+            st.max_iterations = res.iterations
+        self.last_status = res.status
+        u = None
+        if res.status is QpStatus.SOLVED or res.status is QpStatus.MAX_ITER \
+                or res.status is QpStatus.INACCURATE:
+            u = self._clip(self.form.u_scale * res.z[self.form.first], u_prev)
+            if res.status is not QpStatus.SOLVED and u is not None:
+                st.inexact += 1
+        if u is None:  # infeasible, failed or not finite: hold the last command
+            if res.status is QpStatus.SOLVED:
+                st.statuses[QpStatus.SOLVED] -= 1
+                st.statuses[QpStatus.FAILED] += 1
+                self.last_status = QpStatus.FAILED
+            st.held += 1
+            u = u_prev.copy()
+        xo_next = w[self._nq + self._ns:] + self._Nu @ u
+        z[sl["xo"]] = xo_next
+        if self.nb:
+            b = z[sl["b"]]
+            b[self.nu:] = b[:-self.nu].copy()
+            b[:self.nu] = u
+        z[sl["u"]] = u
+        return u
+
+    def estimate(self) -> dict[str, np.ndarray]:
+        """The observer's predicted plant state and disturbance for the next sample."""
+        n = self.design.model.n_plant
+        xo = self._z[self._sl["xo"]]
+        return {"x": xo[:n].copy(), "d": xo[n:].copy()}

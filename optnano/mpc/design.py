@@ -1,0 +1,117 @@
+"""An MPC design: everything the controller needs, built from a coupled plant and settings.
+
+:func:`design_mpc` discretises the plant with its computation delay, designs the observer,
+checks that the QP is well posed and returns an :class:`MpcDesign`, which is what the MPC
+document (``optnano.mpc/1``) holds; :mod:`optnano.mpc.document` reads and writes it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from optnano.mpc.condensed import build_condensed
+from optnano.linsys.mimo import MimoSystem
+from optnano.mpc.model import DiscreteModel, discretise
+from optnano.mpc.observer import ObserverDesign, design_observer
+from optnano.mpc.prediction import Bounds, Prediction, Weights, prediction_model
+from optnano.mpc.settings import MpcSettings, SolverName, per_axis
+
+__all__ = ["MpcDesign", "design_mpc"]
+
+
+@dataclass(frozen=True)
+class MpcDesign:
+    """A complete MPC.
+
+    Attributes
+    ----------
+    model : DiscreteModel
+        The delay-included discrete plant.
+    observer : ObserverDesign
+        Disturbance model and gain.
+    weights : Weights
+    bounds : Bounds
+    horizon : int
+        N, samples.
+    solver : SolverName
+    tolerance : float
+        QP tolerance (scaled variables).
+    max_iter : int
+        Iteration bound per step.
+    compute_delay : float
+        Samples of computation delay the model includes.
+    axes : tuple of str
+    units : dict
+    source : str
+        The plant it was built from.
+    """
+
+    model: DiscreteModel
+    observer: ObserverDesign
+    weights: Weights
+    bounds: Bounds
+    horizon: int
+    solver: SolverName
+    tolerance: float
+    max_iter: int
+    compute_delay: float
+    axes: tuple[str, ...]
+    units: dict[str, str] = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def ts_s(self) -> float:
+        return self.model.ts_s
+
+    @property
+    def n_axes(self) -> int:
+        return int(self.model.B.shape[1])
+
+    def prediction(self) -> Prediction:
+        """The full prediction model (plant, disturbance, buffer)."""
+        return prediction_model(self.model, self.observer)
+
+    def u_scale(self) -> np.ndarray:
+        """Input scale per axis (V): the larger bound magnitude, 1 when unbounded."""
+        m = np.maximum(np.abs(self.bounds.umin), np.abs(self.bounds.umax))
+        return np.where(np.isfinite(m), m, 1.0)
+
+    def steady_input(self, r: np.ndarray, d: np.ndarray | None = None) -> np.ndarray:
+        """The steady command (V) that holds the outputs at r (m) against a disturbance d."""
+        pred = self.prediction()
+        d = np.zeros(pred.n_dist) if d is None else d
+        return np.asarray(r, dtype=float) @ pred.Tr.T + d @ pred.Td.T
+
+
+def design_mpc(plant: MimoSystem, settings: MpcSettings, source: str = "") -> MpcDesign:
+    """Build the MPC of ``plant`` as ``settings`` say.
+
+    Raises
+    ------
+    InputError
+        Per-axis values of the wrong count, empty bounds, or weights and a horizon that make the
+        QP ill-posed.
+    SolveError
+        The observer cannot be designed.
+    """
+    n = plant.n_inputs
+    w = Weights(*(np.array(per_axis(getattr(settings, k), n, k)) for k in ("q", "r", "rd")))
+    b = Bounds(*(np.array(per_axis(getattr(settings, k), n, k)) for k in ("umin", "umax", "dumax")))
+    b.check()
+    model = discretise(plant, settings.ts_s, settings.compute_delay)
+    y_scale = np.abs(np.diag(plant.dc_gain())) * _u_scale(b)
+    y_scale = np.where(y_scale > 0, y_scale, 1.0)
+    obs = design_observer(model, settings.disturbance, settings.observer_bandwidth_hz,
+                          _u_scale(b), y_scale)
+    out = MpcDesign(model, obs, w, b, settings.horizon, settings.solver, settings.tolerance,
+                    settings.max_iter, settings.compute_delay, plant.axes, dict(plant.units),
+                    source)
+    build_condensed(out.prediction(), out.horizon, w, b)  # raises when ill-posed
+    return out
+
+
+def _u_scale(b: Bounds) -> np.ndarray:
+    m = np.maximum(np.abs(b.umin), np.abs(b.umax))
+    return np.where(np.isfinite(m), m, 1.0)
