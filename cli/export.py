@@ -24,10 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="examples:\n"
         "  optnano export gains.json --format c --name xy_ctrl -o xy_ctrl.h\n"
         "  optnano export gains.json --format toml -o coefficients.toml\n"
-        "  optnano export gains.json -o coefficients.csv      # format from the suffix",
+        "  optnano export gains.json -o coefficients.csv      # format from the suffix\n"
+        "  optnano export mpc.json --format c --name piezo_mpc -o mpc_c/   # MPC: C99 sources",
         formatter_class=Formatter)
     p.add_argument("gains", metavar="GAINS", help="gains document (schema optnano.gains/1) with "
-                   "a discrete section")
+                   "a discrete section, or an MPC document (optnano.mpc/1: --format c, -o names a "
+                   "folder that receives NAME.h and NAME.c)")
     p.add_argument("--format", dest="format", choices=[f.value for f in ExportFormat],
                    default=None, help="output format (default: from the suffix of -o: .h, "
                    ".json, .toml, .csv)")
@@ -37,10 +39,39 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _schema(path: str) -> str | None:
+    """The document's schema, or None when it cannot be read here (export_gains says why)."""
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    return doc.get("schema") if isinstance(doc, dict) else None
+
+
+def _export_mpc(args: argparse.Namespace) -> int:
+    """An MPC document: C99 sources into the folder -o."""
+    from optnano.mpc import load_design
+    from optnano.mpc.export_c import export_c
+
+    if args.format not in (None, "c"):
+        raise InputError(f"{args.gains}: an MPC document exports as C sources only (--format c), "
+                         f"not {args.format}.")
+    name = args.name if args.name != DEFAULT_NAME else "optnano_mpc"
+    result = export_c(load_design(args.gains), name, args.out)
+    if args.json:
+        emit_json(result.to_dict())
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Export; raises optnano errors (exit 2 for bad input)."""
     if not args.out:
         raise InputError("no output file; give -o/--out PATH (for example -o controller.h).")
+    if _schema(args.gains) == "optnano.mpc/1":
+        return _export_mpc(args)
     fmt = ExportFormat.parse(args.format) if args.format else None
     result = export_gains(args.gains, args.out, fmt=fmt, name=args.name)
     if args.json:

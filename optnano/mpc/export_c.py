@@ -135,7 +135,7 @@ def _header(design: MpcDesign, name: str, up: str, ny: int, nu: int, nh: int, nv
    QP: {nv} variables, {nc} two-sided rows, Goldfarb-Idnani dual active set, at most
    {design.max_iter} iterations a step.
 
-   NAME_step(s, y, r, u): y the outputs measured at t_k, r the references for t_(k+1) .. t_(k+N),
+   {name}_step(s, y, r, u): y the outputs measured at t_k, r the references for t_(k+1) .. t_(k+N),
    time-major (r[i * {up}_NY + j] is axis j at t_(k+1+i)), u the command to apply. Returns:
 {codes}
    C99, no allocation; link with -lm. */
