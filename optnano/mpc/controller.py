@@ -216,6 +216,27 @@ class MpcController:
         z[sl["u"]] = u
         return u
 
+    def plan(self, xi: np.ndarray, u_prev: np.ndarray, r_preview: np.ndarray) -> tuple[np.ndarray, QpStatus]:
+        """Solve the QP for a given prediction state, without the observer: the planned
+        commands u_k ... u_(k+N-1) (N x nu, V) and the status.
+
+        Parameters
+        ----------
+        xi : numpy.ndarray
+            The prediction state [x; d; b] (plant states, disturbance, buffered commands).
+        u_prev : numpy.ndarray
+            The last command u_(k-1), V.
+        r_preview : numpy.ndarray
+            N x ny references r_(k+1) ... r_(k+N), m.
+        """
+        p = np.concatenate([np.asarray(xi, dtype=float), np.asarray(u_prev, dtype=float),
+                            np.asarray(r_preview, dtype=float).reshape(-1)])
+        q, lo, hi = self.form.vectors(p)
+        res = self.backend.solve(q, np.clip(lo, -INF, INF), np.clip(hi, -INF, INF))
+        first = self.form.first.start
+        v = res.z[first:first + self.horizon * self.nu]
+        return (np.tile(self.form.u_scale, self.horizon) * v).reshape(self.horizon, self.nu), res.status
+
     def estimate(self) -> dict[str, np.ndarray]:
         """The observer's predicted plant state and disturbance for the next sample."""
         n = self.design.model.n_plant
