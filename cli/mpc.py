@@ -58,7 +58,7 @@ def register(sub: Any) -> None:
                    help="where the observer's constant disturbance enters")
     p.add_argument("--observer-bandwidth", type=float, default=200.0, metavar="HZ",
                    help="decay rate of the observer's slowest error mode, Hz")
-    p.add_argument("--max-iter", type=int, default=200, help="QP iteration bound per step")
+    p.add_argument("--max-iter", type=int, default=1000, help="QP iteration bound per step")
     p.add_argument("--tolerance", type=float, default=1e-6,
                    help="QP tolerance in the scaled variables (inputs / their bound)")
     p.add_argument("--trajectory", metavar="CSV", default=None,

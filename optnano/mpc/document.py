@@ -135,7 +135,7 @@ def design_from_dict(doc: Mapping[str, Any], source: str | None = None) -> MpcDe
     loop_node = doc.get("loop")
     loop: Mapping[str, Any] = loop_node if isinstance(loop_node, Mapping) else {}
     return MpcDesign(model, obs, weights, bounds, horizon, solver, float(sv.get("tolerance", 1e-6)),
-                     int(sv.get("max_iter", 200)), float(loop.get("compute_delay_samples", 1.0)),
+                     int(sv.get("max_iter", 1000)), float(loop.get("compute_delay_samples", 1.0)),
                      tuple(str(a) for a in axes), dict(doc.get("units") or {}), str(md.get("source", "")))
 
 

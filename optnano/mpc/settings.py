@@ -91,10 +91,17 @@ class MpcSettings:
     """Where the observer's constant disturbance enters."""
     observer_bandwidth_hz: float = 200.0
     """Target bandwidth of the disturbance estimate, Hz: sets the observer's noise ratio."""
-    max_iter: int = 200
-    """Iteration bound of the QP solver per step."""
+    max_iter: int = 1000
+    """Iteration bound of the QP solver per step (an active-set iteration adds or drops one
+    constraint: a transient with the slew bound active over the whole horizon needs ~100)."""
     tolerance: float = 1.0e-6
     """QP tolerance in the scaled variables (inputs divided by their bound, about 1)."""
+
+    def __post_init__(self) -> None:
+        # names given directly (MpcSettings(solver="osqp")) become the enums, once
+        object.__setattr__(self, "solver", parse_enum(SolverName, self.solver, "solver"))
+        object.__setattr__(self, "disturbance",
+                           parse_enum(Disturbance, self.disturbance, "disturbance"))
 
     @classmethod
     def known_keys(cls) -> tuple[str, ...]:

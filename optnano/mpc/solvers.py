@@ -159,8 +159,9 @@ class DaqpBackend:
         q, l, u = form.vectors(np.zeros(form.Fq.shape[1]))
         self._A = np.ascontiguousarray(form.A[form.n_box:])
         self._model = daqp.Model()
-        self.settings = {"primal_tol": float(tolerance), "dual_tol": float(tolerance),
-                         "iter_limit": int(max_iter)}
+        # primal_tol: constraint violation accepted (scaled inputs); dual_tol stays at DAQP's
+        # 1e-12: a looser one accepts wrong-signed multipliers, i.e. a wrong active set
+        self.settings = {"primal_tol": float(tolerance), "iter_limit": int(max_iter)}
         flag = self._model.setup(np.ascontiguousarray(form.P), q, self._A, _finite(u), _finite(l),
                                  np.zeros(l.size, dtype=np.int32))
         flag = flag[0] if isinstance(flag, tuple) else flag
