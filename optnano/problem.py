@@ -59,6 +59,7 @@ _STRINGS = {"schema": True, "name": True, "title": True, "description": False}
 #: sections defined in other modules: top-level key -> "module:Class" (imported when a file has
 #: the section) or the class; add an entry here, or call :func:`register_section`
 _EXTRA_SECTIONS: dict[str, str | type] = {
+    "mpc": "optnano.mpc.section:MpcSection",
 }
 
 

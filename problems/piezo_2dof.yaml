@@ -122,3 +122,17 @@ trajectories:
     revolutions: 2
 
 export: {formats: [c, json, toml, csv], name: piezo_x}
+
+# The alternative to the tuned loops: an MPC of the coupled stage (both axes, the eq. (10)
+# coupling in its model), with the reference preview, input and slew bounds and an observer
+# with an input disturbance (a hysteresis offset or creep leaves no steady error).
+mpc:
+  horizon: 20
+  q: 1.0e+12          # 1/m^2: one unit of cost per um^2 of tracking error
+  rd: 1.0e-2          # 1/V^2 on the input increments
+  umin: {value: -10.0, unit: V, source: "assumed: facts.converters.dac_range_v; the command is relative to the operating point of the linear model"}
+  umax: {value: 10.0, unit: V, source: "assumed: facts.converters.dac_range_v"}
+  dumax: {value: 0.5, unit: V, source: "assumed: the amplifier's slew rate is not given; 0.5 V per 100 us sample at its input (50 V at the stack), within common piezo amplifier limits"}
+  solver: daqp
+  disturbance: input
+  name: piezo_mpc

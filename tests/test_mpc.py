@@ -168,3 +168,18 @@ def test_cli_exit_codes(tmp_path, capsys):
                  "-o", str(tmp_path / "b.json")]) == 3
     assert "exclude the reference" in capsys.readouterr().err
     assert not (tmp_path / "b.json").exists()
+
+
+def test_problem_mpc_section(tmp_path, capsys):
+    from importlib import resources
+
+    from optnano.problem import load_problem
+
+    section = load_problem("piezo_2dof").section("mpc")
+    s = section.settings(1e-4)
+    assert s.horizon == 20 and s.dumax == 0.5 and s.solver.value == "daqp"
+    text = resources.files("optnano_problems").joinpath("piezo_2dof.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("\n  horizon: 20\n", "\n  horizon: 0\n"))
+    assert main(["mpc", "--plant", str(bad), "-o", str(tmp_path / "m.json")]) == 2
+    assert "mpc.horizon" in capsys.readouterr().err

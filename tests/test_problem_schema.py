@@ -230,7 +230,7 @@ class _StageSection:
 
 
 def test_a_registered_section_is_checked_like_the_others(tmp_path, monkeypatch):
-    monkeypatch.setattr(problem_module, "_EXTRA_SECTIONS", {})
+    monkeypatch.setattr(problem_module, "_EXTRA_SECTIONS", dict(problem_module._EXTRA_SECTIONS))
     register_section("stage", f"{__name__}:_StageSection")
     assert load_problem("piezo_2dof").section("stage") is None
     doc = _raw("piezo_2dof")
