@@ -95,7 +95,8 @@ def test_scaled_call_agrees_with_the_bare_si_call():
     balanced = math.exp(-(math.log(v / length) + 2 * math.log(a / length)
                           + 3 * math.log(j / length)) / 14)
     assert move.length_unit_m == (20e-6, 10e-6)
-    assert move.time_unit_s == pytest.approx(max(balanced, 0.01 * (length / v + v / a + a / j)))
+    estimate = max(length / v, 2 * math.sqrt(length / a), (32 * length / j) ** (1 / 3))
+    assert move.time_unit_s == pytest.approx(max(balanced, 0.01 * estimate))
     t = np.linspace(0, move.duration_s, 17)
     ours = move.path().evaluate(t)
     for k, tk in enumerate(t):
@@ -150,10 +151,11 @@ def test_bad_input(kwargs, match):
 
 def test_very_long_move_stays_in_ruckigs_range():
     """1 m at 1 nm/s lasts 1e9 s: in SI (and with a time unit that makes vmax 1) Ruckig returns
-    ErrorTrajectoryDuration; the duration-bounded time unit keeps it near 100 units."""
+    ErrorTrajectoryDuration; the duration-bounded time unit keeps it within 100 to 300 units
+    (the estimate is a lower bound of the duration, within a factor 3)."""
     move = plan_ruckig(1.0, 1e-9, 1e6, 1e12)
     assert move.duration_s == pytest.approx(optimal_time(1.0, 1e-9, 1e6, 1e12), rel=1e-9)
-    assert move.duration_s / move.time_unit_s <= 100.0
+    assert 100.0 <= move.duration_s / move.time_unit_s <= 300.0
 
 
 @pytest.mark.parametrize("name,error", [
@@ -195,10 +197,46 @@ def test_bare_si_call_loses_a_nanometre_move():
 
 def test_axis_that_hardly_moves_beside_a_long_one_is_synchronised():
     """A 0.1 nm axis beside a 2 mm one: in its own unit (1e-4 of the long move) Ruckig failed
-    to synchronise it (step 2, found by hypothesis); the planner retries in the long move's unit."""
+    to synchronise it (step 2, found by hypothesis) with the time unit of the old duration
+    estimate; the planner now plans it, and retries in the long move's unit where Ruckig fails."""
     move = plan_ruckig([0.001953125, -1e-10], 1.0, 201.0, 1.0)
     path = move.path()  # verifies the final state and the limits
     end = path.evaluate(np.array([move.duration_s]))[0, :, 0]
     assert end[0] == pytest.approx(0.001953125, rel=1e-12)
-    assert abs(end[1] + 1e-10) < 2e-8 * 0.001953125  # Ruckig's precision in the long unit
-    assert move.length_unit_m == (0.001953125, 0.001953125)
+    assert abs(end[1] + 1e-10) < 2e-8 * move.length_unit_m[1]  # Ruckig's precision, its unit
+    assert move.length_unit_m[1] in (0.001953125 * 1e-4, 0.001953125)
+
+
+def test_the_issues_nanometre_move_plans():
+    """1 nm at vmax 1 m/s, amax 0.0078 m/s^2, jmax 47 m/s^3 (the property test once drew it)."""
+    move = plan_ruckig(1e-9, 1.0, 0.0078, 47.0)
+    assert move.duration_s == pytest.approx(optimal_time(1e-9, 1.0, 0.0078, 47.0), rel=1e-9)
+    for d in (2e-9, 3.16e-9, 1e-8):
+        move = plan_ruckig(d, 1.0, 0.0078, 47.0)
+        end = move.path().axes[0].at_segment_ends(0)[-1, 1]
+        assert end == pytest.approx(d, rel=1e-8)
+        assert move.duration_s == pytest.approx(optimal_time(d, 1.0, 0.0078, 47.0), rel=1e-8)
+
+
+_GRID = [(d, v, a, j) for d in np.logspace(-9, -2, 8) for v in np.logspace(-6, 0, 4)
+         for a in np.logspace(-3, 3, 4) for j in np.logspace(0, 8, 5)]
+
+
+def test_every_well_conditioned_move_of_the_property_domain_plans():
+    """The property tests' whole domain on a grid (brute force, not a random draw): every
+    well-conditioned one-axis move is the closed-form optimum, every two-axis move with a
+    short second axis (1e-4 .. 1e-2 of the first, where synchronisation once failed) plans."""
+    failures = []
+    for d, v, a, j in _GRID:
+        if not well_conditioned(d, v, a, j):
+            continue
+        try:
+            move = plan_ruckig(d, v, a, j)
+            move.path()
+            if abs(move.duration_s / optimal_time(d, v, a, j) - 1) > 1e-8:
+                failures.append((d, v, a, j, move.duration_s))
+            for ratio in (3e-4, -3e-3):
+                plan_ruckig([d, ratio * d], v, a, j).path()
+        except (InputError, SolveError) as exc:
+            failures.append((d, v, a, j, str(exc)))
+    assert not failures, failures[:5]

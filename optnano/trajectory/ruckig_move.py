@@ -12,13 +12,16 @@ divided by its own distance ``L_i`` (at least 1e-4 of the longest; the time unit
 synchronisation needs), so each axis ends within 1e-8 of its own move; the time unit ``tau`` balances the scaled limits ``vmax tau / L``, ``amax tau^2 / L``,
 ``jmax tau^3 / L`` around 1 in the least-squares sense of their logarithms,
 ``log tau = -(log(v/L) + 2 log(a/L) + 3 log(j/L)) / 14`` (with the smallest limit of each kind
-over the axes), but at least 1/100 of the duration estimate ``L/v + v/a + a/j``, so that the
-scaled duration stays well inside Ruckig's range (it returns ``ErrorTrajectoryDuration`` beyond
+over the axes), but at least 1/100 of the duration estimate ``max(L/v, 2 sqrt(L/a),
+(32 L/j)^(1/3))`` (the duration with each limit alone binding; the optimum lies between it and
+three times it), so that the scaled duration stays well inside Ruckig's range (it returns ``ErrorTrajectoryDuration`` beyond
 about 7.6e3 units: a 7.8 mm, 2-axis move at vmax 1e-6 m/s fails in SI units for that reason).  Measured: a 1 nm move with vmax 1e-3, amax 1e3, jmax 1e8 given to Ruckig in SI
 comes back with duration 0 (the distance is below its position tolerance); scaled, it is the
 closed-form optimum 6.84 us.  And a 7.8 mm move with vmax 1e-6, amax 1e-3, jmax 1 fails
 outright if ``tau`` is chosen to make the binding limit 1 (the others become 1e7 and 6e13),
-while the balanced unit solves it.  Results are scaled back exactly (``p L``, ``v L / tau``, ...).
+while the balanced unit solves it.  A 1 nm move at vmax 1 m/s, amax 0.0078 m/s^2, jmax 47 m/s^3
+failed while the estimate was ``L/v + v/a + a/j`` (128 s from v/a, for a move of 0.9 ms): the
+unit was 1.3 s and the scaled limits 1e9 apart; the estimate from the distance plans it.  Results are scaled back exactly (``p L``, ``v L / tau``, ...).
 
 The Ruckig profile is kept as it is returned and converted to exact piecewise cubics (one
 constant-jerk phase per segment) only when sampled: :meth:`RuckigMove.path`, which also checks
@@ -219,7 +222,8 @@ class RuckigPlanner:
         "_input",
         "_inv_v",
         "_origin",
-        "_t_c",
+        "_inv_a",
+        "_inv_j",
         "_tau_c",
         "amax",
         "jmax",
@@ -238,8 +242,9 @@ class RuckigPlanner:
         vmin, amin, jmin = min(self.vmax), min(self.amax), min(self.jmax)
         self._tau_c = math.exp(-(math.log(vmin) + 2.0 * math.log(amin) + 3.0 * math.log(jmin))
                                / 14.0)
-        # duration estimate L/v + v/a + a/j, over 100: the smallest time unit allowed
-        self._inv_v, self._t_c = 0.01 / vmin, 0.01 * (vmin / amin + amin / jmin)
+        # the duration estimate max(L/v, 2 sqrt(L/a), (32 L/j)^(1/3)) (each limit alone binding;
+        # the optimum lies between it and three times it), over 100: the smallest time unit
+        self._inv_v, self._inv_a, self._inv_j = 1.0 / vmin, 4.0 / amin, 32.0 / jmin
         self._engine = _engine(n_axes)
         self._input = ruckig.InputParameter(n_axes)  # reused: Ruckig copies what it needs
         self._origin = (0.0,) * n_axes
@@ -267,7 +272,8 @@ class RuckigPlanner:
         if L == 0.0:
             return RuckigMove(start, target, v, a, j, 0.0, (1.0,) * n, 1.0,
                               ruckig.Result.Finished)
-        tau = max(self._tau_c * L ** (3.0 / 7.0), L * self._inv_v + self._t_c)
+        estimate = max(L * self._inv_v, math.sqrt(L * self._inv_a), (L * self._inv_j) ** (1 / 3))
+        tau = max(self._tau_c * L ** (3.0 / 7.0), 0.01 * estimate)
         t2 = tau * tau
         t3 = t2 * tau
         if n == 2:
@@ -294,11 +300,12 @@ class RuckigPlanner:
             try:
                 result = self._engine.calculate(inp, traj)
             except ruckig.RuckigError:
-                if n != 2 or min(abs(d0), abs(d1)) >= 1e-4 * L:
+                if n != 2 or units == (L, L):
                     raise
-                # Ruckig could not synchronise an axis that hardly moves in its own unit (its
-                # scaled limits 1e4 above the other's): both axes in the unit of the longer
-                # move instead, which costs that axis only Ruckig's precision of 1e-8 L
+                # Ruckig could not synchronise the shorter axis in its own unit (its scaled
+                # limits far above the other's, stretched to the longer move's duration): both
+                # axes in the unit of the longer move instead, which costs that axis only
+                # Ruckig's precision of 1e-8 L
                 units = (L, L)
                 i0 = i1 = 1.0 / L
                 inp.target_position = [d0 * i0, d1 * i1]
