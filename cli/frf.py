@@ -14,7 +14,7 @@ from optnano.errors import InputError
 from optnano.frf import FRF, ColumnSet, FrfFile, read_frf_file, write_frf
 from optnano.frf.settings import SynthSettings, synthesize_from_settings
 from optnano.frf.synth import CoherenceModel, Spacing
-from optnano_cli.common import Formatter, add_common_options, emit_json
+from optnano_cli.common import Formatter, add_common_options, emit_json, positive_int
 
 __all__ = ["describe", "register", "run_info", "run_synth"]
 
@@ -59,7 +59,7 @@ def register(sub: Any) -> None:
     d = SynthSettings()
     s.add_argument("--fmin", type=float, metavar="HZ", help=f"first frequency (default {d.fmin_hz:g})")
     s.add_argument("--fmax", type=float, metavar="HZ", help=f"last frequency (default {d.fmax_hz:g})")
-    s.add_argument("--points", type=int, help=f"number of frequencies (default {d.points})")
+    s.add_argument("--points", type=positive_int, help=f"number of frequencies (default {d.points})")
     s.add_argument("--spacing", choices=[x.value for x in Spacing],
                    help=f"grid spacing (default {d.spacing.value})")
     s.add_argument("--noise", type=float,

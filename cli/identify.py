@@ -8,8 +8,16 @@ import sys
 from typing import Any
 
 from optnano.atomic import atomic_write, check_writable
+from optnano.errors import PoorFitError
 from optnano.identify import IdentifyResult, identify
-from optnano_cli.common import Formatter, add_common_options, emit_json, progress
+from optnano_cli.common import (
+    Formatter,
+    add_common_options,
+    emit_json,
+    positive_float,
+    positive_int,
+    progress,
+)
 
 __all__ = ["register", "run", "format_result"]
 
@@ -37,17 +45,26 @@ def register(sub: Any) -> None:
                    choices=["displacement", "velocity", "acceleration"],
                    help="what the response measures per unit input (default: the file's own "
                    "'# quantity:' comment, else displacement)")
-    p.add_argument("--fmin", type=float, default=None, metavar="HZ", help="lowest frequency used")
-    p.add_argument("--fmax", type=float, default=None, metavar="HZ", help="highest frequency used")
+    p.add_argument("--fmin", type=positive_float, default=None, metavar="HZ",
+                   help="lowest frequency used")
+    p.add_argument("--fmax", type=positive_float, default=None, metavar="HZ",
+                   help="highest frequency used")
     p.add_argument("--method", default="fit", choices=["fit", "resonance"],
                    help="fit: least squares; resonance: the piezo seed's eq. (8) from the first "
                    "resonance (mbk only). Both are shown side by side.")
-    p.add_argument("--zeta", type=float, default=None,
+    p.add_argument("--zeta", type=positive_float, default=None,
                    help="damping ratio for --method resonance (default: half-power bandwidth)")
-    p.add_argument("--starts", type=int, default=4, help="starts of the multi-start search")
+    p.add_argument("--starts", type=positive_int, default=4, help="starts of the multi-start search")
     p.add_argument("--no-coherence", action="store_true",
                    help="ignore the coherence column (no weighting)")
     p.add_argument("--seed", type=int, default=0, help="seed of the multi-start perturbations")
+    p.add_argument("--allow-unstable", action="store_true",
+                   help="tf models: fit the denominator freely, so that right-half-plane poles "
+                   "may come out (default: the poles are kept in the left half-plane)")
+    p.add_argument("--accept-poor-fit", action="store_true",
+                   help="keep a fit that explains the data no better than their noise level, "
+                   "than a constant or than the eq. (8) estimate (default: exit 3 with the "
+                   "figures)")
     p.add_argument("--plot", metavar="PNG", default=None,
                    help="write a Bode plot of the data, the model and the relative error")
     add_common_options(p, out_help="write the model document (JSON) here")
@@ -106,6 +123,15 @@ def format_result(res: IdentifyResult, source: str) -> str:
     lines.append(f"  fit: {fit['status']} ({fit['solver_status']}, {fit['iterations']} iterations), "
                  f"nrmse {fit['nrmse']:.4g} (robust {fit['robust_nrmse']:.4g}), "
                  f"{fit['time_s'] * 1e3:.1f} ms")
+    q = fit.get("quality")
+    if q:
+        lines.append(f"  quality: residual {q['residual']:.3g} against the data's noise level "
+                     f"{q['noise']:.3g} and a constant's {q['constant_model']:.3g}"
+                     + (f", eq. (8) estimate {q['resonance_estimate']:.3g}"
+                        if "resonance_estimate" in q else "")
+                     + ("" if q["passed"] else "; POOR FIT, accepted: " + "; ".join(q["reasons"])))
+    if fit.get("unstable_poles"):
+        lines.append(f"  {fit['unstable_poles']} right-half-plane pole(s): the model is unstable")
     return "\n".join(lines)
 
 
@@ -115,9 +141,14 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         check_writable(args.plot)
     progress(f"identify: fitting {args.model} to {args.data} ...")
-    res = identify(args.data, model=args.model, quantity=args.quantity, fmin_hz=args.fmin,
-                   fmax_hz=args.fmax, method=args.method, zeta=args.zeta, seed=args.seed,
-                   n_starts=max(1, args.starts), use_coherence=not args.no_coherence)
+    try:
+        res = identify(args.data, model=args.model, quantity=args.quantity, fmin_hz=args.fmin,
+                       fmax_hz=args.fmax, method=args.method, zeta=args.zeta, seed=args.seed,
+                       n_starts=args.starts, use_coherence=not args.no_coherence,
+                       allow_unstable=args.allow_unstable, accept_poor_fit=args.accept_poor_fit)
+    except PoorFitError as exc:
+        hint = "--allow-unstable" if "right-half-plane" in str(exc) else "--accept-poor-fit"
+        raise PoorFitError(f"{exc} {hint} keeps it.", exc.figures) from None
     doc = res.to_dict()
     if args.plot:
         from optnano.identify import load_data

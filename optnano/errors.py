@@ -14,6 +14,7 @@ __all__ = [
     "ModelError",
     "SolveError",
     "NotConvergedError",
+    "PoorFitError",
     "InfeasibleError",
 ]
 
@@ -46,6 +47,21 @@ class SolveError(OptnanoError, RuntimeError):
 
 class NotConvergedError(SolveError):
     """An iterative solver (IPOPT, least squares) did not converge."""
+
+
+class PoorFitError(SolveError):
+    """A fit converged but does not describe the data (no better than noise, or than the
+    simplest estimate), or has unstable poles that were not asked for.
+
+    Attributes
+    ----------
+    figures : dict
+        The goodness-of-fit figures (residual, noise level, ...).
+    """
+
+    def __init__(self, message: str, figures: dict | None = None) -> None:
+        super().__init__(message)
+        self.figures = dict(figures or {})
 
 
 class InfeasibleError(SolveError):

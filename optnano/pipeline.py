@@ -94,7 +94,9 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
     t0 = time.perf_counter()
     spec = dict(problem.identify or {})
     res = identify(frf, model=spec.get("model", "mbk"), fmin_hz=spec.get("fmin_hz"),
-                   fmax_hz=spec.get("fmax_hz"), method=spec.get("method", "fit"))
+                   fmax_hz=spec.get("fmax_hz"), method=spec.get("method", "fit"),
+                   allow_unstable=bool(spec.get("allow_unstable", False)),
+                   accept_poor_fit=bool(spec.get("accept_poor_fit", False)))
     (staging / "model.json").write_text(json.dumps(res.to_dict(), indent=2) + "\n")
     from optnano.report import plot_fit
 

@@ -299,9 +299,10 @@ def _check_synth(synth: dict[str, Any], path: str) -> None:
                          f"(received {pts!r}).")
 
 
-def _check_trajectories(raw: Any, ctx: Context) -> list[dict[str, Any]]:
-    """Every entry read (units converted) and built now, so a bad field fails before any work."""
-    from optnano.trajectory.spec import build_path
+def _check_trajectories(raw: Any, ctx: Context, ts_s: float | None) -> list[dict[str, Any]]:
+    """Every entry read (units converted) and built now, so a bad field fails before any work;
+    periodic paths checked against the Nyquist frequency of ``ts_s`` (the pipeline's period)."""
+    from optnano.trajectory.spec import check_spec
 
     if not isinstance(raw, list):
         raise ModelError(f"{ctx.where('trajectories')} must be a list (received "
@@ -314,7 +315,7 @@ def _check_trajectories(raw: Any, ctx: Context) -> list[dict[str, Any]]:
                              "(poly, circle, lissajous, ruckig).")
         spec = schema.free_mapping(entry, where, ctx)
         try:
-            build_path(spec, where=f"{ctx.file}: {where}")
+            check_spec(spec, ts_s, where=f"{ctx.file}: {where}")
         except InputError as exc:
             raise ModelError(str(exc)) from None
         out.append(spec)
@@ -374,7 +375,8 @@ def _parse(doc: Any, path: str) -> Problem:
         raw = doc.get(name, {})
         section: Any = schema.build(_section_class(name), raw, name, ctx)
         sections[name], raw_sections[name] = section, schema.given(section, raw)
-    trajectories = _check_trajectories(doc.get("trajectories", []), ctx)
+    trajectories = _check_trajectories(doc.get("trajectories", []), ctx,
+                                       raw_sections["tune"].get("ts_s", 1e-4))
     frf = raw_sections["frf"]
     if "synth" in frf:
         _check_synth(frf["synth"], path)

@@ -65,6 +65,10 @@ class IdentifySection:
     """Highest frequency used, Hz."""
     method: str = "fit"
     """fit (IPOPT) or resonance (the seeds' eq. (8) estimate)."""
+    allow_unstable: bool = False
+    """tf models: allow right-half-plane poles."""
+    accept_poor_fit: bool = False
+    """Keep a fit that fails the goodness-of-fit gate."""
 
     def __post_init__(self) -> None:
         for name in ("fmin_hz", "fmax_hz"):

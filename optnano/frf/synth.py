@@ -29,6 +29,7 @@ from optnano.errors import InputError
 from optnano.frf.data import FRF, Quantity
 
 __all__ = [
+    "MAX_POINTS",
     "CoherenceModel",
     "Spacing",
     "SynthData",
@@ -79,6 +80,10 @@ class SynthData:
     outliers: np.ndarray
 
 
+#: the most points a synthetic frequency grid may have (a measured FRF has 1e3-1e5)
+MAX_POINTS = 1_000_000
+
+
 def frequency_grid(fmin_hz: float, fmax_hz: float, points: int,
                    spacing: str | Spacing = Spacing.LOG) -> np.ndarray:
     """A frequency grid from ``fmin_hz`` to ``fmax_hz`` (both included).
@@ -88,7 +93,7 @@ def frequency_grid(fmin_hz: float, fmax_hz: float, points: int,
     fmin_hz, fmax_hz : float
         First and last frequency, Hz; 0 < fmin_hz < fmax_hz.
     points : int
-        Number of points, >= 2.
+        Number of points, 2 .. :data:`MAX_POINTS`.
     spacing : str or Spacing
         ``log`` (equal ratios) or ``lin`` (equal steps).
 
@@ -112,6 +117,10 @@ def frequency_grid(fmin_hz: float, fmax_hz: float, points: int,
     if isinstance(points, bool) or int(points) != points or points < 2:
         raise InputError(f"--points must be a whole number >= 2 (received {points!r}).")
     n = int(points)
+    if n > MAX_POINTS:
+        raise InputError(f"{n} points is more than the {MAX_POINTS:,} a frequency grid may have "
+                         f"(each point costs about 100 bytes in every step; {n:.3g} would need "
+                         f"{n * 100 / 1e9:.3g} GB).")
     f = np.geomspace(lo, hi, n) if sp is Spacing.LOG else np.linspace(lo, hi, n)
     f[0], f[-1] = lo, hi
     if np.any(np.diff(f) <= 0):

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from typing import Any
 
 import numpy as np
 
-from optnano.errors import DataError, ModelError, NotConvergedError
+from optnano.errors import DataError, ModelError, NotConvergedError, PoorFitError
 from optnano.frf.data import FRF, Quantity
 from optnano.identify import families, initial
 from optnano.identify.nlp import FitSolution, solve_fit
+from optnano.identify.quality import assess_fit
 from optnano.identify.resonance import resonance_estimate
 from optnano.identify.result import IdentifyResult
 from optnano.identify.spec import MAX_MODES, Method, ModelKind, ModelSpec, parse_model_spec
@@ -62,7 +64,29 @@ def _nrmse(plant: Plant, frf: FRF) -> tuple[float, float]:
 
 def _fit_fixed(spec: ModelSpec, frf: FRF, weight: np.ndarray, seed: int,
                n_starts: int) -> tuple[FitSolution, float, float]:
-    """Two-pass robust fit of a fixed-order spec; returns the solution, w0 and delta used."""
+    """Two-pass robust fit of a fixed-order spec; returns the solution, w0 and delta used.
+
+    A stable ``tf`` fit starts also from the free-coefficient fit, its poles reflected into the
+    left half-plane: the factored denominator's log-parameters make a flat direction (a pole
+    cancelled by a zero) slow to reach from the Sanathanan-Koerner guess alone.
+    """
+    if spec.kind is ModelKind.TF and spec.stable:
+        free_spec = dataclasses.replace(spec, stable=False)
+        try:
+            free, w0_free, _ = _fit_once(free_spec, frf, weight, seed, n_starts, [])
+        except NotConvergedError:
+            return _fit_once(spec, frf, weight, seed, n_starts, [])
+        th = free.theta
+        num_n = th[: spec.nz + 1]
+        den_n = np.concatenate([[1.0], th[spec.nz + 1: spec.nz + 1 + spec.np_]])
+        theta = np.concatenate([num_n, families.stable_factors(den_n), th[spec.nz + 1 + spec.np_:]])
+        return _fit_once(spec, frf, weight, seed, n_starts, [theta])
+    return _fit_once(spec, frf, weight, seed, n_starts, [])
+
+
+def _fit_once(spec: ModelSpec, frf: FRF, weight: np.ndarray, seed: int, n_starts: int,
+              theta_starts: list[np.ndarray]) -> tuple[FitSolution, float, float]:
+    """:func:`_fit_fixed` from the automatic starts and ``theta_starts`` (parameters, unscaled)."""
     rng = np.random.default_rng(seed)
     w = frf.w_rad_s
     tau0 = 0.0
@@ -75,6 +99,7 @@ def _fit_fixed(spec: ModelSpec, frf: FRF, weight: np.ndarray, seed: int,
     if spec.delay and tau0 > 0:
         setup.starts += [np.append(s[:-1], 0.0) for s in setup.starts[:1]]
     layout = families.layout_for(spec)
+    setup.starts[0:0] = [families.scaled_start(layout, setup, th) for th in theta_starts]
     # the loss's transition at a multiple of the robust noise level, first as the automatic
     # guess leaves it, then (if the fit reveals less noise) as the optimum leaves it
     p0 = families.plant_from_solution(spec, families.initial_solution(layout, setup), setup.w0)
@@ -106,6 +131,33 @@ def _fit_fixed(spec: ModelSpec, frf: FRF, weight: np.ndarray, seed: int,
         # the first pass's optimum stands (a wider transition: less robust, still converged)
         return sol1, setup.w0, delta0
     return sol2, setup.w0, delta1
+
+
+def _gate(fit: dict[str, Any], spec: ModelSpec, frf: FRF, weight: np.ndarray, fitted: Plant,
+          simplest: Plant | None, assess: bool, allow_unstable: bool,
+          accept_poor_fit: bool) -> None:
+    """Record the unstable poles and the goodness of fit in ``fit``; raise on a poor fit."""
+    rhp = _unstable_poles(fitted)
+    fit["unstable_poles"] = len(rhp)
+    if rhp and not allow_unstable:  # a safeguard: the stable parameterisation cannot give them
+        raise PoorFitError(f"{frf.source}: the {spec} fit has {len(rhp)} right-half-plane "
+                           f"pole(s) ({', '.join(f'{p:.4g}' for p in rhp)} rad/s).")
+    if not assess:
+        return
+    quality = assess_fit(frf, weight, fitted, noise_floor(frf, weight), simplest)
+    fit["quality"] = quality.to_dict()
+    if quality.poor and not accept_poor_fit:
+        raise PoorFitError(f"{frf.source}: the {spec} fit converged but does not describe "
+                           f"the data: {'; '.join(quality.reasons)}.", quality.to_dict())
+
+
+def _unstable_poles(plant: Plant) -> list[complex]:
+    """The poles of ``plant`` with a positive real part (rad/s)."""
+    A = plant.state_space().A
+    if A.size == 0:
+        return []
+    poles = np.linalg.eigvals(A)
+    return [complex(p) for p in poles if p.real > 0]
 
 
 def _robust_sigma(plant: Plant, frf: FRF, weight: np.ndarray) -> float:
@@ -177,7 +229,8 @@ BIC_MARGIN = 10.0
 def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity | None = None,
              fmin_hz: float | None = None, fmax_hz: float | None = None,
              method: str | Method = Method.FIT, zeta: float | None = None, seed: int = 0,
-             n_starts: int = 4, use_coherence: bool = True) -> IdentifyResult:
+             n_starts: int = 4, use_coherence: bool = True, allow_unstable: bool = False,
+             accept_poor_fit: bool = False) -> IdentifyResult:
     """Fit a model to frequency-response data.
 
     Parameters
@@ -202,6 +255,12 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
         Starts per fit (the automatic guess is always the first).
     use_coherence : bool
         Weight the fit by coherence when the data carry it.
+    allow_unstable : bool
+        For ``tf``: fit the denominator's coefficients freely, so that right-half-plane poles
+        may come out (default: the poles are constrained to the left half-plane).
+    accept_poor_fit : bool
+        Return a fit that fails the goodness-of-fit gate (:mod:`optnano.identify.quality`)
+        instead of raising; ``fit["quality"]`` still holds the figures and reasons.
 
     Returns
     -------
@@ -215,9 +274,14 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
         An unknown model name, or the resonance method for a non-mbk model.
     NotConvergedError
         IPOPT did not converge.
+    PoorFitError
+        The fit converged but explains the data no better than their noise level or than the
+        simplest estimate (unless ``accept_poor_fit``).
     """
     t0 = time.perf_counter()
     spec = model if isinstance(model, ModelSpec) else parse_model_spec(model)
+    if allow_unstable:
+        spec = dataclasses.replace(spec, stable=False)
     meth = Method.parse(method)
     if meth is Method.RESONANCE and spec.kind is not ModelKind.MBK:
         raise ModelError(f"the resonance method gives an m-b-k model only (received --model {spec}).")
@@ -261,7 +325,7 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
     fitted = families.plant_from_solution(spec, sol, w0)
     fitted.units = dict(frf_all.units)
     nrmse, robust = _nrmse(fitted, frf)
-    fit = {
+    fit: dict[str, Any] = {
         "status": "converged" if sol.status == "Solve_Succeeded" else "converged-acceptable",
         "points": int(len(frf)),
         "nrmse": nrmse,
@@ -286,6 +350,8 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
             if meth is Method.RESONANCE:
                 raise
             res = None
+    _gate(fit, spec, frf, weight, fitted, res.plant if res is not None else None,
+          meth is Method.FIT, allow_unstable, accept_poor_fit)
     if meth is Method.RESONANCE:
         assert res is not None
         plant: Plant = res.plant

@@ -12,11 +12,14 @@ from optnano.identify import initial
 from optnano.identify.nlp import FitSolution, Layout, Transform
 from optnano.identify.spec import ModelKind, ModelSpec
 from optnano.plants import MBK, Modal, Mode, Plant, TransferFunction
+from optnano.plants import symbolic as sym
 
-__all__ = ["Setup", "layout_for", "setup_for", "plant_from_solution", "stderr_document"]
+__all__ = ["Setup", "layout_for", "setup_for", "plant_from_solution", "stderr_document",
+           "stable_factors", "expand_factors", "scaled_start"]
 
 _LOG_BOUND = (-4.0, 4.0)  # a factor e^4 ~ 55 either side of the initial guess
 _FREE = (-1e6, 1e6)
+_FACTOR_BOUND = (-14.0, 14.0)  # a stable factor's a or b: a factor e^14 ~ 1e6 either side
 
 
 @dataclass
@@ -43,6 +46,10 @@ def layout_for(spec: ModelSpec) -> Layout:
         bounds = [(-0.7, 0.7), (-5.0, 3.0), _FREE] * n + [_FREE]
         model_m = Modal(modes=[Mode(1.0, 0.1, 1.0)] * n)
         response = model_m.response
+    elif spec.stable:
+        tr = [Transform.LINEAR] * (spec.nz + 1) + [Transform.LOG] * spec.np_
+        bounds = [_FREE] * (spec.nz + 1) + [_FACTOR_BOUND] * spec.np_
+        response = _stable_tf_response(spec.nz, spec.np_)
     else:
         tr = [Transform.LINEAR] * (spec.nz + 1 + spec.np_)
         bounds = [_FREE] * len(tr)
@@ -55,7 +62,54 @@ def layout_for(spec: ModelSpec) -> Layout:
     if spec.delay:
         tr = tr + [Transform.NONNEG]
         bounds = bounds + [(0.0, 1e3)]
-    return Layout(str(spec), tuple(tr), response, spec.delay, tuple(bounds))
+    key = str(spec) + ("" if spec.stable or spec.kind is not ModelKind.TF else "/free")
+    return Layout(key, tuple(tr), response, spec.delay, tuple(bounds))
+
+
+def _stable_tf_response(nz: int, np_: int) -> Any:
+    """num(s') / prod(s'^2 + a s' + b) (s' + c): theta = num coefficients, then a1, b1, ..., c."""
+
+    def response(w: Any, theta: Any) -> Any:
+        nr, ni = sym.polyval_jw([theta[i] for i in range(nz + 1)], w)
+        fac = [theta[nz + 1 + i] for i in range(np_)]
+        dr, di = (fac[-1] + 0 * w, w) if np_ % 2 else (fac[1] - w * w, fac[0] * w)
+        for q in range(0 if np_ % 2 else 1, np_ // 2):
+            dr, di = sym.cmul(dr, di, fac[2 * q + 1] - w * w, fac[2 * q] * w)
+        return sym.cdiv(nr, ni, dr, di)
+
+    return response
+
+
+def stable_factors(den: np.ndarray) -> np.ndarray:
+    """``[a1, b1, ..., c]`` of a monic denominator with left-half-plane roots: complex pairs
+    and pairs of real roots as ``s^2 + a s + b``, an odd real root as ``s + c`` (all > 0).
+
+    Roots on or right of the imaginary axis are moved to ``-1e-3 |root|`` (at least 1e-6) first.
+    """
+    roots = np.roots(den)
+    mag = np.maximum(np.abs(roots), 1e-6)
+    roots = np.where(roots.real >= -1e-3 * mag, -1e-3 * mag + 1j * roots.imag, roots)
+    cplx = sorted((r for r in roots if r.imag > 1e-9 * abs(r)), key=lambda r: abs(r))
+    real = sorted(float(r.real) for r in roots if abs(r.imag) <= 1e-9 * abs(r))
+    out: list[float] = []
+    for r in cplx:
+        out += [-2.0 * r.real, abs(r) ** 2]
+    while len(real) >= 2:
+        r1, r2 = real.pop(0), real.pop(0)
+        out += [-(r1 + r2), r1 * r2]
+    if real:
+        out.append(-real[0])
+    return np.array(out)
+
+
+def expand_factors(factors: np.ndarray, np_: int) -> np.ndarray:
+    """The monic denominator of :func:`stable_factors`' factors (descending powers)."""
+    den = np.array([1.0])
+    for q in range(np_ // 2):
+        den = np.polymul(den, [1.0, factors[2 * q], factors[2 * q + 1]])
+    if np_ % 2:
+        den = np.polymul(den, [1.0, factors[-1]])
+    return den
 
 
 def _lin_scale(v: np.ndarray) -> np.ndarray:
@@ -95,6 +149,19 @@ def setup_for(spec: ModelSpec, f_hz: np.ndarray, H: np.ndarray, weight: np.ndarr
             p[0:3 * n:3] += rng.normal(0, 0.01, n)
             p[1:3 * n:3] += rng.normal(0, 0.5, n)
             starts.append(p)
+    elif spec.stable:
+        w0 = float(np.sqrt(w[0] * w[-1]))
+        num, den = initial.sk_fit(w, H, spec.nz, spec.np_, w0, weight)
+        ns = _lin_scale(num)
+        scale = np.concatenate([ns, stable_factors(den)])
+        base = np.concatenate([num / ns, np.zeros(spec.np_)])
+        jitter = np.concatenate([base[:spec.nz + 1], np.ones(spec.np_)])
+        starts = [base] + [base + np.abs(jitter) * rng.normal(0, 0.02, base.size)
+                           for _ in range(n_starts - 1)]
+        if spec.delay:
+            scale = np.append(scale, max(tau0, 1.0 / w[-1]))
+            starts = [np.append(s, tau0 / scale[-1]) for s in starts]
+        return Setup(scale, starts, w0)
     else:
         w0 = float(np.sqrt(w[0] * w[-1]))
         num, den = initial.sk_fit(w, H, spec.nz, spec.np_, w0, weight)
@@ -110,6 +177,13 @@ def setup_for(spec: ModelSpec, f_hz: np.ndarray, H: np.ndarray, weight: np.ndarr
         scale = np.append(scale, max(tau0, 1.0 / w[-1]))
         starts = [np.append(s, tau0 / scale[-1]) for s in starts]
     return Setup(scale, starts, 1.0)
+
+
+def scaled_start(layout: Layout, setup: Setup, theta: np.ndarray) -> np.ndarray:
+    """The scaled decision variables p of the parameters ``theta`` (inverse of the transforms)."""
+    ratio = np.asarray(theta, dtype=float) / setup.scale
+    return np.array([np.log(max(r, 1e-300)) if t is Transform.LOG else r
+                     for r, t in zip(ratio, layout.transforms)])
 
 
 def initial_solution(layout: Layout, setup: Setup) -> FitSolution:
@@ -145,15 +219,41 @@ def plant_from_solution(spec: ModelSpec, sol: FitSolution, w0: float) -> Plant:
     return plant
 
 
+def _den_normalised(spec: ModelSpec, th: np.ndarray) -> np.ndarray:
+    """The monic denominator in s' = s / w0 (descending powers)."""
+    nz, np_ = spec.nz, spec.np_
+    if spec.stable:
+        return expand_factors(th[nz + 1: nz + 1 + np_], np_)
+    return np.concatenate([[1.0], th[nz + 1: nz + 1 + np_]])
+
+
 def _tf_unnormalise(spec: ModelSpec, th: np.ndarray, w0: float) -> tuple[np.ndarray, np.ndarray]:
     nz, np_ = spec.nz, spec.np_
     num_n = th[: nz + 1]
-    den_n = np.concatenate([[1.0], th[nz + 1: nz + 1 + np_]])
+    den_n = _den_normalised(spec, th)
     # P(s/w0) = sum a_k (s/w0)^k  ->  coefficient of s^k is a_k / w0^k; then make den monic
     num = num_n / w0 ** np.arange(nz, -1, -1)
     den = den_n / w0 ** np.arange(np_, -1, -1)
     lead = den[0]
     return num / lead, den / lead
+
+
+def _den_stderr(spec: ModelSpec, th: np.ndarray, cov: np.ndarray | None) -> np.ndarray:
+    """Standard errors of the normalised denominator's coefficients from the factors'
+    covariance (Jacobian of the expansion by central differences)."""
+    nz, np_ = spec.nz, spec.np_
+    if cov is None:
+        return np.full(np_, np.nan)
+    idx = np.arange(nz + 1, nz + 1 + np_)
+    J = np.empty((np_, np_))
+    for k, i in enumerate(idx):
+        h = 1e-6 * max(abs(th[i]), 1e-300)
+        up, dn = th.copy(), th.copy()
+        up[i] += h
+        dn[i] -= h
+        J[:, k] = (_den_normalised(spec, up)[1:] - _den_normalised(spec, dn)[1:]) / (2 * h)
+    c = J @ cov[np.ix_(idx, idx)] @ J.T
+    return np.sqrt(np.maximum(np.diag(c), 0.0))
 
 
 def stderr_document(spec: ModelSpec, sol: FitSolution, w0: float) -> dict[str, Any]:
@@ -169,7 +269,10 @@ def stderr_document(spec: ModelSpec, sol: FitSolution, w0: float) -> dict[str, A
     else:
         nz, np_ = spec.nz, spec.np_
         num_s = se[: nz + 1] / w0 ** np.arange(nz, -1, -1)
-        den_s = np.concatenate([[0.0], se[nz + 1: nz + 1 + np_]]) / w0 ** np.arange(np_, -1, -1)
+        den_se = se[nz + 1: nz + 1 + np_]
+        if spec.stable:
+            den_se = _den_stderr(spec, th, sol.theta_cov)
+        den_s = np.concatenate([[0.0], den_se]) / w0 ** np.arange(np_, -1, -1)
         lead = 1.0 / w0**np_
         out = {"num": list(num_s / lead), "den": list(den_s / lead)}
     if spec.delay:

@@ -155,6 +155,8 @@ class FitSolution:
         The scaled decision variables at the optimum.
     residual_sigma : float
         Robust (MAD) scale of the weighted log residual.
+    theta_cov : numpy.ndarray or None
+        Covariance of ``theta`` (its diagonal is ``theta_stderr`` squared).
     """
 
     theta: np.ndarray
@@ -165,6 +167,7 @@ class FitSolution:
     residual_rms: float
     p: np.ndarray
     residual_sigma: float = float("nan")
+    theta_cov: np.ndarray | None = None
 
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -250,9 +253,9 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
         cov_th = Jth @ cov_p @ Jth.T
         se = np.sqrt(np.maximum(np.diag(cov_th), 0.0))
     except np.linalg.LinAlgError:
-        se = np.full(th.size, np.nan)
+        cov_th, se = None, np.full(th.size, np.nan)
     rms = float(np.sqrt(np.sum(r * r) / max(float(np.sum(weight)) * 2, 1e-300)))
     n = w.size
     used = np.concatenate([r[:n], r[n_pad:n_pad + n]])
     robust = 1.4826 * float(np.median(np.abs(used)))
-    return FitSolution(th, se, fval, status, iters, rms, p_opt, robust)
+    return FitSolution(th, se, fval, status, iters, rms, p_opt, robust, cov_th)

@@ -52,6 +52,11 @@ class ModelSpec:
         Numbers of zeros and poles for ``tf:NZ/NP``.
     delay : bool
         Whether a transport delay is fitted.
+    stable : bool
+        For ``tf``: the denominator is fitted as a product of factors ``s^2 + a s + b`` (and
+        ``s + c``) with ``a, b, c > 0``, so every pole is in the left half-plane.  False fits
+        the coefficients freely (unstable poles allowed).  The other families are stable by
+        construction.
     """
 
     kind: ModelKind
@@ -59,6 +64,7 @@ class ModelSpec:
     nz: int = 0
     np_: int = 0
     delay: bool = False
+    stable: bool = True
 
     @property
     def auto(self) -> bool:
@@ -67,7 +73,7 @@ class ModelSpec:
 
     def with_modes(self, n: int) -> "ModelSpec":
         """The same spec with a fixed number of modes."""
-        return ModelSpec(ModelKind.MODES, n, 0, 0, self.delay)
+        return ModelSpec(ModelKind.MODES, n, 0, 0, self.delay, self.stable)
 
     def n_parameters(self) -> int:
         """Number of fitted parameters (for ``modes:auto``, with one mode)."""

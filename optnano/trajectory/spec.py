@@ -34,7 +34,7 @@ from optnano.trajectory.polynomial import DEFAULT_CRUISE_FRACTION, move_order, o
 from optnano.trajectory.ruckig_move import RuckigPlanner
 from optnano.trajectory.sampling import Trajectory, TrajectoryKind, sample
 
-__all__ = ["SPEC_FIELDS", "BuiltPath", "build_path", "trajectory_from_spec"]
+__all__ = ["SPEC_FIELDS", "BuiltPath", "build_path", "check_spec", "trajectory_from_spec"]
 
 #: the keys each kind accepts ("kind" and "ts_s" are accepted by all)
 SPEC_FIELDS: dict[TrajectoryKind, tuple[str, ...]] = {
@@ -162,6 +162,7 @@ def trajectory_from_spec(spec: Mapping[str, Any], ts_s: Any = None, where: str =
     if ts is None:
         raise InputError(f"{name('ts_s')} (the sample period, s) is required.")
     ts = _checks.positive(ts, name("ts_s"), "s")
+    _check_nyquist(built, ts, name)
     try:
         traj = sample(built.path, ts, built.kind, built.info)
     except InputError as exc:
@@ -171,6 +172,31 @@ def trajectory_from_spec(spec: Mapping[str, Any], ts_s: Any = None, where: str =
         radius = np.hypot(traj.pos[:, 0] - centre[0], traj.pos[:, 1] - centre[1])
         traj.info["radius_error_m"] = float(np.max(np.abs(radius - built.info["radius_m"])))
     return traj
+
+
+def check_spec(spec: Mapping[str, Any], ts_s: float | None = None, where: str = "") -> BuiltPath:
+    """Check ``spec`` without sampling it: :func:`build_path`, and with ``ts_s`` the Nyquist
+    frequency of the sampling (what :func:`trajectory_from_spec` checks before it samples)."""
+    built = build_path(spec, where)
+    if ts_s is not None:
+        _check_nyquist(built, float(ts_s), _Names(where, None))
+    return built
+
+
+def _check_nyquist(built: BuiltPath, ts: float, name: _Names) -> None:
+    """A periodic path must turn below the Nyquist frequency 1 / (2 ts) of its sampling: above
+    it, its samples describe another (aliased) path."""
+    if built.kind not in (TrajectoryKind.CIRCLE, TrajectoryKind.LISSAJOUS):
+        return
+    f = float(built.info["frequency_hz"])
+    ratios = [abs(float(r)) for r in built.info.get("ratios", [1.0])]
+    highest = f * max(ratios)
+    nyquist = 0.5 / ts
+    if highest >= nyquist:
+        what = "frequency" if len(ratios) == 1 else "frequency times the largest ratio"
+        raise InputError(f"{name('frequency_hz')}: the path's {what} ({highest:g} Hz) is not below "
+                         f"the Nyquist frequency {nyquist:g} Hz of the sample period {ts:g} s; "
+                         f"its samples would trace another path.")
 
 
 # -- kinds ------------------------------------------------------------------------------------
