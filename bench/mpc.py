@@ -11,7 +11,7 @@ references; the times are per step, measured in that loop.
   plus warm starting: update(q, l, u) and solve() each step, nothing else.
 * cvxpy: the same QP written with cvxpy Parameters, re-solved each step (OSQP through cvxpy).
 * optnano mpc: ``MpcController.step`` (observer update, QP, clipping, bookkeeping) with each
-  backend; daqp is the default.
+  backend; daqp is the default, gi the whole step compiled by numba (the exported C's algorithm).
 * C: the exported sources compiled with ``cc -O2``, the same loop closed in C
   (``clock_gettime`` around each step).
 * lag-lead: ``optnano.tune`` (structure lag-lead, GM >= 6 dB, PM >= 45 deg, Ms <= 6 dB, the
@@ -197,7 +197,7 @@ def pct(a, p):
 def main():
     plant = load_coupled_plant("piezo_2dof")
     designs = {s: design_mpc(plant, MpcSettings(ts_s=TS, horizon=N, solver=s, **BOUNDS))
-               for s in ("daqp", "osqp", "osqp-condensed")}
+               for s in ("daqp", "gi", "osqp", "osqp-condensed")}
     d0 = designs["daqp"]
     model = d0.model
     refs = references()
@@ -218,8 +218,11 @@ def main():
     print(f"{'controller':58s} {'median us':>10s} {'p99 us':>9s} {'vs plain OSQP':>14s}")
     for name, t in rows:
         print(f"{name:58s} {pct(t, 50):10.2f} {pct(t, 99):9.2f} {np.median(t) / base:13.3f}x")
-    py = dict(rows)["optnano mpc step, daqp (default)"]
-    print(f"\nC step / Python step (daqp): {np.median(crun.step_s) / np.median(py):.3f}")
+    steps = dict(rows)
+    for s in ("daqp", "gi"):
+        py = steps[f"optnano mpc step, {s}" + (" (default)" if s == "daqp" else "")]
+        print(f"\nC step / Python step ({s}): {np.median(crun.step_s) / np.median(py):.3f}", end="")
+    print()
     print(f"C commands vs Python commands, max |du|: "
           f"{np.max(np.abs(crun.u - run_python(MpcController(d0), model, R, None, T).u)):.3g} V")
 

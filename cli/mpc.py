@@ -49,9 +49,10 @@ def register(sub: Any) -> None:
                                 ("dumax", float("inf"), "V per sample: slew bound (inf: none)")):
         p.add_argument(f"--{flag}", type=float, nargs="+", default=None, metavar="VALUE",
                        help=f"{unit}; one value for every axis or one per axis (default {default:g})")
-    p.add_argument("--solver", default="daqp", choices=["daqp", "osqp", "osqp-condensed"],
-                   help="QP backend: daqp (dual active set on the condensed QP), osqp (ADMM on "
-                   "the sparse QP), osqp-condensed")
+    p.add_argument("--solver", default="daqp", choices=["daqp", "gi", "osqp", "osqp-condensed"],
+                   help="QP backend: daqp (DAQP's dual active set on the condensed QP), gi "
+                   "(optnano's dual active set, the whole step compiled by numba: the algorithm "
+                   "of the exported C, fastest), osqp (ADMM on the sparse QP), osqp-condensed")
     p.add_argument("--compute-delay", type=float, default=1.0, metavar="SAMPLES",
                    help="computation delay, samples: u_k is applied from t_k + d ts")
     p.add_argument("--disturbance", default="input", choices=["input", "output"],

@@ -54,8 +54,8 @@ def _cvxpy_plan(design, x0, d, u_prev, R):
     return U.value
 
 
-@pytest.mark.parametrize("solver,r_weight", [("daqp", 0.0), ("daqp", 1e-3), ("osqp", 0.0),
-                                             ("osqp-condensed", 1e-3)])
+@pytest.mark.parametrize("solver,r_weight", [("daqp", 0.0), ("daqp", 1e-3), ("gi", 1e-3),
+                                             ("osqp", 0.0), ("osqp-condensed", 1e-3)])
 def test_qp_equals_cvxpy(solver, r_weight):
     design = _design(solver=solver, r=r_weight, tolerance=1e-7, max_iter=4000)
     ctrl = MpcController(design)
@@ -69,7 +69,7 @@ def test_qp_equals_cvxpy(solver, r_weight):
         assert status is QpStatus.SOLVED
         ref = _cvxpy_plan(design, x0, d, u_prev, R)
         assert np.max(np.abs(U[0] - ref[0])) < 1e-6, (solver, trial)  # V: the applied command
-        if solver == "daqp":  # exact active set: the whole plan
+        if solver in ("daqp", "gi"):  # exact active sets: the whole plan
             assert np.max(np.abs(U - ref)) < 1e-6
         else:  # ADMM stops at eps 1e-7 (scaled); u_(k+N-1) reaches no output in the horizon
             assert np.max(np.abs(U[:-1] - ref[:-1])) < 2e-5

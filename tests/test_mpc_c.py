@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import optnano.mpc
-from optnano.mpc import MpcController, MpcSettings, design_mpc, load_coupled_plant
+from optnano.mpc import MpcController, MpcSettings, SolverName, design_mpc, load_coupled_plant
 from optnano.mpc.closed_loop import run_c, run_python
 from optnano.mpc.export_c import render_c
 from optnano_cli.main import main
@@ -53,6 +53,9 @@ def test_c_equals_python_in_closed_loop(disturbance):
     assert np.max(np.abs(c.y - py.y)) < 1e-14  # m
     assert np.any(np.isclose(np.abs(py.u), 1.5)) and np.any(np.isclose(np.abs(np.diff(py.u, axis=0)), 0.05))
     assert np.all(np.abs(c.u) <= 1.5)
+    gi = run_python(MpcController(design, SolverName.GI), design.model, R, d, T)
+    assert np.max(np.abs(gi.u - c.u)) < 1e-12  # the same algorithm, compiled by numba
+    assert np.array_equal(gi.status, np.zeros(T, dtype=int))
 
 
 def test_loaded_document_exports_the_same_controller(tmp_path):

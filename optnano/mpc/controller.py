@@ -124,8 +124,22 @@ class MpcController:
         pred = design.prediction()
         self.nu, self.ny, self.nb = pred.nu, pred.ny, pred.n_buffer * pred.nu
         self._compose(design)
+        self._gi: tuple | None = (self._gi_setup(design) if self.solver_name is SolverName.GI
+                                  else None)
         self.stats = MpcStats()
         self.reset()
+
+    def _gi_setup(self, design: MpcDesign) -> tuple:
+        """The compiled step and its packed data and workspaces."""
+        from optnano.mpc.gi import gi_data, gi_step, pack
+
+        g = gi_data(design)
+        self._x = np.zeros(g.nv)
+        self._u_out = np.zeros(self.nu)
+        sl = g.slices
+        F, I, M = pack(g, min(design.tolerance, 1e-9), design.max_iter, self.nu, sl["y"].start,
+                       sl["u"].start, sl["r"].start)
+        return (gi_step(), F, I, M)
 
     @property
     def ts_s(self) -> float:
@@ -146,6 +160,26 @@ class MpcController:
         contiguous = rows.size and np.all(np.diff(rows) == 1)
         self._rows = slice(int(rows[0]), int(rows[-1]) + 1) if contiguous else rows
         self._l0r, self._u0r = self._lo[self._rows].copy(), self._hi[self._rows].copy()
+
+    _GI_STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE, QpStatus.FAILED)
+
+    def _step_gi(self, y: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The compiled step: observer, QP, clipping and bookkeeping in one call."""
+        assert self._gi is not None  # only called when set up (not input validation)
+        kernel, F, I, M = self._gi
+        st, its = kernel(y, R, self._z, self._u_out, self._x, F, I, M)
+        status = self._GI_STATUS[st]
+        s = self.stats
+        s.steps += 1
+        s.statuses[status] += 1
+        if its > s.max_iterations:
+            s.max_iterations = its
+        if st == 1:
+            s.inexact += 1
+        elif st >= 2:
+            s.held += 1
+        self.last_status = status
+        return self._u_out.copy()
 
     def _clip(self, u: np.ndarray, u_prev: np.ndarray) -> np.ndarray | None:
         """u onto the box and the slew bound around u_prev (removes solver-tolerance excess);
@@ -174,11 +208,13 @@ class MpcController:
         """One sample: measured outputs y (ny, m) and the preview r_(k+1) ... r_(k+N) (N x ny, m)
         -> the command u_k (nu, V), to be applied after the computation delay."""
         z, sl = self._z, self._sl
-        z[sl["y"]] = y
         R = np.asarray(r_preview, dtype=float).reshape(-1)
         if R.size != self.horizon * self.ny:
             raise InputError(f"r_preview must hold {self.horizon} x {self.ny} references "
                              f"(received {R.size} values).")
+        if self._gi is not None:
+            return self._step_gi(np.asarray(y, dtype=float), R)
+        z[sl["y"]] = y
         z[sl["r"]] = R
         w = self._W @ z
         lo, hi, rs = self._lo, self._hi, self._rows

@@ -36,7 +36,7 @@ class MpcSection:
     dumax: float | list[float] | None = quantity("V", None)
     """Slew bound per sample, V (none by default)."""
     solver: str = "daqp"
-    """QP backend: daqp, osqp or osqp-condensed."""
+    """QP backend: daqp, gi, osqp or osqp-condensed."""
     compute_delay: float = 1.0
     """Computation delay, samples."""
     disturbance: str = "input"

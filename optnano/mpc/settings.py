@@ -24,6 +24,9 @@ class SolverName(str, enum.Enum):
     """OSQP (ADMM) on the sparse formulation (states and inputs), warm-started."""
     OSQP_CONDENSED = "osqp-condensed"
     """OSQP on the condensed QP (dense Hessian)."""
+    GI = "gi"
+    """optnano's Goldfarb-Idnani dual active set on the condensed QP, the whole step compiled
+    by numba: the algorithm of the exported C."""
 
 
 class Disturbance(str, enum.Enum):

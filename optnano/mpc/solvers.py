@@ -180,9 +180,43 @@ class DaqpBackend:
         return dict(self.settings)
 
 
+class GiBackend:
+    """optnano's dual active-set solver (:mod:`optnano.mpc.gi`, compiled by numba) on the
+    condensed QP: exact, cold-started from the unconstrained minimum each solve."""
+
+    name = "gi"
+    _STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE)
+
+    def __init__(self, form: QpForm, tolerance: float = 1e-6, max_iter: int = 1000) -> None:
+        from optnano.mpc.gi import _constraint_rows, gi_qp
+
+        if form.n_box != form.P.shape[0]:
+            raise InputError("the gi solver needs the condensed formulation.")
+        self._Hinv = np.ascontiguousarray(0.5 * (np.linalg.inv(form.P) + np.linalg.inv(form.P).T))
+        self._rows = _constraint_rows(form.A)
+        self._qp = gi_qp()
+        nv, nc = form.P.shape[0], form.A.shape[0]
+        self._ws = (np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64),
+                    np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv, nv)), np.zeros(nv),
+                    np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1))
+        self.settings = {"tolerance": min(float(tolerance), 1e-9), "max_iter": int(max_iter)}
+
+    def solve(self, q: np.ndarray, l: np.ndarray, u: np.ndarray) -> QpResult:
+        i1, a1, i2, a2 = self._rows
+        x = -self._Hinv @ q
+        st, its = self._qp(x, l, u, self._Hinv, i1, i2, a1, a2, self.settings["tolerance"],
+                           self.settings["max_iter"], *self._ws)
+        return QpResult(x, self._STATUS[st], int(its))
+
+    def settings_dict(self) -> dict[str, Any]:
+        return dict(self.settings)
+
+
 def make_backend(name: SolverName, form: QpForm, tolerance: float, max_iter: int) -> QpBackend:
     """The backend ``name`` set up on ``form``."""
     if name is SolverName.DAQP:
         return DaqpBackend(form, tolerance, max_iter)
+    if name is SolverName.GI:
+        return GiBackend(form, tolerance, max_iter)
     return OsqpBackend(form, tolerance, max_iter)
 

@@ -1,0 +1,235 @@
+"""numba kernels of :mod:`optnano.mpc.gi` (module level, so that numba's disk cache holds
+them across processes: the first process compiles them, about 10 s on a loaded machine)."""
+
+import numba
+import numpy as np
+
+__all__ = ["packed", "qp_solve"]
+
+jit = numba.njit(cache=True, nogil=True)
+
+
+@jit
+def n_dot(k, v, ci1, ci2, ca1, ca2):
+    c = k >> 1
+    d = ca1[c] * v[ci1[c]]
+    if ci2[c] >= 0:
+        d += ca2[c] * v[ci2[c]]
+    return -d if (k & 1) else d
+
+
+@jit
+def n_rhs(k, lo, hi):
+    return -hi[k >> 1] if (k & 1) else lo[k >> 1]
+
+
+@jit
+def hinv_n(k, Hinv, ci1, ci2, ca1, ca2, out):
+    c = k >> 1
+    nv = out.size
+    a1 = -ca1[c] if (k & 1) else ca1[c]
+    for i in range(nv):
+        out[i] = a1 * Hinv[ci1[c], i]
+    if ci2[c] >= 0:
+        a2 = -ca2[c] if (k & 1) else ca2[c]
+        for i in range(nv):
+            out[i] += a2 * Hinv[ci2[c], i]
+
+
+@jit
+def active_solve(act, q, V, L, rhs, r, ci1, ci2, ca1, ca2):
+    for a in range(q):
+        for b in range(a + 1):
+            s = n_dot(act[a], V[b], ci1, ci2, ca1, ca2)
+            for j in range(b):
+                s -= L[a, j] * L[b, j]
+            if a == b:
+                if not s > 0.0:
+                    return False
+                L[a, a] = np.sqrt(s)
+            else:
+                L[a, b] = s / L[b, b]
+    for a in range(q):
+        s = rhs[a]
+        for j in range(a):
+            s -= L[a, j] * r[j]
+        r[a] = s / L[a, a]
+    for a in range(q - 1, -1, -1):
+        s = r[a]
+        for j in range(a + 1, q):
+            s -= L[j, a] * r[j]
+        r[a] = s / L[a, a]
+    return True
+
+
+@jit
+def drop(inn, act, ua, V, q, a):
+    inn[act[a]] = 0
+    for b in range(a + 1, q):
+        act[b - 1] = act[b]
+        ua[b - 1] = ua[b]
+        V[b - 1, :] = V[b, :]
+    return q - 1
+
+
+@jit
+def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L, hp, z, r, rhs):
+    nv = x.size
+    q = 0
+    it = 0
+    inn[:] = 0
+    while True:
+        p = -1
+        smin = -tol
+        for c in range(lo.size):  # n_dot inlined: the hot loop (no array refcounts)
+            g = ca1[c] * x[ci1[c]]
+            if ci2[c] >= 0:
+                g += ca2[c] * x[ci2[c]]
+            if inn[2 * c] == 0 and g - lo[c] < smin:
+                smin = g - lo[c]
+                p = 2 * c
+            if inn[2 * c + 1] == 0 and hi[c] - g < smin:
+                smin = hi[c] - g
+                p = 2 * c + 1
+        if p < 0:
+            return 0, it
+        up = 0.0
+        hinv_n(p, Hinv, ci1, ci2, ca1, ca2, hp)
+        while True:
+            t1 = np.inf
+            t2 = np.inf
+            kb = -1
+            it += 1
+            if it > maxit:
+                return 1, it - 1
+            for a in range(q):
+                rhs[a] = n_dot(act[a], hp, ci1, ci2, ca1, ca2)
+            if q > 0 and not active_solve(act, q, V, L, rhs, r, ci1, ci2, ca1, ca2):
+                return 2, it
+            for i in range(nv):
+                s = hp[i]
+                for a in range(q):
+                    s -= V[a, i] * r[a]
+                z[i] = s
+            zn = n_dot(p, z, ci1, ci2, ca1, ca2)
+            nhn = n_dot(p, hp, ci1, ci2, ca1, ca2)
+            for a in range(q):
+                if r[a] > 1e-12 and ua[a] / r[a] < t1:
+                    t1 = ua[a] / r[a]
+                    kb = a
+            sp = n_dot(p, x, ci1, ci2, ca1, ca2) - n_rhs(p, lo, hi)
+            if q < nv and zn > 1e-10 * nhn:
+                t2 = -sp / zn
+            if kb < 0 and t2 == np.inf:
+                return 2, it
+            if t2 == np.inf:
+                for a in range(q):
+                    ua[a] -= t1 * r[a]
+                up += t1
+                q = drop(inn, act, ua, V, q, kb)
+                continue
+            t = t1 if t1 < t2 else t2
+            for i in range(nv):
+                x[i] += t * z[i]
+            for a in range(q):
+                ua[a] -= t * r[a]
+            up += t
+            if t2 <= t1:
+                act[q] = p
+                ua[q] = up
+                V[q, :] = hp
+                inn[p] = 1
+                q += 1
+                break
+            q = drop(inn, act, ua, V, q, kb)
+
+
+@jit
+def step(y, rr, z, u, x, W, Nu, Hinv, lo0, hi0, shift_rows, ci1, ci2, ca1, ca2, u_scale,
+         umin, umax, dumax, ns, no, nb, zy, zu, zr, tol, maxit, ws_int, ws_act, ua, V, L,
+         hp, zz, r, rhs, w, lo, hi, up_):
+    nu = u.size
+    nv = x.size
+    bad = False
+    for j in range(y.size):
+        z[zy + j] = y[j]
+        if not np.isfinite(y[j]):
+            bad = True
+    for j in range(rr.size):
+        z[zr + j] = rr[j]
+        if not np.isfinite(rr[j]):
+            bad = True
+    for j in range(nu):
+        up_[j] = z[zu + j]
+    if bad:
+        for j in range(nu):
+            u[j] = up_[j]
+        return 3, 0
+    nz = z.size
+    for i in range(W.shape[0]):
+        acc = 0.0
+        for j in range(nz):
+            acc += W[i, j] * z[j]
+        w[i] = acc
+    lo[:] = lo0
+    hi[:] = hi0
+    for i in range(ns):
+        lo[shift_rows[i]] += w[nv + i]
+        hi[shift_rows[i]] += w[nv + i]
+    for i in range(nv):
+        x[i] = w[i]
+    st, its = qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, ws_int, ws_act, ua,
+                       V, L, hp, zz, r, rhs)
+    for j in range(nu):
+        if not np.isfinite(x[j]):
+            st = 2
+    for j in range(nu):
+        if st == 2:
+            u[j] = up_[j]
+        else:
+            v = u_scale[j] * x[j]
+            a = up_[j] - dumax[j]
+            b = up_[j] + dumax[j]
+            if a < umin[j]:
+                a = umin[j]
+            if b > umax[j]:
+                b = umax[j]
+            u[j] = a if v < a else (b if v > b else v)
+    for i in range(no):
+        acc = w[nv + ns + i]
+        for j in range(nu):
+            acc += Nu[i, j] * u[j]
+        z[i] = acc
+    for i in range(nb - 1, nu - 1, -1):
+        z[no + i] = z[no + i - nu]
+    if nb > 0:
+        for j in range(nu):
+            z[no + j] = u[j]
+    for j in range(nu):
+        z[zu + j] = u[j]
+    return st, its
+
+
+@jit
+def v1(F, M, i):
+    o, n = M[3 * i], M[3 * i + 1]
+    return F[o:o + n]
+
+
+@jit
+def v2(F, M, i):
+    o, n, c = M[3 * i], M[3 * i + 1], M[3 * i + 2]
+    return F[o:o + n * c].reshape((n, c))
+
+
+@jit
+def packed(y, rr, z, u, x, F, I, M):
+    # float arrays 0..22, int arrays 23..27, scalars from M[84] (see pack())
+    S = M[84:]
+    return step(y, rr, z, u, x, v2(F, M, 0), v2(F, M, 1), v2(F, M, 2), v1(F, M, 3),
+                v1(F, M, 4), v1(I, M, 23), v1(I, M, 24), v1(I, M, 25), v1(F, M, 5),
+                v1(F, M, 6), v1(F, M, 7), v1(F, M, 8), v1(F, M, 9), v1(F, M, 10), S[0], S[1],
+                S[2], S[3], S[4], S[5], F[M[3 * 11]], S[6], v1(I, M, 26), v1(I, M, 27),
+                v1(F, M, 12), v2(F, M, 13), v2(F, M, 14), v1(F, M, 15), v1(F, M, 16),
+                v1(F, M, 17), v1(F, M, 18), v1(F, M, 19), v1(F, M, 20), v1(F, M, 21),
+                v1(F, M, 22))
