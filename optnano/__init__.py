@@ -11,7 +11,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "__version__", "OptnanoError", "InputError", "DataError", "ModelError", "SolveError",
-    "NotConvergedError", "InfeasibleError", "identify",
+    "NotConvergedError", "InfeasibleError", "identify", "simulate",
 ]
 
 
@@ -20,3 +20,8 @@ __all__ = [
 # no later ``import optnano.identify.x`` rebinds the name, and the function then takes it.
 import optnano.identify as _identify_package  # noqa: E402,F401
 from optnano.identify.api import identify  # noqa: E402
+
+# the same for ``optnano.simulate``: the subpackage (light: its numba kernel loads on first use),
+# then the contract's function ``optnano.simulate(plant, controller, trajectory, **options)``
+import optnano.simulate as _simulate_package  # noqa: E402,F401
+from optnano.simulate import simulate  # noqa: E402

@@ -66,7 +66,7 @@ _TOP: dict[str, tuple[bool, type, str]] = {
     "facts": (False, dict, "a mapping"), "plant": (True, dict, "a mapping"),
     "frf": (False, dict, "a mapping"), "identify": (False, dict, "a mapping"),
     "tune": (False, dict, "a mapping"), "trajectories": (False, list, "a list"),
-    "export": (False, dict, "a mapping"),
+    "export": (False, dict, "a mapping"), "stage": (False, dict, "a mapping"),
 }
 _SECTION_KEYS: dict[str, set[str]] = {
     "frf": {"synth", "file", "quantity"},
@@ -148,6 +148,7 @@ class Problem:
     tune: dict[str, Any] = field(default_factory=dict)
     trajectories: list[dict[str, Any]] = field(default_factory=list)
     export: dict[str, Any] = field(default_factory=dict)
+    stage: dict[str, Any] = field(default_factory=dict)
 
     @property
     def plant_type(self) -> PlantType:
@@ -235,6 +236,14 @@ def _check_keys(section: Mapping[str, Any], known: set[str], where: str, path: s
 
 def _validate_pipeline(p: Problem) -> None:
     path = p.path
+    if p.stage:
+        from optnano.errors import InputError
+        from optnano.simulate.settings import StageSettings
+
+        try:  # the keys and types the simulator takes, from its own settings
+            StageSettings.from_dict(p.stage, where=f"{path}: stage")
+        except InputError as exc:
+            raise ModelError(str(exc)) from None
     for name in ("frf", "identify", "tune", "export"):
         _check_keys(getattr(p, name), _SECTION_KEYS[name], name, path)
     if "synth" in p.frf:
@@ -394,14 +403,17 @@ def _parse(doc: Any, path: str) -> Problem:
     prov: dict[str, str] = {}
     units: dict[str, str] = {}
     sections = {k: _unwrap(doc.get(k, [] if k == "trajectories" else {}), k, path,
-                           {"facts": "all", "plant": "numbers"}.get(k, "none"), prov, units)
-                for k in ("facts", "plant", "frf", "identify", "tune", "trajectories", "export")}
+                           {"facts": "all", "plant": "numbers", "stage": "numbers"}.get(k, "none"),
+                           prov, units)
+                for k in ("facts", "plant", "frf", "identify", "tune", "trajectories", "export",
+                          "stage")}
     plant = sections["plant"]
     problem = Problem(name=doc["name"], title=doc["title"], path=path,
                       description=str(doc.get("description", "")).strip(), facts=sections["facts"],
                       provenance=prov, units=units, plant_spec=plant, frf=sections["frf"],
                       identify=sections["identify"], tune=sections["tune"],
-                      trajectories=sections["trajectories"], export=sections["export"])
+                      trajectories=sections["trajectories"], export=sections["export"],
+                      stage=sections["stage"])
     _validate_pipeline(problem)
     _build_system(plant, path)  # fail now, at load time, on a plant that cannot be built
     return problem

@@ -79,6 +79,32 @@ plant:
   c_xy: {value: 0.0091, unit: "1", source: "seed 000 sec. IV-C"}
   c_yx: {value: 0.0089, unit: "1", source: "seed 000 sec. IV-C"}
 
+# The stage in time (optnano simulate, optnano run): the chain each command passes through,
+# D/A -> amplifier -> hysteresis -> creep -> the linear plant above; the sensor through the A/D.
+# Units: the plant's input unit (V at the amplifier input) unless a field says otherwise.
+stage:
+  operating_point: {value: 5.0, unit: V, source: "assumed: the seed gives no bias; the trajectories swing about the middle of the 0-100 V stack range (50 V at the stack, sec. IV-A), so that -20 um and +20 um both stay inside the amplifier's -20..120 V"}
+  dac:
+    bits: {value: 16, unit: bit, source: "seed 000 sec. IV-A (16-bit D/A)"}
+    range: {value: [-10.0, 10.0], unit: V, source: "assumed: facts.converters.dac_range_v"}
+  amplifier:
+    gain: {value: 10.0, unit: V/V, source: "seed 000 sec. IV-A"}
+    range: {value: [-20.0, 120.0], unit: V, source: "seed 000 sec. IV-A"}
+    noise_rms: {value: 1.0e-3, unit: V, source: "assumed: the seed gives none; low-noise piezo amplifiers are of the order of 1 mV RMS at the output over their bandwidth"}
+  hysteresis:
+    alpha: {value: 0.36211337, unit: "1", source: "derived: optnano.simulate.hysteresis.calibrate_alpha(0.12, 0.1, 0.05, 0, 9.9): a major loop 12 % of the stroke wide, inside the 10-15 % typical of preloaded stacks in open loop (the seed's Fig. 5(b) has no legible numbers)"}
+    beta_per_v: {value: 0.1, unit: 1/V, source: "assumed: Bouc-Wen shape; beta x range ~ 1 gives a rounded loop whose width grows faster than its span (a half-range loop is about 7 % of its span wide), as stacks' loops do; identify from a measured loop (identify_bouc_wen)"}
+    gamma_per_v: {value: 0.05, unit: 1/V, source: "assumed: gamma = beta / 2, a loop tilted like Fig. 5(b)"}
+    major_loop: {value: [0.0, 9.9], unit: V, source: "seed 000 sec. IV-C (non-negative voltages up to 9.9 V)"}
+  creep:
+    gamma: {value: 0.015, unit: "1", source: "assumed: 0.01-0.02 per decade is typical of piezo stacks (PI piezo-creep note); the seed gives none"}
+    t0_s: {value: 0.1, unit: s, source: "assumed: the usual reference time of the logarithmic creep law"}
+    decades: {value: 4.0, unit: "1", source: "assumed: the law fitted from 0.1 s to 1000 s"}
+  adc:
+    bits: {value: 16, unit: bit, source: "seed 000 sec. IV-A (16-bit A/D)"}
+    range: {value: [-42.0e-6, 42.0e-6], unit: m, source: "assumed: the A/D spans the 84 um workspace (sec. IV-C) about the operating point (1.28 nm per bit)"}
+  sensor_noise_rms: {value: 0.5e-9, unit: m, source: "assumed: of the order of the 0.45 nm closed-loop resolution of sec. IV-A; a plane-mirror interferometer in a stable environment"}
+
 frf:
   synth: {fmin_hz: 10.0, fmax_hz: 2000.0, points: 1500, noise: 0.01, coherence: 0.98, outliers: 3,
           seed: 1, quantity: displacement}

@@ -79,6 +79,22 @@ plant:
   zeta_rigid: {value: 0.031, unit: "1", source: "derived: the printed eq. (5) factor s^2 + 6.82 s + 1.22e+4 is a 17.6 Hz pole (the 18 Hz mode) with damping ratio 6.82 / (2 sqrt(1.22e+4)) = 0.031"}
   zeta_flex: {value: 0.01, unit: "1", source: "assumed: no damping is given for the second mode; monolithic aluminium flexures have light structural damping and a current-driven voice coil adds none"}
 
+# The stage in time (optnano simulate, optnano run); units: the plant's input unit (A, the coil
+# current) unless a field says otherwise.  A voice coil has no hysteresis or creep.
+stage:
+  operating_point: {value: 0.0, unit: A, source: "assumed: the flexure is centred at zero current"}
+  dac:
+    bits: {value: 16, unit: bit, source: "seed 001 sec. 2.2 (PXI-6289 data acquisition card: 16-bit outputs)"}
+    range: {value: [-10.0, 10.0], unit: A, source: "assumed: the card's +-10 V through a 1 A/V transconductance amplifier"}
+  amplifier:
+    gain: {value: 1.0, unit: A/A, source: "assumed: the plant's input is the coil current; the transconductance is in the D/A range"}
+    range: {value: [-10.0, 10.0], unit: A, source: "derived: peak force 111.2 N / 11.12 N/A (seed 001 sec. 2.2)"}
+    noise_rms: {value: 2.236e-4, unit: A, source: "derived: SINAD 90 dB (seed 001 sec. 2.2) of a full-scale 10 A sine, 7.07 A RMS / 10^(90/20)"}
+  adc:
+    range: {value: [-40.0e-3, 40.0e-3], unit: m, source: "seed 001 sec. 2.2 (encoder range 80 mm)"}
+    resolution: {value: 5.0e-9, unit: m, source: "seed 001 sec. 2.2 (encoder resolution 5 nm)"}
+  sensor_noise_rms: {value: 0.0, unit: m, source: "assumed: a digital encoder, whose 5 nm resolution is the quantisation above"}
+
 frf:
   synth: {fmin_hz: 1.0, fmax_hz: 2000.0, points: 1600, noise: 0.01, coherence: 0.98, outliers: 3,
           seed: 2, quantity: displacement}

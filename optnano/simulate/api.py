@@ -1,0 +1,363 @@
+"""``optnano.simulate(plant, controller, trajectory, **options)``: the loop in time.
+
+The loop is the one tuning assumes: the controller runs at its document's ``ts``; at t_k it reads
+the sensor and its output u_k is held from t_k + d ts to t_(k+1) + d ts (d the computation delay
+in samples, 1 by default, plus the plant's own delay).  On a linear plant the result is exact at
+the sample instants (:mod:`optnano.linsys.mimo`).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from optnano.atomic import atomic_write
+from optnano.errors import InputError, SolveError
+from optnano.simulate import SCHEMA
+from optnano.simulate import kernel as K
+from optnano.simulate.controllers import (OPEN_LOOP, AxisController, ControllerKind, StepController,
+                                          gains_controller, open_loop_controller, pack_controllers,
+                                          zero_controller)
+from optnano.simulate.loopcheck import closed_loop_radius
+from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, steady_mask,
+                                      timing_metrics)
+from optnano.simulate.reference import Reference, read_reference, reference_from_trajectory
+from optnano.simulate.resolve import resolve_stage
+from optnano.simulate.stage import Stage
+
+__all__ = ["SCHEMA", "SimResult", "DivergedError", "simulate"]
+
+
+class DivergedError(SolveError):
+    """The loop is unstable: the simulation diverged (or its linear loop has a pole outside the
+    unit circle).  ``t_s`` is when it left the bound (None when found from the poles)."""
+
+    def __init__(self, message: str, t_s: float | None = None) -> None:
+        super().__init__(message)
+        self.t_s = t_s
+
+
+@dataclass
+class SimResult:
+    """A simulation: ``columns`` (name -> array, as in sim.csv) and ``metrics`` (the summary)."""
+
+    columns: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    axes: tuple[str, ...] = ()
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def csv_text(self) -> str:
+        """sim.csv: one header row, one row per sample."""
+        names = list(self.columns)
+        table = np.column_stack([self.columns[n] for n in names])
+        buf = io.StringIO()
+        np.savetxt(buf, table, fmt=["%.15g"] + ["%.17g"] * (len(names) - 1), delimiter=",",
+                   header=",".join(names), comments="")
+        return buf.getvalue()
+
+    def to_csv(self, path: str | os.PathLike[str]) -> None:
+        """Write sim.csv atomically."""
+        atomic_write(path, self.csv_text())
+
+
+# -- inputs ----------------------------------------------------------------------------------
+def _reference(trajectory: Any) -> Reference:
+    if isinstance(trajectory, Reference):
+        return trajectory
+    if isinstance(trajectory, (str, os.PathLike)):
+        return read_reference(trajectory)
+    if hasattr(trajectory, "pos") and hasattr(trajectory, "ts_s"):
+        return reference_from_trajectory(trajectory)
+    raise InputError("the trajectory must be a trajectory CSV path or a Trajectory "
+                     f"(received {type(trajectory).__name__}).")
+
+
+def _one_controller(spec: Any, axis: str, stage: Stage, smc_law: bool) -> AxisController:
+    if isinstance(spec, AxisController):
+        return spec
+    if isinstance(spec, str) and spec == OPEN_LOOP:
+        if axis not in stage.inverse_models:
+            raise InputError(f"the open-loop inverse (eq. 9) needs an mbk model of axis {axis}; "
+                             "the plant's channel is not one.")
+        return open_loop_controller(*stage.inverse_models[axis])
+    if isinstance(spec, str) and spec in ("free", "none", "zero"):
+        return zero_controller()
+    if isinstance(spec, (str, os.PathLike, Mapping)):
+        return gains_controller(spec, smc_law=smc_law)
+    raise InputError(f"controller for axis {axis}: expected a gains document, 'open-loop' or "
+                     f"an object with reset() and step() (received {type(spec).__name__}).")
+
+
+def _is_mpc_document(spec: Any) -> bool:
+    if not isinstance(spec, (str, os.PathLike)) or str(spec) == OPEN_LOOP:
+        return False
+    try:
+        from optnano.jsonable import read_json
+
+        doc = read_json(spec, "a controller document")
+    except InputError:
+        return False
+    return isinstance(doc, dict) and doc.get("schema") == "optnano.mpc/1"
+
+
+def _controllers(controller: Any, stage: Stage, smc_law: bool,
+                 free_axes: Sequence[str]) -> list[AxisController] | StepController:
+    if _is_mpc_document(controller):
+        try:
+            from optnano import mpc  # type: ignore[attr-defined]
+        except ImportError:
+            raise InputError(f"{controller}: an MPC document needs optnano.mpc, which is not "
+                             "installed in this version.") from None
+        return mpc.load(controller)  # type: ignore[no-any-return]
+    if isinstance(controller, StepController) and not isinstance(controller, (str, Mapping)):
+        return controller
+    axes = stage.axes
+    if isinstance(controller, Mapping) and not ("schema" in controller):
+        unknown = [a for a in controller if a not in axes]
+        if unknown:
+            raise InputError(f"controller for axis {unknown[0]!r}: the plant's axes are "
+                             f"{', '.join(axes)}.")
+        specs = {a: controller.get(a, "free") for a in axes}
+    else:
+        specs = {a: controller for a in axes}
+    for a in free_axes:
+        if a not in axes:
+            raise InputError(f"free axis {a!r}: the plant's axes are {', '.join(axes)}.")
+        specs[a] = "free"
+    return [_one_controller(specs[a], a, stage, smc_law) for a in axes]
+
+
+def _timing(ctrls: list[AxisController] | StepController, ref: Reference,
+            compute_delay: float | None) -> tuple[float, float]:
+    if isinstance(ctrls, list):
+        ts_list = {(c.source or c.name): c.ts_s for c in ctrls if c.ts_s is not None}
+        delays = {c.compute_delay_samples for c in ctrls if c.compute_delay_samples is not None}
+    else:
+        ts = getattr(ctrls, "ts", getattr(ctrls, "ts_s", None))
+        ts_list = {"the MPC controller": float(ts)} if ts is not None else {}
+        d = getattr(ctrls, "compute_delay_samples", None)
+        delays = {float(d)} if d is not None else set()
+    values = sorted(set(ts_list.values()))
+    if len(values) > 1 and values[-1] - values[0] > 1e-9 * values[0]:
+        pairs = ", ".join(f"{k} ({v:.6g} s)" for k, v in ts_list.items())
+        raise InputError(f"the controllers run at different sample times: {pairs}; tune them "
+                         "for one ts.")
+    ts = values[0] if values else ref.ts_s
+    who = next(iter(ts_list)) if ts_list else "the controller"
+    ref.check_grid(ts, who)
+    if compute_delay is None:
+        if len(delays) > 1:
+            raise InputError(f"the controllers assume different computation delays {sorted(delays)} "
+                             "samples; tune them for one.")
+        compute_delay = delays.pop() if delays else 1.0
+    return ts, float(compute_delay)
+
+
+def _references(ref: Reference, axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    unknown = [a for a in ref.axes if a not in axes]
+    if unknown:
+        raise InputError(f"{ref.source or 'the trajectory'} has axis {unknown[0]} but the plant's "
+                         f"axes are {', '.join(axes)}.")
+    out = [np.zeros((ref.n, len(axes))) for _ in range(3)]
+    for i, a in enumerate(ref.axes):
+        j = axes.index(a)
+        out[0][:, j], out[1][:, j], out[2][:, j] = ref.pos[:, i], ref.vel[:, i], ref.acc[:, i]
+    return out[0], out[1], out[2]
+
+
+# -- the loop ----------------------------------------------------------------------------------
+def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = False,
+             seed: int | None = 0, compensate_coupling: bool = False,
+             compute_delay_samples: float | None = None, free_axes: Sequence[str] = (),
+             hold_s: float = 0.0, smc_law: bool = True, settle_s: float = 0.02,
+             check_poles: bool = True) -> SimResult:
+    """Simulate the loop in time.
+
+    Parameters
+    ----------
+    plant : path, Problem, Stage, MimoSystem or Plant
+        A model document (ideal linear plant, SISO or coupled) or a problem file (the stage it
+        describes, every non-ideal effect on unless ``ideal``).
+    controller : path, dict, str or object
+        A gains document (the same on every axis), ``{"x": gx, "y": gy}`` (one per axis; an
+        axis not named is left free), ``"open-loop"`` (eq. 9), an MPC document, or any object
+        with ``reset()`` and ``step(y, r_preview)``.
+    trajectory : path or Trajectory
+        References, on the controller's sample grid.
+    ideal : bool
+        Every non-ideal effect off.
+    seed : int or None
+        Seed of the amplifier and sensor noise.
+    compensate_coupling : bool
+        The eq. (10) decoupling in front of the plant.
+    compute_delay_samples : float, optional
+        Override of the controllers' computation delay, samples.
+    free_axes : sequence of str
+        Axes given a zero command (no controller).
+    hold_s : float
+        Seconds at rest appended to the references (to see the steady error).
+    smc_law : bool
+        Run an smc document's sliding-mode law (True) or its linear equivalent's sections.
+    settle_s : float
+        Rest time after which the error counts as steady, s.
+    check_poles : bool
+        Refuse a loop whose linear part has a closed-loop pole outside the unit circle.
+
+    Raises
+    ------
+    InputError
+        Bad files, trajectory off the controller's grid, mismatched axes, gains for other sample
+        times.
+    DivergedError
+        The loop is unstable.
+    """
+    t_start = time.perf_counter()
+    stage = resolve_stage(plant)
+    if ideal:
+        stage = stage.ideal()
+    ref = _reference(trajectory)
+    if stage.system.n_inputs == 1 and len(ref.axes) > 1:
+        stage = stage.replicated(ref.axes)
+    ctrls = _controllers(controller, stage, smc_law, free_axes)
+    ts, delay = _timing(ctrls, ref, compute_delay_samples)
+    ref = ref.extended(hold_s)
+    r, rv, ra = _references(ref, stage.axes)
+    sampled = stage.sampled(ts, delay)
+    if sampled.feedthrough_lag == 0 and np.any(sampled.D != 0):
+        raise InputError("the plant has a direct feedthrough and the loop no delay; give a "
+                         "computation delay > 0 samples.")
+    W = np.asarray(stage.compensation if compensate_coupling and stage.compensation is not None
+                   else np.eye(stage.system.n_inputs), dtype=float)
+    if check_poles and isinstance(ctrls, list):
+        key = ("poles", ts, delay, W.tobytes(), tuple(
+            (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
+        if key not in stage._cache:
+            stage._cache[key] = closed_loop_radius(sampled, ctrls, W)
+        rho, f_hz = stage._cache[key]
+        if rho > 1.0 + 1e-9:
+            raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
+                                f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
+    noise_u, noise_y = stage.noise(ref.n, seed)
+    eff = stage.effects(_command_range(stage, r, W))
+    bound = 1e3 * max(float(np.max(np.abs(r))), 1e-9) + 1e-3
+    if isinstance(ctrls, list):
+        out = _run_compiled(stage, sampled, eff, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+    else:
+        out = _run_python(stage, sampled, eff, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+    y, ym, u, sat, secs, done = out
+    if done < ref.n:
+        raise DivergedError(f"the loop diverged: |y| passed {bound:.3g} m at t = {ref.t[done]:.6g} s "
+                            f"(sample {done}); it is unstable.", t_s=float(ref.t[done]))
+    res = _result(stage, ref, r, rv, ra, y, ym, u, sat, secs, settle_s)
+    res.metrics["time_s"] = time.perf_counter() - t_start
+    res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
+                "compensated": bool(compensate_coupling),
+                "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
+    return res
+
+
+def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """The static commands of the run about the operating point, per input (nu x 2)."""
+    try:
+        u = (W @ np.linalg.solve(stage.system.dc_gain(), r.T)).T
+    except np.linalg.LinAlgError:
+        return np.zeros((stage.system.n_inputs, 2))
+    return np.column_stack([u.min(axis=0), u.max(axis=0)])
+
+
+def _run_compiled(stage: Stage, sp: Any, eff: np.ndarray, ctrls: list[AxisController], W: np.ndarray,
+                  noise_u: np.ndarray, noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray,
+                  ra: np.ndarray, bound: float) -> tuple[Any, ...]:
+    n, nu, ny = r.shape[0], sp.G0.shape[1], sp.C.shape[0]
+    y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
+    sat = np.zeros(nu, dtype=np.int64)
+    ticks = np.zeros(n, dtype=np.int64)
+    kind, sos, nsec, smc, inv = pack_controllers(ctrls)
+    key = ("csr", id(sp))
+    if key not in stage._cache:
+        stage._cache[key] = (K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1))
+    phi, g0, g1 = stage._cache[key]
+    done = K.run_loop(phi, g0, g1, sp.C, sp.D, sp.d, sp.feedthrough_lag, eff,
+                      stage.sensing(), noise_u, noise_y, kind, sos, nsec, smc, inv,
+                      np.ascontiguousarray(W, dtype=float), r, rv, ra, bound, y, ym, u, sat, ticks)
+    return y, ym, u, sat, ticks[:done] / K.ticks_per_second(), done
+
+
+def _run_python(stage: Stage, sp: Any, eff: np.ndarray, ctrl: StepController, W: np.ndarray, noise_u: np.ndarray,
+                noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
+                bound: float) -> tuple[Any, ...]:
+    n, nu, ny, nx = r.shape[0], sp.G0.shape[1], sp.C.shape[0], sp.Phi.shape[0]
+    horizon = int(getattr(ctrl, "horizon", 1) or 1)
+    y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
+    sat = np.zeros(nu, dtype=np.int64)
+    secs = np.zeros(n)
+    x, ring = np.zeros(nx), np.zeros((sp.d + 2, nu))
+    sens = stage.sensing()
+    hyst = np.column_stack([eff[:, K.E_H_OP], eff[:, K.E_V_OP]])
+    w = np.zeros(nu)
+    padded = np.vstack([r, np.repeat(r[-1:], horizon, axis=0)])
+    lag, m = sp.feedthrough_lag, sp.d + 2
+    ctrl.reset()
+    for k in range(n):
+        K.stage_sense(x, sp.C, sp.D, ring, (k - lag) % m if k >= lag else -1, noise_y, k, sens,
+                      y[k], ym[k])
+        if not np.all(np.abs(y[k]) <= bound):
+            return y, ym, u, sat, secs[:k], k
+        t0 = time.perf_counter()
+        cmd = np.asarray(ctrl.step(ym[k].copy(), padded[k + 1:k + 1 + horizon].copy()), dtype=float)
+        secs[k] = time.perf_counter() - t0
+        if cmd.shape != (nu,) or not np.all(np.isfinite(cmd)):
+            raise SolveError(f"the controller returned {cmd!r} at sample {k}; expected {nu} finite "
+                             "commands.")
+        K.stage_actuate(W @ cmd, noise_u, k, eff, hyst, w, u, sat)
+        K.stage_advance(k, x, sp.Phi, sp.G0, sp.G1, sp.d, ring, w)
+    return y, ym, u, sat, secs, n
+
+
+def _result(stage: Stage, ref: Reference, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
+            y: np.ndarray, ym: np.ndarray, u: np.ndarray, sat: np.ndarray, secs: np.ndarray,
+            settle_s: float) -> SimResult:
+    st = stage.settings
+    noisy = st.sensor_noise_rms > 0 or st.adc.lsb > 0
+    cols: dict[str, np.ndarray] = {"t": ref.t}
+    axes_m: dict[str, Any] = {}
+    steady = steady_mask(rv, ra, ref.ts_s, settle_s)
+    moving = np.any((rv != 0) | (ra != 0), axis=1)
+    for j, a in enumerate(stage.axes):
+        e = r[:, j] - y[:, j]
+        cols[f"r_{a}"], cols[f"y_{a}"], cols[f"u_{a}"], cols[f"e_{a}"] = r[:, j], y[:, j], u[:, j], e
+        if noisy:
+            cols[f"ym_{a}"] = ym[:, j]
+        axes_m[a] = axis_metrics(e, u[:, j], int(sat[j]), steady, moving)
+    metrics: dict[str, Any] = {"schema": SCHEMA, "axes": axes_m}
+    if len(ref.axes) == 2:
+        ix, iy = (stage.axes.index(a) for a in ref.axes)
+        metrics["contour"] = contour_metrics(r[:, ix] - y[:, ix], r[:, iy] - y[:, iy])
+        circle = _circle(r[:, ix], r[:, iy], rv[:, ix], rv[:, iy])
+        if circle is not None:
+            keep, center, radius = circle
+            fit = fit_ellipse(ym[keep, ix], ym[keep, iy], center, radius)
+            metrics["ellipse"] = {**fit.to_dict(), "reference_radius_m": radius,
+                                  "fitted": "measured path, steady-speed revolutions"}
+    metrics["controller_time_us"] = timing_metrics(secs)
+    metrics["samples"] = int(ref.n)
+    return SimResult(cols, metrics, stage.axes)
+
+
+def _circle(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> tuple[np.ndarray, tuple[float, float], float] | None:
+    """(steady-speed samples, centre, radius) when the two-axis reference is a circle."""
+    speed = np.hypot(vx, vy)
+    if speed.max() <= 0:
+        return None
+    keep = speed >= 0.999 * speed.max()
+    cx, cy = 0.5 * (x.max() + x.min()), 0.5 * (y.max() + y.min())
+    rad = np.hypot(x - cx, y - cy)
+    R = float(np.mean(rad[keep]))
+    if keep.sum() < 20 or R <= 0 or np.max(np.abs(rad - R)) > 1e-6 * R:
+        return None
+    return keep, (float(cx), float(cy)), R

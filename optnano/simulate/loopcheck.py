@@ -1,0 +1,48 @@
+"""Is the simulated loop stable?  The closed-loop poles of its linear part, before running it.
+
+The sampled plant (delay states and creep included) and the controllers' discrete sections (an
+smc document's linear equivalent inside the boundary layer) close one linear loop; a pole outside
+the unit circle means the simulation would diverge, which is reported instead of simulated.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from optnano.linsys.mimo import SampledMimo
+from optnano.simulate.controllers import AxisController, ControllerKind, sos_state_space
+
+__all__ = ["closed_loop_radius"]
+
+
+def closed_loop_radius(sampled: SampledMimo, ctrls: Sequence[AxisController],
+                       W: np.ndarray) -> tuple[float, float]:
+    """(largest |z| of the closed-loop poles, its frequency in Hz); (0, 0) without feedback."""
+    feedback = [c.kind in (ControllerKind.SOS, ControllerKind.SMC) and c.sos is not None for c in ctrls]
+    if not any(feedback):
+        return 0.0, 0.0
+    plant = sampled.augmented()
+    blocks = []
+    for ctrl, fb in zip(ctrls, feedback):
+        if fb and ctrl.sos is not None:
+            blocks.append(sos_state_space(ctrl.sos))
+        else:
+            blocks.append((np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1))))
+    Ac = block_diag(*[b[0] for b in blocks]) if any(b[0].size for b in blocks) else np.zeros((0, 0))
+    nc = Ac.shape[0]
+    Bc = np.zeros((nc, len(ctrls)))
+    Cc = np.zeros((len(ctrls), nc))
+    Dc = np.zeros((len(ctrls), len(ctrls)))
+    off = 0
+    for i, (a, b, c, d) in enumerate(blocks):
+        n = a.shape[0]
+        Bc[off:off + n, i:i + 1], Cc[i:i + 1, off:off + n], Dc[i, i] = b, c, d[0, 0]
+        off += n
+    Ad, Bd, Cd = plant.A, plant.B @ W, plant.C
+    Acl = np.block([[Ad - Bd @ Dc @ Cd, Bd @ Cc], [-Bc @ Cd, Ac]])
+    lam = np.linalg.eigvals(Acl)
+    i = int(np.argmax(np.abs(lam)))
+    return float(np.abs(lam[i])), float(abs(np.angle(lam[i])) / (2 * np.pi * sampled.ts_s))

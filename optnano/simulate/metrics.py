@@ -1,0 +1,168 @@
+"""What a simulation is judged by: errors per axis, the contour error, and the ellipse fit.
+
+The ellipse fit is the XY seed's measure of a tracked circle (seed 001 sec. 5): a least-squares
+ellipse through the measured path, the largest distance of that ellipse from the reference
+circle, and the RMS of the path about the ellipse (its "positioning noise").  The fit is the
+direct least-squares ellipse of Fitzgibbon, Pilu & Fisher (1999) in the numerically stable form
+of Halir & Flusser (1998), on centred and scaled data; distances to the conic are first-order
+(Sampson) distances, exact to (residual / radius)^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from optnano.errors import InputError
+
+__all__ = ["EllipseFit", "fit_ellipse", "axis_metrics", "contour_metrics", "timing_metrics",
+           "steady_mask"]
+
+
+@dataclass(frozen=True)
+class EllipseFit:
+    """A fitted ellipse and how the path and the reference circle sit against it.
+
+    Attributes
+    ----------
+    center_m : tuple
+        Centre (x, y), m.
+    semi_axes_m : tuple
+        Semi-major and semi-minor axes, m.
+    angle_rad : float
+        Orientation of the major axis, rad.
+    residual_rms_m, residual_max_m : float
+        RMS and largest distance of the path from the ellipse, m.
+    max_deviation_m : float
+        Largest distance of the fitted ellipse from the reference circle, m (NaN without one).
+    points : int
+        Samples fitted.
+    """
+
+    center_m: tuple[float, float]
+    semi_axes_m: tuple[float, float]
+    angle_rad: float
+    residual_rms_m: float
+    residual_max_m: float
+    max_deviation_m: float
+    points: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {"center_m": list(self.center_m), "semi_axes_m": list(self.semi_axes_m),
+                "angle_rad": self.angle_rad, "residual_rms_m": self.residual_rms_m,
+                "residual_max_m": self.residual_max_m, "max_deviation_m": self.max_deviation_m,
+                "points": self.points}
+
+
+def _conic(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Coefficients (a, b, c, d, e, f) of a x^2 + b xy + c y^2 + d x + e y + f = 0 (Halir-Flusser)."""
+    D1 = np.column_stack([x * x, x * y, y * y])
+    D2 = np.column_stack([x, y, np.ones_like(x)])
+    S1, S2, S3 = D1.T @ D1, D1.T @ D2, D2.T @ D2
+    T = -np.linalg.solve(S3, S2.T)
+    M = S1 + S2 @ T
+    M = np.array([M[2] / 2.0, -M[1], M[0] / 2.0])
+    w, v = np.linalg.eig(M)
+    v = np.real(v)
+    cond = 4.0 * v[0] * v[2] - v[1] ** 2
+    ok = np.nonzero(cond > 0)[0]
+    if ok.size == 0:
+        raise InputError("the path is not elliptical: no ellipse fits it.")
+    a1 = v[:, ok[0]]
+    return np.concatenate([a1, T @ a1])
+
+
+def _geometry(p: np.ndarray) -> tuple[np.ndarray, tuple[float, float], float]:
+    a, b, c, d, e, f = p
+    den = b * b - 4 * a * c
+    x0 = (2 * c * d - b * e) / den
+    y0 = (2 * a * e - b * d) / den
+    num = 2 * (a * e * e + c * d * d - b * d * e + den * f)
+    root = np.sqrt((a - c) ** 2 + b * b)
+    s1 = -np.sqrt(num * (a + c + root)) / den
+    s2 = -np.sqrt(num * (a + c - root)) / den
+    theta = 0.5 * np.arctan2(-b, c - a)
+    if s1 < s2:
+        s1, s2, theta = s2, s1, theta + np.pi / 2
+    theta = (theta + np.pi / 2) % np.pi - np.pi / 2
+    return np.array([x0, y0]), (float(s1), float(s2)), float(theta)
+
+
+def fit_ellipse(x_m: np.ndarray, y_m: np.ndarray, reference_center_m: Any = None,
+                reference_radius_m: float | None = None) -> EllipseFit:
+    """Least-squares ellipse through the path (x, y), and the reference circle against it.
+
+    Parameters
+    ----------
+    x_m, y_m : array_like
+        The measured path, m (at least 6 points).
+    reference_center_m, reference_radius_m : optional
+        The commanded circle (centre (x, y), m; radius, m) for ``max_deviation_m``.
+    """
+    x = np.asarray(x_m, dtype=float).ravel()
+    y = np.asarray(y_m, dtype=float).ravel()
+    if x.size != y.size or x.size < 6 or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise InputError("an ellipse fit needs at least 6 finite (x, y) points.")
+    mx, my = float(np.mean(x)), float(np.mean(y))
+    sc = float(np.sqrt(np.mean((x - mx) ** 2 + (y - my) ** 2))) or 1.0
+    u, v = (x - mx) / sc, (y - my) / sc
+    p = _conic(u, v)
+    a, b, c, d, e, f = p
+    val = a * u * u + b * u * v + c * v * v + d * u + e * v + f
+    gx, gy = 2 * a * u + b * v + d, b * u + 2 * c * v + e
+    dist = val / np.hypot(gx, gy) * sc
+    ctr, (sa, sb), theta = _geometry(p)
+    center = (float(ctr[0] * sc + mx), float(ctr[1] * sc + my))
+    dev = float("nan")
+    if reference_radius_m is not None:
+        rc = np.zeros(2) if reference_center_m is None else np.asarray(reference_center_m, float)
+        phi = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
+        ct, st = np.cos(theta), np.sin(theta)
+        ex = center[0] + sa * sc * np.cos(phi) * ct - sb * sc * np.sin(phi) * st
+        ey = center[1] + sa * sc * np.cos(phi) * st + sb * sc * np.sin(phi) * ct
+        dev = float(np.max(np.abs(np.hypot(ex - rc[0], ey - rc[1]) - reference_radius_m)))
+    return EllipseFit(center, (sa * sc, sb * sc), theta, float(np.sqrt(np.mean(dist ** 2))),
+                      float(np.max(np.abs(dist))), dev, int(x.size))
+
+
+def steady_mask(vel: np.ndarray, acc: np.ndarray, ts_s: float, settle_s: float) -> np.ndarray:
+    """Samples at which the reference has been at rest for at least ``settle_s`` (every axis)."""
+    rest = np.all((vel == 0.0) & (acc == 0.0), axis=1)
+    n_settle = max(int(round(settle_s / ts_s)), 0)
+    # length of the run of rest samples ending at each sample
+    idx = np.arange(rest.size)
+    last_moving = np.maximum.accumulate(np.where(rest, -1, idx))
+    return rest & (idx - last_moving > n_settle)
+
+
+def axis_metrics(e: np.ndarray, u: np.ndarray, saturated: int, steady: np.ndarray,
+                 moving: np.ndarray) -> dict[str, Any]:
+    """The contract's per-axis summary plus the dynamic (moving) error and the steady window."""
+    tail = steady if np.any(steady) else np.arange(e.size) >= int(0.9 * e.size)
+    return {
+        "rms_error_m": float(np.sqrt(np.mean(e ** 2))),
+        "max_error_m": float(np.max(np.abs(e))),
+        "steady_error_m": float(np.max(np.abs(e[tail]))),
+        "steady_samples": int(np.sum(tail)),
+        "steady_window": "reference at rest and settled" if np.any(steady) else "last 10 % of the run",
+        "dynamic_error_m": float(np.max(np.abs(e[moving]))) if np.any(moving) else 0.0,
+        "max_abs_command": float(np.max(np.abs(u))),
+        "saturated_samples": int(saturated),
+    }
+
+
+def contour_metrics(ex: np.ndarray, ey: np.ndarray) -> dict[str, float]:
+    """Distance of the stage from the reference point, m: max and RMS."""
+    d = np.hypot(ex, ey)
+    return {"max_error_m": float(np.max(d)), "rms_error_m": float(np.sqrt(np.mean(d ** 2)))}
+
+
+def timing_metrics(seconds: np.ndarray) -> dict[str, float]:
+    """Median, 99th percentile and largest controller time per step, us."""
+    us = np.asarray(seconds, dtype=float) * 1e6
+    if us.size == 0:
+        return {"median": 0.0, "p99": 0.0, "max": 0.0}
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(np.max(us))}

@@ -1,0 +1,215 @@
+"""The stage in time: a linear (possibly coupled) plant with the non-ideal effects around it.
+
+A :class:`Stage` is a :class:`~optnano.linsys.mimo.MimoSystem` (the linear plant, SISO or coupled)
+plus :class:`~optnano.simulate.settings.StageSettings` (operating point, D/A, amplifier,
+hysteresis, creep, A/D, sensor noise), the seed's eq. (10) decoupling matrix and the estimated
+axis models the open-loop inverse controller (eq. 9) uses.  It packs itself into the plain
+arrays the compiled loop takes (:mod:`optnano.simulate.kernel`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from optnano.errors import InputError
+from optnano.linsys.mimo import MimoSystem, SampledMimo, mimo_from_plant
+from optnano.simulate import kernel as K
+from optnano.simulate.creep import fit_creep_bank
+from optnano.simulate.hysteresis import bouc_wen_path, secant_slope
+from optnano.simulate.settings import StageSettings
+
+__all__ = ["Stage", "stage_from_problem", "stage_from_system", "decoupling_matrix"]
+
+
+def decoupling_matrix(dc_gain: np.ndarray) -> np.ndarray:
+    """The seed's eq. (10) for two axes: unit diagonal, minus the coupling ratios off it.
+
+    c_xy = G[0, 1] / G[1, 1] (x per unit of primary y), c_yx = G[1, 0] / G[0, 0].
+    """
+    G = np.asarray(dc_gain, dtype=float)
+    n = G.shape[0]
+    W = np.eye(n)
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                W[i, j] = -G[i, j] / G[j, j]
+    return W
+
+
+@dataclass
+class Stage:
+    """A plant in time with its non-ideal effects.
+
+    Attributes
+    ----------
+    system : MimoSystem
+        The linear plant (input: the command's unit; output: m).
+    settings : StageSettings
+        The effects (ideal by default).
+    compensation : numpy.ndarray
+        The eq. (10) decoupling, nu x nu (identity for one axis).
+    inverse_models : dict
+        Axis -> (m, b, k) of the estimated model the open-loop inverse (eq. 9) uses.
+    name : str
+        What the stage is, for summaries.
+    """
+
+    system: MimoSystem
+    settings: StageSettings = field(default_factory=StageSettings)
+    compensation: np.ndarray | None = None
+    inverse_models: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    name: str = ""
+    _cache: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.compensation is None:
+            n = self.system.n_inputs
+            self.compensation = decoupling_matrix(self.system.dc_gain()) if n > 1 and _invertible(
+                self.system) else np.eye(n)
+
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """The axis names (inputs and outputs)."""
+        return self.system.axes
+
+    def ideal(self) -> "Stage":
+        """The same plant with every non-ideal effect off (operating point kept)."""
+        return replace(self, settings=self.settings.ideal(), _cache={})
+
+    # -- the linear part, creep included -------------------------------------------------
+    def augmented_system(self) -> MimoSystem:
+        """The plant with one creep bank per input in front of it (states appended)."""
+        cs = self.settings.creep
+        bank = fit_creep_bank(cs.gamma, cs.t0_s, cs.decades)
+        s = self.system
+        if bank is None:
+            return s
+        Ac, Bc, Cc, _ = bank.state_space()
+        nu = s.n_inputs
+        Acr = block_diag(*[Ac] * nu)
+        Bcr = block_diag(*[Bc] * nu)
+        Ccr = block_diag(*[Cc] * nu)  # p = w + Ccr c
+        nx, nc = s.n_states, Acr.shape[0]
+        A = np.zeros((nx + nc, nx + nc))
+        A[:nx, :nx], A[:nx, nx:], A[nx:, nx:] = s.A, s.B @ Ccr, Acr
+        B = np.vstack([s.B, Bcr])
+        C = np.hstack([s.C, s.D @ Ccr])
+        return MimoSystem(A, B, C, s.D, s.delay_s, s.axes, dict(s.units))
+
+    def sampled(self, ts_s: float, compute_delay_samples: float) -> SampledMimo:
+        """The augmented plant sampled at ``ts_s`` (cached per sample time and delay)."""
+        key = ("sampled", float(ts_s), float(compute_delay_samples))
+        if key not in self._cache:
+            self._cache[key] = self.augmented_system().sample(ts_s, compute_delay_samples)
+        return self._cache[key]
+
+    # -- the packed effects ----------------------------------------------------------------
+    def effects(self, command_range: np.ndarray | None = None) -> np.ndarray:
+        """Per-input effect parameters for the kernel, shape (nu, E_COLS).
+
+        ``command_range`` (nu x 2, the run's static commands about the operating point, plant
+        input unit) sets the hysteresis's initial state: before a run the actuator is cycled
+        twice over that range (as one settles a piezo before a measurement), so that the run
+        starts on the loop it will follow; an axis that hardly moves is settled by one cycle of
+        the major loop instead.
+        """
+        rng = None if command_range is None else np.round(np.asarray(command_range, float), 12)
+        key = ("effects", None if rng is None else rng.tobytes())
+        if key in self._cache:
+            return self._cache[key]
+        st = self.settings
+        hy = st.hysteresis
+        eff = np.zeros((self.system.n_inputs, K.E_COLS))
+        op = st.operating_point
+        eff[:, K.E_OP] = op
+        eff[:, K.E_DAC_LO], eff[:, K.E_DAC_HI] = st.dac.range
+        eff[:, K.E_DAC_LSB] = st.dac.lsb
+        eff[:, K.E_GAIN] = st.amplifier.gain
+        eff[:, K.E_AMP_LO], eff[:, K.E_AMP_HI] = st.amplifier.range
+        eff[:, K.E_SCALE] = 1.0
+        eff[:, K.E_V_OP] = op
+        if hy.alpha > 0:
+            lo, hi = hy.major_loop
+            kappa = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
+            eff[:, K.E_ALPHA], eff[:, K.E_BETA], eff[:, K.E_GAMMA] = hy.alpha, hy.beta_per_v, hy.gamma_per_v
+            eff[:, K.E_SCALE] = 1.0 / (1.0 - kappa)
+            for i in range(eff.shape[0]):
+                a, b = (lo - op, hi - op) if rng is None or rng[i, 1] - rng[i, 0] < 1e-3 else rng[i]
+                path = np.concatenate([np.linspace(op, op + b, 200), np.linspace(op + b, op + a, 400),
+                                       np.linspace(op + a, op + b, 400), np.linspace(op + b, op + a, 400),
+                                       np.linspace(op + a, op, 200)])
+                eff[i, K.E_H_OP] = bouc_wen_path(path, hy.alpha, hy.beta_per_v, hy.gamma_per_v)[-1]
+        self._cache[key] = eff
+        return eff
+
+    def sensing(self) -> np.ndarray:
+        """Per-output A/D parameters for the kernel, shape (ny, S_COLS)."""
+        sens = np.zeros((self.system.n_outputs, K.S_COLS))
+        sens[:, K.S_ADC_LO], sens[:, K.S_ADC_HI] = self.settings.adc.range
+        sens[:, K.S_ADC_LSB] = self.settings.adc.lsb
+        return sens
+
+    def noise(self, n_steps: int, seed: int | None) -> tuple[np.ndarray, np.ndarray]:
+        """(amplifier noise, n x nu, output unit; sensor noise, n x ny, m), seeded."""
+        st = self.settings
+        rng = np.random.default_rng(seed)
+        nu, ny = self.system.n_inputs, self.system.n_outputs
+        nu_ = (rng.standard_normal((n_steps, nu)) * st.amplifier.noise_rms
+               if st.amplifier.noise_rms > 0 else np.zeros((n_steps, nu)))
+        ny_ = (rng.standard_normal((n_steps, ny)) * st.sensor_noise_rms
+               if st.sensor_noise_rms > 0 else np.zeros((n_steps, ny)))
+        return nu_, ny_
+
+    def replicated(self, axes: tuple[str, ...]) -> "Stage":
+        """Identical, independent copies of a one-axis stage, one per axis (seed 001 sec. 4:
+        'identical but independent control schemes for each axis')."""
+        s = self.system
+        if s.n_inputs != 1:
+            raise InputError(f"a stage with axes {', '.join(s.axes)} cannot be replicated.")
+        n = len(axes)
+        sysm = MimoSystem(block_diag(*[s.A] * n), block_diag(*[s.B] * n), block_diag(*[s.C] * n),
+                          block_diag(*[s.D] * n), s.delay_s, axes, dict(s.units))
+        inv = {a: self.inverse_models[s.axes[0]] for a in axes if s.axes[0] in self.inverse_models}
+        return Stage(sysm, self.settings, np.eye(n), inv, self.name)
+
+
+def _invertible(s: MimoSystem) -> bool:
+    try:
+        G = s.dc_gain()
+    except np.linalg.LinAlgError:
+        return False
+    return bool(np.all(np.isfinite(G)) and np.all(np.abs(np.diag(G)) > 0))
+
+
+def _inverse_models(system: MimoSystem) -> dict[str, tuple[float, float, float]]:
+    """(m, b, k) of every axis whose own channel is an mbk model (eq. 9 needs them)."""
+    from optnano.plants.mbk import MBK
+
+    out = {}
+    for a in system.axes:
+        p = system.siso_plant(a)
+        if isinstance(p, MBK):
+            out[a] = (p.m, p.b, p.k)
+    return out
+
+
+def stage_from_system(system: MimoSystem, settings: StageSettings | None = None,
+                      name: str = "") -> Stage:
+    """An (ideal by default) stage of a linear plant; eq. (9) models from its mbk channels."""
+    return Stage(system, settings or StageSettings(), None, _inverse_models(system), name)
+
+
+def stage_from_problem(problem: Any) -> Stage:
+    """The stage a problem file describes: its system (coupled or not) and ``stage`` section."""
+    system_obj = problem.system()
+    sysm = system_obj.mimo() if callable(getattr(system_obj, "mimo", None)) else mimo_from_plant(problem.plant())
+    raw = getattr(problem, "stage", None) or {}
+    settings = StageSettings.from_dict(raw, where=f"{problem.path}: stage")
+    comp = None
+    if callable(getattr(system_obj, "compensation_matrix", None)):
+        comp = np.asarray(system_obj.compensation_matrix(), dtype=float)
+    return Stage(sysm, settings, comp, _inverse_models(sysm), problem.name)
