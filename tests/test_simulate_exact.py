@@ -151,11 +151,11 @@ def test_bouc_wen_steps_match_an_independent_ode_integration():
 def test_problem_loop_width_is_in_the_typical_range():
     from optnano.problem import load_problem
 
-    hy = load_problem("piezo_2dof").stage["hysteresis"]
-    lo, hi = hy["major_loop"]
-    w = loop_width_fraction(hy["alpha"], hy["beta_per_v"], hy["gamma_per_v"], lo, hi)
+    hy = load_problem("piezo_2dof").section("stage").settings().hysteresis
+    lo, hi = hy.major_loop
+    w = loop_width_fraction(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
     assert 0.10 <= w <= 0.15
-    assert calibrate_alpha(0.12, hy["beta_per_v"], hy["gamma_per_v"], lo, hi) == pytest.approx(hy["alpha"], rel=1e-6)
+    assert calibrate_alpha(0.12, hy.beta_per_v, hy.gamma_per_v, lo, hi) == pytest.approx(hy.alpha, rel=1e-6)
 
 
 def test_hysteresis_is_identifiable_from_a_quasi_static_loop_of_the_stage():

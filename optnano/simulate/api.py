@@ -108,11 +108,8 @@ def _is_mpc_document(spec: Any) -> bool:
 def _controllers(controller: Any, stage: Stage, smc_law: bool,
                  free_axes: Sequence[str]) -> list[AxisController] | StepController:
     if _is_mpc_document(controller):
-        try:
-            from optnano import mpc  # type: ignore[attr-defined]
-        except ImportError:
-            raise InputError(f"{controller}: an MPC document needs optnano.mpc, which is not "
-                             "installed in this version.") from None
+        from optnano import mpc
+
         return mpc.load(controller)  # type: ignore[no-any-return]
     if isinstance(controller, StepController) and not isinstance(controller, (str, Mapping)):
         return controller
@@ -140,7 +137,8 @@ def _timing(ctrls: list[AxisController] | StepController, ref: Reference,
     else:
         ts = getattr(ctrls, "ts", getattr(ctrls, "ts_s", None))
         ts_list = {"the MPC controller": float(ts)} if ts is not None else {}
-        d = getattr(ctrls, "compute_delay_samples", None)
+        d = getattr(ctrls, "compute_delay_samples", getattr(getattr(ctrls, "design", None),
+                                                            "compute_delay", None))
         delays = {float(d)} if d is not None else set()
     values = sorted(set(ts_list.values()))
     if len(values) > 1 and values[-1] - values[0] > 1e-9 * values[0]:

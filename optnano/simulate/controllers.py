@@ -133,27 +133,31 @@ def gains_controller(doc_or_path: Any, smc_law: bool = True) -> AxisController:
         For an ``smc`` document: run the sliding-mode law itself (True) or its discrete linear
         equivalent's sections (False).
     """
-    from optnano.export.gains import gains_from_dict
+    from optnano.gains import gains_from_dict
 
     if isinstance(doc_or_path, (str, os.PathLike)):
         where = str(doc_or_path)
         doc = read_json(doc_or_path, "a gains document (gains.json)")
     else:
         where, doc = "the gains document", doc_or_path
-    g = gains_from_dict(doc, source=where)
-    loop = doc.get("loop") if isinstance(doc.get("loop"), dict) else {}
-    delay = loop.get("compute_delay_samples")
-    delay = float(delay) if isinstance(delay, (int, float)) and not isinstance(delay, bool) else None
-    disc = doc.get("discrete") if isinstance(doc.get("discrete"), dict) else {}
-    common = dict(name=g.structure or "sos", ts_s=float(g.ts_s), compute_delay_samples=delay, source=where)
+    g = gains_from_dict(doc, source=where, need_discrete=True)
+    disc = g.discrete
+    assert disc is not None  # need_discrete
+    raw = doc.get("discrete") if isinstance(doc.get("discrete"), dict) else {}
+    prewarp_hz = raw.get("prewarp_hz")
+    if prewarp_hz is None and getattr(disc, "prewarp_rad_s", None):
+        prewarp_hz = float(disc.prewarp_rad_s) / (2 * np.pi)  # type: ignore[arg-type]
+    common = dict(name=g.structure or "sos", ts_s=float(disc.ts_s),
+                  compute_delay_samples=float(g.compute_delay_samples), source=where)
+    sos = np.asarray(g.sos, dtype=float)
     if g.structure == "smc" and smc_law:
-        if disc.get("method", "tustin") != "tustin":
+        method = getattr(disc.method, "value", disc.method)
+        if method != "tustin":
             raise ModelError(f"{where}: the sliding-mode law runs by the bilinear rule; the "
-                             f"document's discretisation is {disc.get('method')!r}.")
-        p = _smc_parameters(dict(g.parameters), float(g.ts_s), disc.get("prewarp_hz"), where)
-        return AxisController(ControllerKind.SMC, smc=p, sos=np.asarray(g.sos, dtype=float),
-                              **common)  # type: ignore[arg-type]
-    return AxisController(ControllerKind.SOS, sos=np.asarray(g.sos, dtype=float), **common)  # type: ignore[arg-type]
+                             f"document's discretisation is {method!r}.")
+        p = _smc_parameters(dict(g.parameters), float(disc.ts_s), prewarp_hz, where)
+        return AxisController(ControllerKind.SMC, smc=p, sos=sos, **common)  # type: ignore[arg-type]
+    return AxisController(ControllerKind.SOS, sos=sos, **common)  # type: ignore[arg-type]
 
 
 def open_loop_controller(m: float, b: float, k: float, name: str = OPEN_LOOP) -> AxisController:

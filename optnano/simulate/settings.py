@@ -52,9 +52,10 @@ def _from_mapping(cls: Any, values: Any, where: str, convert: dict[str, Any]) ->
     known = [f.name for f in dataclasses.fields(cls)]
     unknown = sorted(set(values) - set(known))
     if unknown:
-        raise InputError(f"{where}: unknown setting(s) {', '.join(map(str, unknown))}; known "
+        raise InputError(f"{where or 'stage'}: unknown setting(s) {', '.join(map(str, unknown))}; known "
                          f"settings: {', '.join(known)}.")
-    out = {k: convert[k](v, f"{where}.{k}") for k, v in values.items() if v is not None}
+    out = {k: convert[k](v, f"{where}.{k}" if where else k) for k, v in values.items()
+           if v is not None}
     return cls(**out)
 
 

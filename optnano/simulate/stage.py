@@ -207,8 +207,8 @@ def stage_from_problem(problem: Any) -> Stage:
     """The stage a problem file describes: its system (coupled or not) and ``stage`` section."""
     system_obj = problem.system()
     sysm = system_obj.mimo() if callable(getattr(system_obj, "mimo", None)) else mimo_from_plant(problem.plant())
-    raw = getattr(problem, "stage", None) or {}
-    settings = StageSettings.from_dict(raw, where=f"{problem.path}: stage")
+    section = problem.section("stage") if callable(getattr(problem, "section", None)) else None
+    settings = section.settings() if section is not None else StageSettings()
     comp = None
     if callable(getattr(system_obj, "compensation_matrix", None)):
         comp = np.asarray(system_obj.compensation_matrix(), dtype=float)
