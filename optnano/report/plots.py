@@ -20,7 +20,7 @@ from optnano.linsys.loop import LoopSpec
 from optnano.linsys.loop import loop_response as linsys_loop_response
 from optnano.plants import Plant
 
-__all__ = ["plot_fit", "plot_loops", "loop_response"]
+__all__ = ["plot_fit", "plot_loops", "loop_response", "phases_on_one_branch"]
 
 
 def _figure(rows: int) -> Any:
@@ -60,10 +60,8 @@ def plot_fit(frf: FRF, plant: Plant, path: str | os.PathLike[str], title: str = 
     a1.loglog(dense, np.abs(Hm), "-", lw=1.2, color="C0", label="model")
     a1.set_ylabel(f"|H| [{plant.units.get('output', 'm')}/{plant.units.get('input', 'V')}]")
     a1.legend(loc="best", fontsize=8)
-    a2.semilogx(f, np.degrees(np.unwrap(np.angle(rec.H))), ".", ms=2, color="0.55")
-    ph = np.degrees(np.unwrap(np.angle(Hm)))
-    # align the model's unwrapped phase with the data's at the first point
-    ph += 360 * np.round((np.degrees(np.unwrap(np.angle(rec.H)))[0] - ph[0]) / 360)
+    ph_data, ph = phases_on_one_branch(f, rec.H, dense, Hm, plant.freqresp(f))
+    a2.semilogx(f, ph_data, ".", ms=2, color="0.55")
     a2.semilogx(dense, ph, "-", lw=1.2, color="C0")
     a2.set_ylabel("phase [deg]")
     rel = np.abs(plant.freqresp(f) / rec.H - 1)
@@ -74,6 +72,31 @@ def plot_fit(frf: FRF, plant: Plant, path: str | os.PathLike[str], title: str = 
         a.grid(True, which="both", lw=0.3)
     fig.suptitle(title or f"identification: {frf.source}", fontsize=10)
     return _save(fig, path)
+
+
+def phases_on_one_branch(f_hz: np.ndarray, H_data: np.ndarray, dense_hz: np.ndarray,
+                         H_dense: np.ndarray, H_model: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unwrapped phases, deg, of the data and of the model, on the same branch.
+
+    The model's phase is unwrapped on its dense grid (where consecutive points are close); the
+    data's phase is the model's at each data frequency plus the wrapped phase of data/model
+    (within +-180 deg).  Unwrapping the data on its own grid instead follows noise or a coarse
+    grid onto branches 360 deg away from the model's.
+
+    Parameters
+    ----------
+    f_hz, H_data : numpy.ndarray
+        The data's frequencies, Hz, and complex response.
+    dense_hz, H_dense : numpy.ndarray
+        The model on a dense grid covering ``f_hz``.
+    H_model : numpy.ndarray
+        The model at ``f_hz``.
+    """
+    ph_dense = np.unwrap(np.angle(H_dense))
+    approx = np.interp(np.log(f_hz), np.log(dense_hz), ph_dense)
+    ph_model = approx + np.angle(H_model * np.exp(-1j * approx))
+    ph_data = ph_model + np.angle(H_data / H_model)
+    return np.degrees(ph_data), np.degrees(ph_dense)
 
 
 def loop_response(gains: Mapping[str, Any] | GainsDocument, plant: Plant, f_hz: np.ndarray,
