@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from optnano_cli.common import Formatter, add_common_options, emit_json
 
 from optnano.errors import InputError
 from optnano.export import DEFAULT_NAME, ExportFormat, export_gains
+from optnano.export.formats import ExportResult
 
 __all__ = ["register", "run"]
 
@@ -74,6 +76,23 @@ def run(args: argparse.Namespace) -> int:
         return _export_mpc(args)
     fmt = ExportFormat.parse(args.format) if args.format else None
     result = export_gains(args.gains, args.out, fmt=fmt, name=args.name)
+    for warning in result.warnings:
+        sys.stderr.write(f"optnano export: WARNING: {warning}\n")
     if args.json:
         emit_json(result.to_dict())
+    else:
+        sys.stdout.write(_summary(result) + "\n")
     return 0
+
+
+def _summary(result: ExportResult) -> str:
+    """The line printed on stdout: what was written and what was re-verified."""
+    check = result.check
+    line = (f"wrote {result.path}: {result.format.value} export of {result.name}, "
+            f"{result.n_sections} section(s) at {result.ts_s:g} s")
+    if check is not None:
+        if check.margins:
+            line += "; margins re-verified on " + ", ".join(m.plant for m in check.margins)
+        if check.missing:
+            line += "; margins not re-checked (no plant model) on " + ", ".join(check.missing)
+    return line

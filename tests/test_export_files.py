@@ -32,7 +32,10 @@ def _gains_doc(sos: np.ndarray, **extra) -> dict:
         "schema": "optnano.gains/1", "structure": "lag-lead+notch",
         "parameters": {"k": 3.0e4, "z1": 125.66, "notches": [{"fn_hz": 1315.0, "zeta": 0.02}],
                        "unused": None},
-        "continuous": {"num": [1.0], "den": [1.0, 0.0]},
+        # the continuous controller the sections are the Tustin discretisation of (export checks)
+        "continuous": {"zeros": [[-2 * np.pi * 15, 0.0], [-2 * np.pi * 120, 0.0]],
+                       "poles": [[0.0, 0.0], [-2 * np.pi * 700, 0.0], [-2 * np.pi * 2000, 0.0]],
+                       "gain": 2.5e4},
         "discrete": {"ts": 1.0 / FS_HZ, "method": "tustin", "sos": np.asarray(sos).tolist()},
         "margins": [
             {"plant": "y0.json", "gm_db": 13.4, "pm_deg": 41.0, "ms_db": 5.1,

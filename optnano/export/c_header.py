@@ -25,6 +25,7 @@ import re
 
 from optnano.errors import InputError
 from optnano.export.document import describe_lines
+from optnano.export.recheck import ExportCheck
 from optnano.gains import GainsDocument
 
 __all__ = ["DEFAULT_NAME", "MAX_NAME_LENGTH", "validate_c_name", "c_double", "render_c_header"]
@@ -103,7 +104,8 @@ def _comment(lines: list[str]) -> str:
     return "\n".join(["/*"] + [f" * {_comment_safe(ln)}".rstrip() for ln in lines] + [" */"])
 
 
-def render_c_header(gains: GainsDocument, name: str = DEFAULT_NAME) -> str:
+def render_c_header(gains: GainsDocument, name: str = DEFAULT_NAME,
+                    check: ExportCheck | None = None) -> str:
     """The C99 header text for the gains document's discrete controller.
 
     Parameters
@@ -112,6 +114,8 @@ def render_c_header(gains: GainsDocument, name: str = DEFAULT_NAME) -> str:
         A validated gains document.
     name : str
         Prefix of every identifier (validated by :func:`validate_c_name`).
+    check : ExportCheck, optional
+        What export re-verified, stated in the header's comment.
 
     Returns
     -------
@@ -121,7 +125,7 @@ def render_c_header(gains: GainsDocument, name: str = DEFAULT_NAME) -> str:
     validate_c_name(name)
     n = gains.n_sections
     guard = f"{name}_H_INCLUDED"
-    doc = describe_lines(gains, name)
+    doc = describe_lines(gains, name, check)
     doc += ["", f"Usage: call {name}_step once per sample period, at a fixed rate.",
             f"    {name}_state s;",
             f"    {name}_reset(&s);            -- once, before the loop starts",

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from optnano import __version__
+from optnano.export.recheck import ExportCheck
 from optnano.gains import GainsDocument
 
 __all__ = ["COEFFICIENTS_SCHEMA", "FORM", "INFINITY_STANDIN", "coefficient_document",
@@ -91,7 +92,7 @@ def _num(v: float) -> str:
     return f"{v:.6g}"
 
 
-def describe_lines(gains: GainsDocument, name: str) -> list[str]:
+def describe_lines(gains: GainsDocument, name: str, check: ExportCheck | None = None) -> list[str]:
     """A few lines of plain text describing the exported controller, for comments.
 
     Parameters
@@ -100,6 +101,9 @@ def describe_lines(gains: GainsDocument, name: str) -> list[str]:
         A validated gains document.
     name : str
         The controller's name.
+    check : ExportCheck, optional
+        What export re-verified (:func:`optnano.export.recheck.check_gains`); without it the
+        margins are stated as recorded and not re-checked.
 
     Returns
     -------
@@ -122,14 +126,36 @@ def describe_lines(gains: GainsDocument, name: str) -> list[str]:
             label, op, unit = _BOUNDS.get(key, (key, "=", ""))
             parts.append(f"{label} {op} {_num(value)} {unit}".rstrip())
         lines.append("Design constraints: " + ", ".join(parts) + ".")
-    if gains.margins:
-        lines.append("Margins verified by the tuner, per plant:")
+    if check is not None:
+        lines.append("Checked at export: " + check.sections)
+    lines += _margin_lines(gains, check)
+    if check is not None and check.warnings:
+        lines += ["WARNING: " + w for w in check.warnings]
+    return lines
+
+
+def _margin_lines(gains: GainsDocument, check: ExportCheck | None) -> list[str]:
+    if not gains.margins:
+        return ["Margins: none in the gains document."]
+    verified = {m.plant: m for m in check.margins} if check is not None else {}
+    missing = [m.plant for m in gains.margins if m.plant not in verified]
+    lines = []
+    if verified:
+        lines.append("Margins re-verified at export on the plant models, per plant:")
+        for name, lm in verified.items():
+            parts = [f"GM {_num(lm.gm_db)} dB", f"PM {_num(lm.pm_deg)} deg",
+                     f"Ms {_num(lm.ms_db)} dB", f"crossover {_num(lm.crossover_hz)} Hz",
+                     "closed loop stable" if lm.stable else "closed loop UNSTABLE"]
+            lines.append(f"  {name}: " + ", ".join(parts) + ".")
+    if missing:
+        lines.append("Margins as recorded in the gains document, NOT re-checked at export (no "
+                     "plant model found for them; if the file was edited they may not hold):")
         for m in gains.margins:
+            if m.plant not in missing:
+                continue
             parts = [f"{_MARGIN_LABELS[k][0]} {_num(v)} {_MARGIN_LABELS[k][1]}"
                      for k, v in m.values.items()]
             if m.stable is not None:
                 parts.append("closed loop stable" if m.stable else "closed loop UNSTABLE")
             lines.append(f"  {m.plant}: " + (", ".join(parts) if parts else "not given") + ".")
-    else:
-        lines.append("Margins: none in the gains document.")
     return lines

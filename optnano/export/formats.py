@@ -18,6 +18,7 @@ from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError
 from optnano.export.c_header import DEFAULT_NAME, render_c_header, validate_c_name
 from optnano.export.document import coefficient_document, describe_lines
+from optnano.export.recheck import ExportCheck, check_gains
 from optnano.gains import GainsDocument, load_gains
 from optnano.export.toml_writer import dumps_toml
 
@@ -72,8 +73,8 @@ def format_from_suffix(path: str | os.PathLike[str]) -> ExportFormat:
     return _SUFFIXES[suffix]
 
 
-def _csv(gains: GainsDocument, name: str) -> str:
-    lines = [f"# {ln}" for ln in describe_lines(gains, name)]
+def _csv(gains: GainsDocument, name: str, check: ExportCheck | None = None) -> str:
+    lines = [f"# {ln}" for ln in describe_lines(gains, name, check)]
     lines += [f"# ts_s = {gains.ts_s!r}", f"# fs_hz = {gains.fs_hz!r}",
               f"# error_unit = {gains.units['error']}",
               f"# command_unit = {gains.units['command']}",
@@ -97,7 +98,8 @@ def _json_text(value: object, indent: str = "") -> str:
     return json.dumps(value, allow_nan=False)
 
 
-def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) -> str:
+def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME,
+           check: ExportCheck | None = None) -> str:
     """The text of one export of the gains document.
 
     Parameters
@@ -108,6 +110,9 @@ def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) ->
         The format.
     name : str
         The controller's name: the C identifiers' prefix, and ``name`` in the other formats.
+    check : ExportCheck, optional
+        What export re-verified (stated in the C header, CSV and TOML comments, and under
+        ``checked`` in JSON/TOML).
 
     Raises
     ------
@@ -116,14 +121,20 @@ def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) ->
     """
     validate_c_name(name)
     if fmt is ExportFormat.C:
-        return render_c_header(gains, name)
+        return render_c_header(gains, name, check)
     if fmt is ExportFormat.CSV:
-        return _csv(gains, name)
+        return _csv(gains, name, check)
     doc = coefficient_document(gains, name)
+    if check is not None:
+        doc["checked"] = {"sections": check.sections,
+                          "sections_match": check.sections_match is not False,
+                          "margins_reverified": [m.plant for m in check.margins],
+                          "margins_not_checked": list(check.missing),
+                          "warnings": list(check.warnings)}
     if fmt is ExportFormat.JSON:
         return _json_text(doc) + "\n"
     if fmt is ExportFormat.TOML:
-        return dumps_toml(doc, header=describe_lines(gains, name))
+        return dumps_toml(doc, header=describe_lines(gains, name, check))
     raise InputError(f"unknown export format {fmt!r}.")  # pragma: no cover - enum is closed
 
 
@@ -140,6 +151,8 @@ class ExportResult:
     n_sections : int
     ts_s : float
         Sample time, s.
+    check : ExportCheck or None
+        What was re-verified before writing.
     """
 
     path: Path
@@ -147,11 +160,24 @@ class ExportResult:
     name: str
     n_sections: int
     ts_s: float
+    check: ExportCheck | None = None
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the user must know about the exported controller (empty: nothing)."""
+        return self.check.warnings if self.check is not None else ()
 
     def to_dict(self) -> dict[str, object]:
         """A plain summary (for ``--json``)."""
-        return {"out": str(self.path), "format": self.format.value, "name": self.name,
-                "n_sections": self.n_sections, "ts_s": self.ts_s}
+        out: dict[str, object] = {"out": str(self.path), "format": self.format.value,
+                                  "name": self.name, "n_sections": self.n_sections,
+                                  "ts_s": self.ts_s}
+        if self.check is not None:
+            out["checked"] = {"sections": self.check.sections,
+                              "margins_reverified": [m.plant for m in self.check.margins],
+                              "margins_not_checked": list(self.check.missing),
+                              "warnings": list(self.check.warnings)}
+        return out
 
 
 def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -183,6 +209,7 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
     if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
         raise InputError(f"{out_path}: is the gains document itself; choose another output path.")
     gains = load_gains(src, need_discrete=True)
-    atomic_write(out_path, render(gains, fmt, name))
+    check = check_gains(gains)
+    atomic_write(out_path, render(gains, fmt, name, check))
     return ExportResult(path=out_path, format=fmt, name=name, n_sections=gains.n_sections,
-                        ts_s=gains.ts_s)
+                        ts_s=gains.ts_s, check=check)

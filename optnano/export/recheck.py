@@ -1,0 +1,148 @@
+"""What export can verify in a gains document before it writes a controller for a real target.
+
+A gains document may have been edited by hand after the tuner wrote it.  The exported files
+run its discrete sections, and document its margins; :func:`check_gains` re-verifies what the
+document itself allows:
+
+- the sections against the continuous controller: the continuous part re-discretised with the
+  document's method, sample time and prewarp frequency must have the same frequency response
+  as the sections, to :data:`SECTION_RTOL`, from 1e-3 of the Nyquist frequency up to it;
+- the margins, when the plants they name are model documents that can be found (the name as a
+  path, relative to the gains file or the working folder): the tuner's verifier
+  (:func:`optnano.linsys.verify.verify_controller`) is run again on them and the recorded values
+  compared, to :data:`MARGIN_TOL_DB` / :data:`MARGIN_TOL_DEG`.
+
+What cannot be verified is said so: the exported text then states that the margins are as
+recorded and were not re-checked.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from optnano.errors import InputError
+from optnano.gains import GainsDocument
+from optnano.linsys.discretise import discretise
+from optnano.linsys.loop import LoopSpec
+from optnano.linsys.margins import LoopMargins
+from optnano.linsys.verify import verify_controller
+
+__all__ = ["SECTION_RTOL", "MARGIN_TOL_DB", "MARGIN_TOL_DEG", "ExportCheck", "check_gains"]
+
+#: largest relative difference between the sections and the re-discretised continuous part
+SECTION_RTOL = 1e-6
+#: largest difference between recorded and re-verified margins
+MARGIN_TOL_DB = 0.05
+MARGIN_TOL_DEG = 0.05
+
+
+@dataclass(frozen=True)
+class ExportCheck:
+    """The outcome of :func:`check_gains`.
+
+    Attributes
+    ----------
+    sections : str
+        One sentence on the sections against the continuous controller.
+    sections_match : bool or None
+        True if they match, False if not, None if there was nothing to compare with.
+    margins : tuple of LoopMargins
+        The re-verified margins, per plant found (empty if none could be re-verified).
+    missing : tuple of str
+        The recorded plants that could not be found as model documents.
+    warnings : tuple of str
+        What the user must know (sections that differ, recorded margins that do not hold).
+    """
+
+    sections: str
+    sections_match: bool | None
+    margins: tuple[LoopMargins, ...] = ()
+    missing: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+
+def _sections_check(gains: GainsDocument) -> tuple[str, bool | None]:
+    dc, ctrl = gains.discrete, gains.controller
+    if dc is None:
+        return "no discrete sections.", None
+    if ctrl is None:
+        return ("the sections could not be compared with a continuous controller (the document "
+                "has none).", None)
+    try:
+        redo = discretise(ctrl, dc.ts_s, dc.method, dc.prewarp_rad_s)
+    except InputError as exc:
+        return f"the continuous controller could not be re-discretised ({exc}).", False
+    nyq = math.pi / dc.ts_s
+    w = np.geomspace(1e-3 * nyq, 0.999 * nyq, 400)
+    h_sos, h_redo = dc.freqresp_w(w), redo.freqresp_w(w)
+    scale = np.maximum(np.abs(h_redo), 1e-300)
+    rel = np.abs(h_sos - h_redo) / scale
+    worst = int(np.argmax(rel))
+    if rel[worst] <= SECTION_RTOL:
+        return (f"the sections equal the continuous controller discretised by {dc.method.value} "
+                f"at {dc.ts_s:g} s (largest relative difference {rel[worst]:.1e}).", True)
+    return (f"the sections DIFFER from the continuous controller discretised by "
+            f"{dc.method.value} at {dc.ts_s:g} s (relative difference {rel[worst]:.3g} at "
+            f"{w[worst] / (2 * math.pi):.4g} Hz): one of them was edited; the header runs the "
+            "sections.", False)
+
+
+def _find_plant(name: str, gains: GainsDocument) -> Path | None:
+    if not name.endswith(".json"):
+        return None
+    base = Path(gains.source).parent if gains.source else Path(".")
+    for candidate in (Path(name), base / name, base / Path(name).name):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _compare(recorded: dict[str, float], m: LoopMargins) -> list[str]:
+    out = []
+    for key, tol, unit in (("gm_db", MARGIN_TOL_DB, "dB"), ("pm_deg", MARGIN_TOL_DEG, "deg")):
+        if key not in recorded:
+            continue
+        rec, now = recorded[key], float(getattr(m, key))
+        same = (math.isinf(rec) and math.isinf(now)) or abs(rec - now) <= tol
+        if not same:
+            out.append(f"{key} recorded {rec:.4g} {unit}, re-verified {now:.4g} {unit}")
+    return out
+
+
+def check_gains(gains: GainsDocument) -> ExportCheck:
+    """Re-verify the sections and, where the plants can be found, the margins of ``gains``."""
+    from optnano.plants.document import load_model
+
+    text, match = _sections_check(gains)
+    warnings = [f"{gains.source or 'the gains document'}: {text}"] if match is False else []
+    found, plants, missing = [], [], []
+    for mg in gains.margins:
+        path = _find_plant(mg.plant, gains)
+        try:
+            plant = load_model(path) if path is not None else None
+        except (InputError, OSError):
+            plant = None
+        if plant is None:
+            missing.append(mg.plant)
+            continue
+        found.append(mg)
+        plants.append(plant)
+    margins: list[LoopMargins] = []
+    if plants:
+        loop = LoopSpec(gains.discrete.ts_s if gains.discrete is not None else None,
+                        gains.compute_delay_samples)
+        margins = verify_controller(gains.controller, plants, [m.plant for m in found], loop,
+                                    discrete=gains.discrete)
+        for mg, m in zip(found, margins):
+            diffs = _compare(mg.values, m)
+            if mg.stable is not None and mg.stable != m.stable:
+                diffs.append(f"recorded {'stable' if mg.stable else 'unstable'}, re-verified "
+                             f"{'stable' if m.stable else 'UNSTABLE'}")
+            if diffs:
+                warnings.append(f"{gains.source or 'the gains document'}: the recorded margins on "
+                                f"{mg.plant} do not hold for its controller: {'; '.join(diffs)}.")
+    return ExportCheck(text, match, tuple(margins), tuple(missing), tuple(warnings))
