@@ -60,6 +60,7 @@ _STRINGS = {"schema": True, "name": True, "title": True, "description": False}
 #: the section) or the class; add an entry here, or call :func:`register_section`
 _EXTRA_SECTIONS: dict[str, str | type] = {
     "mpc": "optnano.mpc.section:MpcSection",
+    "stage": "optnano.simulate.section:StageSection",
 }
 
 
