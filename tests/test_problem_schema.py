@@ -231,21 +231,22 @@ class _StageSection:
 
 def test_a_registered_section_is_checked_like_the_others(tmp_path, monkeypatch):
     monkeypatch.setattr(problem_module, "_EXTRA_SECTIONS", dict(problem_module._EXTRA_SECTIONS))
-    register_section("stage", f"{__name__}:_StageSection")
-    assert load_problem("piezo_2dof").section("stage") is None
+    # a test-only section name: the real registrations (mpc, stage) stay, untouched
+    register_section("probe", f"{__name__}:_StageSection")
+    assert load_problem("piezo_2dof").section("probe") is None
     doc = _raw("piezo_2dof")
-    doc["stage"] = {"noise_rms_m": {"value": 2.0, "unit": "nm", "source": "test"},
+    doc["probe"] = {"noise_rms_m": {"value": 2.0, "unit": "nm", "source": "test"},
                     "creep_time_s": {"value": 50.0, "unit": "ms", "source": "test"}}
     p = load_problem(_write(tmp_path, doc))
-    stage = p.section("stage")
+    stage = p.section("probe")
     assert isinstance(stage, _StageSection)
     assert stage.noise_rms_m == pytest.approx(2e-9) and stage.creep_time_s == pytest.approx(0.05)
-    assert p.raw_sections["stage"] == {"noise_rms_m": stage.noise_rms_m, "creep_time_s": 0.05}
-    assert p.provenance["stage.noise_rms_m"] == "test"
-    doc["stage"]["bits"] = 0
-    assert "field stage.bits must be >= 1" in _error(tmp_path, lambda d: d.update(stage=doc["stage"]))
-    doc["stage"] = {"noise": 1.0}
-    msg = _error(tmp_path, lambda d: d.update(stage=doc["stage"]))
+    assert p.raw_sections["probe"] == {"noise_rms_m": stage.noise_rms_m, "creep_time_s": 0.05}
+    assert p.provenance["probe.noise_rms_m"] == "test"
+    doc["probe"]["bits"] = 0
+    assert "field probe.bits must be >= 1" in _error(tmp_path, lambda d: d.update(probe=doc["probe"]))
+    doc["probe"] = {"noise": 1.0}
+    msg = _error(tmp_path, lambda d: d.update(probe=doc["probe"]))
     assert "unknown key(s) noise" in msg and "noise_rms_m" in msg
     with pytest.raises(ValueError, match="built-in"):
         register_section("tune", _StageSection)
