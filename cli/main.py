@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "trajectory": "trajectory",
     "run": "run",
     "plant": "plant",
+    "report": "report",
 }
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3

@@ -28,7 +28,7 @@ from optnano.plants import MBK, Plant
 from optnano.problem import Problem
 
 __all__ = ["StepResult", "RunResult", "measure_step", "identify_step", "tune_step",
-           "export_step", "trajectory_step", "run_pipeline"]
+           "export_step", "trajectory_step", "report_step", "run_pipeline"]
 
 Progress = Callable[[str], None]
 
@@ -220,6 +220,27 @@ def trajectory_step(problem: Problem, ts_s: float, staging: Path) -> StepResult:
                       time.perf_counter() - t0)
 
 
+def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
+                command_line: list[str] | None = None) -> StepResult:
+    """The last step: ``report.html`` and ``report.pdf`` from the staged documents.
+
+    Also stages ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
+    ``optnano report DIR`` rebuilds the same reports from the folder alone.
+    """
+    from optnano.report import write_report
+    from optnano.report.provenance import provenance_record
+
+    t0 = time.perf_counter()
+    text = Path(problem.path).read_text(encoding="utf-8")
+    (staging / "problem.yaml").write_text(text, encoding="utf-8")
+    record = provenance_record(text, str(problem.path), command_line)
+    (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
+    files = write_report(staging, summary=summary, command_line=command_line)
+    return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
+                                                  "provenance.json"], time.perf_counter() - t0)
+
+
 # -- the pipeline -------------------------------------------------------------------------------
 
 def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
@@ -235,7 +256,8 @@ def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
 
 
 def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
-                 progress: Progress | None = None) -> RunResult:
+                 progress: Progress | None = None,
+                 command_line: list[str] | None = None) -> RunResult:
     """Run a problem end to end and write its results into ``out_dir``.
 
     Parameters
@@ -248,6 +270,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         Created if missing; files of the same names are replaced, others are left alone.
     progress : callable, optional
         Called with a line of text as each step starts.
+    command_line : list of str, optional
+        The command that started the run, for the reports' provenance (default ``sys.argv``).
 
     Raises
     ------
@@ -273,6 +297,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         ts = float(problem.tune.get("ts_s") or 1e-4)
         say(f"[5/5] trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
+        say("report: report.html and report.pdf")
+        steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
         result = RunResult(problem.name, problem.title, str(out), steps)
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")

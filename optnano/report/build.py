@@ -1,0 +1,167 @@
+"""Build the report of a run folder and write ``report.html`` and ``report.pdf``.
+
+:func:`build_report` reads the folder's documents (:mod:`optnano.report.rundir`), rebuilds the
+tuned loop as the tuner verified it (:mod:`optnano.report.loopdata`) and assembles the sections;
+:func:`write_report` renders both files in memory and writes them atomically (a failure leaves
+the folder as it was).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from optnano.atomic import atomic_write, check_writable
+from optnano.errors import InputError, OptnanoError
+from optnano.report.content import Para, Report, Section, TableBlock
+from optnano.report.rundir import RunFolder, load_run
+
+__all__ = ["build_report", "write_report", "ReportFiles", "REPORT_FILES"]
+
+REPORT_FILES = ("report.html", "report.pdf")
+
+
+@dataclass
+class ReportFiles:
+    """What :func:`write_report` wrote."""
+
+    html: Path
+    pdf: Path
+    html_bytes: int
+    pdf_bytes: int
+    figures: int
+    time_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"html": self.html.name, "pdf": self.pdf.name, "html_bytes": self.html_bytes,
+                "pdf_bytes": self.pdf_bytes, "figures": self.figures, "time_s": self.time_s}
+
+
+def _problem(run: RunFolder) -> tuple[Any, str | None]:
+    from optnano.problem import load_problem
+
+    if run.problem_path is None:
+        return None, None
+    text = run.problem_path.read_text(encoding="utf-8")
+    try:
+        return load_problem(run.problem_path), text
+    except OptnanoError:  # e.g. a data file next to the original problem: show what we can
+        return None, text
+
+
+def _loop(run: RunFolder, plant: Any, problem: Any) -> tuple[list[Any], list[Any], list[str]]:
+    from optnano.report.loopdata import loop_curves, loop_plants, step_response
+
+    if not run.gains:
+        return [], [], []
+    physical = list(zip(problem.plant_labels(), problem.plants())) if problem is not None else []
+    plants, missing = loop_plants(run.gains, plant, physical)
+    curves = loop_curves(run.gains, plants)
+    cross = [float(m.get("crossover_hz")) for m in run.gains.get("margins") or []
+             if isinstance(m.get("crossover_hz"), (int, float)) and m.get("crossover_hz", 0) > 0]
+    duration = 12.0 / min(cross) if cross else 0.05
+    steps = [(name, *step_response(run.gains, p, duration)) for name, p in plants]
+    return curves, steps, missing
+
+
+def _provenance_section(run: RunFolder, now: dict[str, Any]) -> Section:
+    from optnano.report.provenance import provenance_rows
+
+    sec = Section("provenance", "Provenance")
+    if run.provenance:
+        sec.blocks.append(TableBlock(["item", "value"], provenance_rows(run.provenance),
+                                     "The run (provenance.json, written by optnano run).",
+                                     key="provenance-run"))
+    else:
+        sec.blocks.append(Para("The folder has no provenance.json (a run of an older optnano).", "note"))
+    sec.blocks.append(TableBlock(["item", "value"], provenance_rows(now)[:2] + provenance_rows(now)[4:6],
+                                 "This report was built by:", key="provenance-report"))
+    return sec
+
+
+def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
+                 command_line: Sequence[str] | None = None) -> Report:
+    """The report of a run folder (no file written).
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder.
+    summary : dict, optional
+        The run summary, when ``summary.json`` is not written yet (``optnano run`` builds the
+        report before it writes the summary that lists the report).
+    command_line : sequence of str, optional
+        The command building the report (for provenance; default ``sys.argv``).
+    """
+    from optnano.frf.reader import read_frf
+    from optnano.plants.document import plant_from_dict
+    from optnano.report.provenance import provenance_record
+    from optnano.report.sections_design import (controller_section, fit_section, loop_section,
+                                                problem_section)
+    from optnano.report.sections_motion import simulation_section, trajectory_section
+    from optnano.report.seedfigs import seed_of, seed_section
+
+    run = load_run(folder, summary)
+    problem, problem_text = _problem(run)
+    frf = read_frf(run.frf_path) if run.frf_path is not None else None
+    plant = plant_from_dict(run.model, source=str(run.path / "model.json")) if run.model else None
+    curves, steps, missing = _loop(run, plant, problem)
+    units = (run.model or {}).get("units") or {}
+    noise_units = f"{units.get('output', 'm')}/{units.get('input', 'V')}"
+    sections = [problem_section(problem, problem_text), fit_section(run, frf, plant),
+                loop_section(run, curves, steps, missing, noise_units), controller_section(run),
+                trajectory_section(run), simulation_section(run, _has_simulate())]
+    title = f"optnano report: {run.summary.get('problem', run.path.name)}"
+    now = provenance_record(problem_text, str(run.problem_path) if run.problem_path else None,
+                            command_line)
+    date = (run.provenance or now).get("date_utc")
+    report = Report(title, f"{run.summary.get('title', '')} — run of {date}, optnano "
+                    f"{now['versions']['optnano']}", sections)
+    report.number_figures()
+    numbers = {f.key: f.number for f in report.figures()}
+    seed = seed_of(problem.provenance) if problem is not None else None
+    report.sections.append(seed_section(run, seed, numbers))
+    report.sections.append(_provenance_section(run, now))
+    return report
+
+
+def _has_simulate() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("optnano.sim") is not None or \
+        importlib.util.find_spec("optnano.simulate") is not None
+
+
+def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
+                 command_line: Sequence[str] | None = None) -> ReportFiles:
+    """Build the report of ``folder`` and write ``report.html`` and ``report.pdf`` into it.
+
+    Both are rendered in memory first and then written atomically, so a failure leaves any
+    existing reports exactly as they were.
+
+    Raises
+    ------
+    InputError
+        The folder is not a run folder, a document is invalid, or it is not writable.
+    """
+    from optnano.report.html import render_html
+    from optnano.report.pdf import render_pdf
+
+    t0 = time.perf_counter()
+    path = Path(folder)
+    if not path.is_dir():
+        raise InputError(f"{path}: no such folder (optnano report reads a folder that optnano run wrote).")
+    for name in REPORT_FILES:
+        check_writable(path / name)
+    report = build_report(path, summary, command_line)
+    html_text = render_html(report)
+    pdf_bytes = render_pdf(report)
+    html_path = atomic_write(path / REPORT_FILES[0], html_text)
+    pdf_path = atomic_write(path / REPORT_FILES[1], pdf_bytes)
+    return ReportFiles(html_path, pdf_path, len(html_text.encode("utf-8")), len(pdf_bytes),
+                       len(report.figures()), float(np.round(time.perf_counter() - t0, 4)))

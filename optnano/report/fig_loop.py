@@ -1,0 +1,167 @@
+"""Figures of the tuned loop on every plant: Bode of L with every crossing, Nyquist with the
+Ms circle, S and T, the noise transfer T_dx, the step response."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from optnano.report.figbase import axes_grid, new_figure, style_axes
+from optnano.report.loopdata import LoopCurve
+
+__all__ = ["loop_phase_deg", "annotated", "plot_bode", "plot_nyquist", "plot_sensitivity",
+           "plot_noise", "plot_steps"]
+
+
+def _db(x: np.ndarray) -> np.ndarray:
+    return 20.0 * np.log10(np.maximum(np.abs(x), 1e-300))
+
+
+def loop_phase_deg(L: np.ndarray) -> np.ndarray:
+    """Unwrapped phase of L, deg, starting in (-360, 0]."""
+    ph = np.degrees(np.unwrap(np.angle(L)))
+    return ph - 360.0 * np.ceil(ph[0] / 360.0)
+
+
+def annotated(curves: Sequence[LoopCurve], all_up_to: int = 3) -> list[int]:
+    """Indices of the curves whose crossings get text labels: all when there are few, else
+    the first (nominal) and the worst gain and phase margins."""
+    if len(curves) <= all_up_to:
+        return list(range(len(curves)))
+    pick = [0]
+    for key in ("gm_db", "pm_deg"):
+        vals = [float(c.margins.get(key, np.inf) if c.margins.get(key) is not None else np.inf)
+                for c in curves]
+        pick.append(int(np.argmin(vals)))
+    return sorted(set(pick))
+
+
+def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: str,
+                    label: bool) -> None:
+    m = c.margins
+    lf = np.log(c.f_hz)
+    for f0, pm in zip(m.get("gain_crossings_hz") or [], m.get("phase_margins_deg") or []):
+        p0 = float(np.interp(np.log(f0), lf, ph))
+        a_mag.plot([f0], [0.0], "o", ms=3.5, color=color, mfc="white", zorder=5)
+        a_ph.plot([f0], [p0], "o", ms=3.5, color=color, mfc="white", zorder=5)
+        if label:
+            a_ph.annotate(f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4, 6),
+                          textcoords="offset points", fontsize=6.2, color=color)
+    for f0, gm in zip(m.get("phase_crossings_hz") or [], m.get("gain_margins_db") or []):
+        g0 = float(np.interp(np.log(f0), lf, _db(c.L)))
+        p0 = float(np.interp(np.log(f0), lf, ph))
+        a_mag.plot([f0], [g0], "s", ms=3.2, color=color, mfc="white", zorder=5)
+        a_ph.plot([f0], [p0], "s", ms=3.2, color=color, mfc="white", zorder=5)
+        if label:
+            a_mag.annotate(f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4, -16),
+                           textcoords="offset points", fontsize=6.2, color=color)
+
+
+def plot_bode(curves: Sequence[LoopCurve], nyquist_hz: float | None = None, fig: Any = None) -> Any:
+    """Bode plot of L on every plant; circles mark every gain crossover (with its phase
+    margin), squares every phase crossover (with its gain margin), from the gains document."""
+    fig = new_figure(fig, 4.8)
+    a_mag, a_ph = axes_grid(fig, 2, 1, sharex=True, hspace_in=0.12, top_in=0.15)[:, 0]
+    labelled = annotated(curves)
+    lows, highs = [], []
+    for i, c in enumerate(curves):
+        col = f"C{i % 10}"
+        ph = loop_phase_deg(c.L)
+        a_mag.semilogx(c.f_hz, _db(c.L), color=col, label=c.name)
+        a_ph.semilogx(c.f_hz, ph, color=col)
+        _mark_crossings(a_mag, a_ph, c, ph, col, i in labelled)
+        lows.append(np.min(ph))
+        highs.append(np.max(ph))
+    a_mag.axhline(0.0, color="k", lw=0.6)
+    lo, hi = np.floor(min(lows) / 180) * 180, np.ceil(max(highs) / 180) * 180
+    for k in np.arange(lo, hi + 1, 360):
+        if (k / 180) % 2:
+            a_ph.axhline(k, color="k", lw=0.6, ls=":")
+    a_ph.set_yticks(np.arange(lo, hi + 1, 90 if hi - lo <= 720 else 180))
+    if nyquist_hz:
+        for a in (a_mag, a_ph):
+            a.axvline(nyquist_hz, color="0.5", lw=0.6, ls="--")
+        a_mag.text(nyquist_hz, a_mag.get_ylim()[1], " Nyquist", fontsize=6.2, color="0.4",
+                   ha="right", va="top", rotation=90)
+    mag = np.concatenate([_db(c.L) for c in curves])
+    a_mag.set_ylim(max(np.min(mag), -120) - 5, min(np.max(mag), 140) + 5)
+    a_mag.set_ylabel("|L| [dB]")
+    a_ph.set_ylabel("phase of L [deg]")
+    a_ph.set_xlabel("frequency [Hz]")
+    a_mag.legend(loc="upper right", ncol=3 if len(curves) > 4 else 1, frameon=False)
+    for a in (a_mag, a_ph):
+        style_axes(a, log_x=True)
+    return fig
+
+
+def plot_nyquist(curves: Sequence[LoopCurve], ms_bound_db: float | None = None, fig: Any = None) -> Any:
+    """Nyquist plot of L near -1 with the circle |1 + L| = 1/Ms of the worst plant (solid) and
+    of the bound (dashed): a curve outside the circle has |S| below Ms."""
+    fig = new_figure(fig, 3.6, width_in=3.5)
+    ax = axes_grid(fig, 1, 1, left_in=0.55, bottom_in=0.45, top_in=0.25)[0, 0]
+    th = np.linspace(0, 2 * np.pi, 200)
+    for i, c in enumerate(curves):
+        ax.plot(c.L.real, c.L.imag, color=f"C{i % 10}", lw=0.9)
+        ax.plot(c.L.real, -c.L.imag, color=f"C{i % 10}", lw=0.4, alpha=0.5)
+    ms = [float(c.margins["ms_db"]) for c in curves if isinstance(c.margins.get("ms_db"), (int, float))]
+    if ms:
+        r = 10 ** (-max(ms) / 20)
+        ax.plot(-1 + r * np.cos(th), r * np.sin(th), color="k", lw=0.8)
+        ax.text(-1, r + 0.05, f"Ms {max(ms):.2f} dB", ha="center", fontsize=6.5)
+    if ms_bound_db is not None:
+        r = 10 ** (-ms_bound_db / 20)
+        ax.plot(-1 + r * np.cos(th), r * np.sin(th), color="k", lw=0.6, ls="--")
+    ax.plot([-1], [0], "+", color="k", ms=8)
+    ax.set_xlim(-2.6, 1.4)
+    ax.set_ylim(-2.0, 2.0)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("Re L")
+    ax.set_ylabel("Im L")
+    style_axes(ax)
+    return fig
+
+
+def plot_sensitivity(curves: Sequence[LoopCurve], ms_bound_db: float | None = None,
+                     fig: Any = None) -> Any:
+    """|S| (solid) and |T| (dashed) in dB on every plant; the dotted line is the Ms bound."""
+    fig = new_figure(fig, 3.6, width_in=3.5)
+    ax = axes_grid(fig, 1, 1, left_in=0.55, bottom_in=0.45, top_in=0.25)[0, 0]
+    for i, c in enumerate(curves):
+        ax.semilogx(c.f_hz, _db(c.S), color=f"C{i % 10}")
+        ax.semilogx(c.f_hz, _db(c.T), color=f"C{i % 10}", ls="--", lw=0.8)
+    if ms_bound_db is not None:
+        ax.axhline(ms_bound_db, color="k", lw=0.6, ls=":")
+    ax.set_ylim(-60, 20)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("|S| solid, |T| dashed [dB]")
+    style_axes(ax, log_x=True)
+    return fig
+
+
+def plot_noise(curves: Sequence[LoopCurve], units: str = "m/A", fig: Any = None) -> Any:
+    """|P| (open loop, dashed) and |T_dx| = |P/(1+L)| (closed loop, solid): amplifier noise
+    to position, the XY seed's eq. (7) and Fig. 8."""
+    fig = new_figure(fig, 3.6, width_in=3.5)
+    ax = axes_grid(fig, 1, 1, left_in=0.65, bottom_in=0.45, top_in=0.25)[0, 0]
+    for i, c in enumerate(curves):
+        ax.loglog(c.f_hz, np.abs(c.P), color=f"C{i % 10}", ls="--", lw=0.7)
+        ax.loglog(c.f_hz, np.abs(c.Tdx), color=f"C{i % 10}")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"|P| dashed, |T_dx| solid [{units}]")
+    style_axes(ax, log_x=True)
+    return fig
+
+
+def plot_steps(steps: Sequence[tuple[str, np.ndarray, np.ndarray]], fig: Any = None) -> Any:
+    """Closed-loop unit step responses (reference to position), one curve per plant."""
+    fig = new_figure(fig, 3.6, width_in=3.5)
+    ax = axes_grid(fig, 1, 1, left_in=0.55, bottom_in=0.45, top_in=0.25)[0, 0]
+    for i, (name, t, y) in enumerate(steps):
+        if t.size:
+            ax.plot(1e3 * t, y, color=f"C{i % 10}", drawstyle="steps-post", lw=0.8)
+    ax.axhline(1.0, color="k", lw=0.5, ls=":")
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("position / step")
+    style_axes(ax)
+    return fig

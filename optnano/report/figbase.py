@@ -1,0 +1,97 @@
+"""Shared pieces of the report's figures: a figure (or a region of a PDF page), axes with fixed
+margins, and thinning of long curves.
+
+Every plot function takes ``fig=None`` (then it makes a :class:`matplotlib.figure.Figure` of its
+natural size) or a figure/sub-figure to draw into, and returns it: the HTML report saves the
+figure as SVG, the PDF report draws the same function into a region of an A4 page.
+Layout uses fixed margins in inches (no constrained layout: it draws every figure twice).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FIG_WIDTH_IN", "new_figure", "axes_grid", "thin", "minmax_thin", "style_axes"]
+
+#: width of every report figure, inches (the A4 text width of the PDF)
+FIG_WIDTH_IN = 7.0
+
+_RC = {"font.size": 8.0, "axes.titlesize": 8.5, "axes.labelsize": 8.0, "legend.fontsize": 7.0,
+       "xtick.labelsize": 7.0, "ytick.labelsize": 7.0, "lines.linewidth": 1.0,
+       "axes.grid": False, "svg.fonttype": "none", "pdf.fonttype": 42,
+       "axes.prop_cycle": None}
+
+
+def rc() -> Any:
+    """The matplotlib settings the report draws with (``matplotlib.rc_context(rc())``)."""
+    from cycler import cycler
+
+    out = dict(_RC)
+    out["axes.prop_cycle"] = cycler(color=["#1f5fa8", "#d2691e", "#2e8b57", "#b22222",
+                                           "#6a3d9a", "#8c564b", "#e377c2", "#555555",
+                                           "#bcbd22", "#17becf"])
+    return out
+
+
+def new_figure(fig: Any, height_in: float, width_in: float = FIG_WIDTH_IN) -> Any:
+    """``fig`` if given, else a new Agg figure of ``width_in`` x ``height_in`` inches."""
+    if fig is not None:
+        return fig
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width_in, height_in), dpi=100)
+
+
+def _size_in(fig: Any) -> tuple[float, float]:
+    dpi = fig.get_figure(root=True).dpi if hasattr(fig, "get_figure") else fig.dpi
+    bb = fig.bbox
+    return bb.width / dpi, bb.height / dpi
+
+
+def axes_grid(fig: Any, rows: int, cols: int = 1, left_in: float = 0.75, right_in: float = 0.15,
+              top_in: float = 0.3, bottom_in: float = 0.45, hspace_in: float = 0.35,
+              wspace_in: float = 0.7, sharex: bool | str = False, **kw: Any) -> np.ndarray:
+    """A rows x cols array of axes with margins fixed in inches (whatever the figure's size)."""
+    w, h = _size_in(fig)
+    ah = max((h - top_in - bottom_in - hspace_in * (rows - 1)) / rows, 0.2)
+    aw = max((w - left_in - right_in - wspace_in * (cols - 1)) / cols, 0.2)
+    gs = dict(left=left_in / w, right=1 - right_in / w, top=1 - top_in / h, bottom=bottom_in / h,
+              hspace=hspace_in / ah, wspace=wspace_in / aw)
+    axes = fig.subplots(rows, cols, squeeze=False, sharex=sharex, gridspec_kw=gs, **kw)
+    return np.asarray(axes)
+
+
+def style_axes(ax: Any, log_x: bool = False) -> None:
+    """Light major grid; on log axes the minor grid too."""
+    ax.grid(True, which="major", lw=0.35, color="0.82")
+    if log_x:
+        ax.grid(True, which="minor", axis="x", lw=0.2, color="0.9")
+    for s in ("top", "right"):
+        ax.spines[s].set_visible(False)
+
+
+def thin(n: int, max_points: int) -> np.ndarray:
+    """Indices of at most ``max_points`` evenly spread samples of ``n``."""
+    if n <= max_points:
+        return np.arange(n)
+    return np.unique(np.linspace(0, n - 1, max_points).round().astype(int))
+
+
+def minmax_thin(t: np.ndarray, y: np.ndarray, max_points: int = 800) -> tuple[np.ndarray, np.ndarray]:
+    """Thin a long signal keeping each bucket's minimum and maximum (peaks stay visible)."""
+    n = t.size
+    if n <= max_points:
+        return t, y
+    buckets = max_points // 2
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    idx = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b <= a:
+            continue
+        seg = y[a:b]
+        i, j = a + int(np.argmin(seg)), a + int(np.argmax(seg))
+        idx.extend(sorted({i, j}))
+    ii = np.asarray(idx)
+    return t[ii], y[ii]

@@ -1,0 +1,194 @@
+"""The tuned loop, rebuilt from a run's documents, as the tuner verified it.
+
+The plants are those the gains document's ``margins`` name: ``identified`` (``model.json``),
+the problem's physical plants (by their labels) and, for the sliding-mode controller, the
+corners of its parameter box (``NAME:m+b-k+``).  The loop response is the one the tuner's
+verification evaluates: the discrete controller's sections on the unit circle times the plant
+sampled exactly through the zero-order hold with the computation delay (digital), or the
+continuous controller times P(j w) (analogue).  So the crossings the gains document lists lie
+on the curves drawn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from optnano.plants import MBK, Plant
+from optnano.tune import LoopSpec, controller_from_gains, smc_plants
+from optnano.tune.loop import design_grid, plant_loop_response, sample_plant
+from optnano.tune.margins import closed_loop_poles_discrete
+from optnano.tune.smc import SmcSpec
+
+__all__ = ["LoopCurve", "loop_spec", "loop_plants", "loop_curves", "step_response"]
+
+
+@dataclass
+class LoopCurve:
+    """The loop on one plant on a frequency grid.
+
+    Attributes
+    ----------
+    name : str
+        The plant's name, as in the gains document's ``margins``.
+    f_hz : numpy.ndarray
+        Frequencies, Hz.
+    L : numpy.ndarray
+        Loop gain C P (complex), as verified.
+    P : numpy.ndarray
+        The continuous plant P(j 2 pi f) (m per input unit), for T_dx.
+    margins : dict
+        The gains document's ``margins`` entry for this plant.
+    """
+
+    name: str
+    f_hz: np.ndarray
+    L: np.ndarray
+    P: np.ndarray
+    margins: dict[str, Any]
+
+    @property
+    def S(self) -> np.ndarray:
+        """Sensitivity 1 / (1 + L)."""
+        return 1.0 / (1.0 + self.L)
+
+    @property
+    def T(self) -> np.ndarray:
+        """Complementary sensitivity L / (1 + L)."""
+        return self.L / (1.0 + self.L)
+
+    @property
+    def Tdx(self) -> np.ndarray:
+        """Amplifier noise to position, P / (1 + L) (the XY seed's eq. 7)."""
+        return self.P / (1.0 + self.L)
+
+
+def loop_spec(gains: Mapping[str, Any]) -> LoopSpec:
+    """Sample time and computation delay of a gains document's loop."""
+    loop = gains.get("loop") if isinstance(gains.get("loop"), Mapping) else {}
+    disc = gains.get("discrete") if isinstance(gains.get("discrete"), Mapping) else None
+    ts = (loop or {}).get("ts") or (disc or {}).get("ts")
+    delay = float((loop or {}).get("compute_delay_samples", 1.0))
+    return LoopSpec(float(ts) if ts and disc else None, delay)
+
+
+def _smc_corners(gains: Mapping[str, Any], delay_s: float) -> dict[str, Plant]:
+    prm = gains.get("parameters") or {}
+    try:
+        spec = SmcSpec(m_hat=float(prm["m_hat"]), b_hat=float(prm["b_hat"]),
+                       k_hat=float(prm["k_hat"]), dm=float(prm["dm"]), db=float(prm["db"]),
+                       dk=float(prm["dk"]))
+    except (KeyError, TypeError, ValueError):
+        return {}
+    return dict(smc_plants(spec, delay_s=delay_s))
+
+
+def loop_plants(gains: Mapping[str, Any], identified: Plant | None,
+                physical: Sequence[tuple[str, Plant]] = ()) -> tuple[list[tuple[str, Plant]], list[str]]:
+    """The plants the gains document's margins name, and the names that could not be rebuilt.
+
+    Parameters
+    ----------
+    gains : mapping
+        The gains document.
+    identified : Plant or None
+        The model of ``model.json``.
+    physical : sequence of (label, Plant)
+        The problem's physical plants.
+    """
+    known: dict[str, Plant] = dict(physical)
+    if identified is not None:
+        known["identified"] = identified
+    corners: dict[str, Plant] = {}
+    if str(gains.get("structure")) == "smc":
+        base = identified if isinstance(identified, MBK) else None
+        corners = _smc_corners(gains, base.delay_s if base is not None else 0.0)
+    found, missing = [], []
+    for m in gains.get("margins") or []:
+        name = str(m.get("plant", ""))
+        tail = name.rsplit(":", 1)[-1]
+        plant = known.get(name) or (corners.get(tail) if ":" in name else None)
+        if plant is None:
+            missing.append(name)
+        else:
+            found.append((name, plant))
+    return found, missing
+
+
+def loop_curves(gains: Mapping[str, Any], plants: Sequence[tuple[str, Plant]],
+                per_decade: int = 60) -> list[LoopCurve]:
+    """The loop of a gains document on each plant, on the tuner's design grid (thinned).
+
+    The grid runs to the Nyquist frequency (digital) and is densified around every lightly
+    damped pole and zero, so resonances are drawn at their peaks.
+    """
+    if not plants:
+        return []
+    spec = loop_spec(gains)
+    ctrl, dc = controller_from_gains(gains)
+    w = design_grid([p for _, p in plants], spec, per_decade=per_decade, cluster_points=9)
+    margins = {str(m.get("plant")): dict(m) for m in gains.get("margins") or []}
+    out = []
+    for name, plant in plants:
+        if spec.digital and dc is not None:
+            C = dc.freqresp_w(w)
+        else:
+            C = ctrl.freqresp_w(w)
+        L = C * plant_loop_response(plant, w, spec)
+        out.append(LoopCurve(name, w / (2 * np.pi), L, plant.freqresp(w / (2 * np.pi)),
+                             margins.get(name, {})))
+    return out
+
+
+def _feedback(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.ndarray, Bc: np.ndarray,
+              Cc: np.ndarray, Dc: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closed loop r -> y of y = P u (strictly proper), u = C (r - y): (A, B, C)."""
+    n, m = Ap.shape[0], Ac.shape[0]
+    A = np.zeros((n + m, n + m))
+    A[:n, :n] = Ap - Bp @ Dc @ Cp
+    A[:n, n:] = Bp @ Cc
+    A[n:, :n] = -Bc @ Cp
+    A[n:, n:] = Ac
+    B = np.vstack([Bp @ Dc, Bc])
+    C = np.hstack([Cp, np.zeros((Cp.shape[0], m))])
+    return A, B, C
+
+
+def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
+                  points: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """Unit step response of the closed loop (reference to position): (t s, y).
+
+    Digital loops: the sampled plant (ZOH, computation delay) in feedback with the discrete
+    controller's state space, exact at the sample instants.  Analogue loops: the continuous
+    loop with the delay as a Padé approximant, by python-control.
+    """
+    spec = loop_spec(gains)
+    ctrl, dc = controller_from_gains(gains)
+    if spec.digital and dc is not None and spec.ts_s is not None:
+        sp = sample_plant(plant, spec.ts_s, spec.compute_delay_samples * spec.ts_s)
+        Ac, Bc, Cc, Dc = (np.atleast_2d(v) for v in dc.state_space())
+        Ap, Bp, Cp, Dp = sp.ss.A, sp.ss.B, sp.ss.C, sp.ss.D
+        if np.any(Dp != 0):  # a direct plant term would make the loop algebraic
+            return np.zeros(0), np.zeros(0)
+        A, B, C = _feedback(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
+        if np.max(np.abs(closed_loop_poles_discrete(sp.ss, (Ac, Bc, Cc, Dc)))) >= 1.0:
+            return np.zeros(0), np.zeros(0)
+        n = int(min(max(duration_s / spec.ts_s, 10), 20000))
+        x = np.zeros(A.shape[0])
+        y = np.empty(n)
+        for k in range(n):
+            y[k] = float(C[0] @ x)
+            x = A @ x + B[:, 0]
+        t = np.arange(n) * spec.ts_s
+        idx = np.unique(np.linspace(0, n - 1, min(points, n)).astype(int))
+        return t[idx], y[idx]
+    import control
+
+    order = int(min(20, 8 + np.ceil(plant.delay_s / max(duration_s, 1e-12) * 50)))
+    P = plant.to_control(pade_order=order if plant.delay_s > 0 else 0)
+    cl = control.feedback(ctrl.to_control() * P, 1)
+    t = np.linspace(0.0, duration_s, points)
+    resp = control.step_response(cl, t)
+    return np.asarray(resp.time), np.asarray(resp.outputs).ravel()

@@ -1,0 +1,207 @@
+"""The report as a paginated A4 PDF, drawn by matplotlib (``PdfPages``).
+
+Why matplotlib and not HTML-to-PDF: the figures are matplotlib figures already, so each one is
+drawn straight into its region of the page as vector graphics; no browser or extra library is
+needed (a wheel installed anywhere writes the PDF), and it is fast.  Text and tables are laid
+out here: headings keep with what follows, tables split between pages with their header
+repeated, figures never split.
+"""
+
+from __future__ import annotations
+
+import io
+import textwrap
+from dataclasses import dataclass, field
+from typing import Any
+
+from optnano.report.content import Code, FigureBlock, Para, Report, TableBlock
+from optnano.report.figbase import rc
+
+__all__ = ["render_pdf", "PAGE_W_IN", "PAGE_H_IN"]
+
+PAGE_W_IN, PAGE_H_IN = 8.27, 11.69
+MARGIN_IN = 0.6
+TEXT_W_IN = PAGE_W_IN - 2 * MARGIN_IN
+_CHAR_EM = 0.56  # mean advance of a DejaVu Sans character, in em (for wrapping)
+_FLAG = "#fff3c4"
+
+
+def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
+    return max(int(width_in * 72 / (size_pt * (0.61 if mono else _CHAR_EM))), 8)
+
+
+def _line_h(size_pt: float) -> float:
+    return size_pt * 1.32 / 72
+
+
+@dataclass
+class _Pager:
+    pdf: Any
+    footer: str
+    page: Any = None
+    y: float = 0.0  # inches from the top of the page
+    n: int = 0
+    outline: list[tuple[str, int]] = field(default_factory=list)
+
+    def new_page(self) -> None:
+        from matplotlib.figure import Figure
+
+        self.flush()
+        self.page = Figure(figsize=(PAGE_W_IN, PAGE_H_IN), dpi=100)
+        self.n += 1
+        self.y = MARGIN_IN
+        self.text(MARGIN_IN, PAGE_H_IN - 0.35, f"{self.footer} · page {self.n}", 6.5, color="0.45")
+
+    def flush(self) -> None:
+        if self.page is not None:
+            self.pdf.savefig(self.page)
+            self.page = None
+
+    def room(self) -> float:
+        return PAGE_H_IN - MARGIN_IN - self.y
+
+    def need(self, h: float) -> None:
+        if self.page is None or self.room() < h:
+            self.new_page()
+
+    def text(self, x_in: float, y_top_in: float, s: str, size: float, **kw: Any) -> None:
+        self.page.text(x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, s, fontsize=size, va="top",
+                       ha="left", **kw)
+
+    def lines(self, lines: list[str], size: float, x_in: float = MARGIN_IN, **kw: Any) -> None:
+        h = _line_h(size)
+        for ln in lines:
+            self.need(h)
+            self.text(x_in, self.y, ln, size, **kw)
+            self.y += h
+
+
+def _wrap(text: str, width: int) -> list[str]:
+    out: list[str] = []
+    for para in text.split("\n"):
+        out.extend(textwrap.wrap(para, width, break_long_words=True, break_on_hyphens=False) or [""])
+    return out
+
+
+def _table(p: _Pager, t: TableBlock) -> None:
+    size = 6.8
+    ncol = len(t.header)
+    natural = [max([len(t.header[j])] + [len(r[j]) for r in t.rows if j < len(r)]) for j in range(ncol)]
+    total_chars = _chars(TEXT_W_IN, size) - 2 * ncol
+    widths = [min(n, max(10, total_chars // ncol)) for n in natural]
+    spare = total_chars - sum(widths)
+    while spare > 0 and any(w < n for w, n in zip(widths, natural)):  # give the rest to wide columns
+        for j in range(ncol):
+            if widths[j] < natural[j] and spare > 0:
+                widths[j] += 1
+                spare -= 1
+    scale = TEXT_W_IN / max(sum(widths) + 2 * ncol, 1)
+    xs = [MARGIN_IN]
+    for w in widths[:-1]:
+        xs.append(xs[-1] + (w + 2) * scale)
+    lh = _line_h(size)
+    cap = _wrap(t.caption + (f" (highlighted: {t.flag_label})" if t.flag_label and any(t.flagged) else ""),
+                _chars(TEXT_W_IN, 7.5))
+
+    def header() -> None:
+        cells = [_wrap(h, widths[j]) for j, h in enumerate(t.header)]
+        h = max(len(c) for c in cells) * lh + 0.04
+        for j, c in enumerate(cells):
+            p.text(xs[j], p.y, "\n".join(c), size, weight="bold")
+        p.y += h
+        p.page.add_artist(_rule(p.y - 0.02))
+
+    p.need(len(cap) * _line_h(7.5) + 4 * lh)
+    p.lines(cap, 7.5, color="0.35")
+    p.y += 0.03
+    header()
+    for i, row in enumerate(t.rows):
+        cells = [_wrap(row[j] if j < len(row) else "", widths[j]) for j in range(ncol)]
+        h = max(len(c) for c in cells) * lh + 0.03
+        if p.room() < h:
+            p.new_page()
+            header()
+        if i < len(t.flagged) and t.flagged[i]:
+            p.page.add_artist(_band(p.y - 0.01, h))
+        for j, c in enumerate(cells):
+            p.text(xs[j], p.y, "\n".join(c), size)
+        p.y += h
+    p.y += 0.15
+
+
+def _rule(y_in: float) -> Any:
+    from matplotlib.lines import Line2D
+
+    y = 1 - y_in / PAGE_H_IN
+    return Line2D([MARGIN_IN / PAGE_W_IN, 1 - MARGIN_IN / PAGE_W_IN], [y, y], lw=0.5, color="0.6")
+
+
+def _band(y_in: float, h_in: float) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((MARGIN_IN / PAGE_W_IN, 1 - (y_in + h_in) / PAGE_H_IN), TEXT_W_IN / PAGE_W_IN,
+                     h_in / PAGE_H_IN, color=_FLAG, lw=0, zorder=-1)
+
+
+def _figure(p: _Pager, f: FigureBlock) -> None:
+    from matplotlib.gridspec import GridSpec
+
+    cap = _wrap(f"Figure {f.number}. {f.caption}", _chars(TEXT_W_IN, 7.5))
+    w = min(f.width_in, TEXT_W_IN)
+    h = f.height_in * w / f.width_in
+    p.need(h + len(cap) * _line_h(7.5) + 0.1)
+    left = MARGIN_IN + (TEXT_W_IN - w) / 2
+    # a sub-figure's place follows the grid's width and height ratios (not its margins)
+    gs = GridSpec(3, 3, figure=p.page, width_ratios=[left, w, PAGE_W_IN - left - w],
+                  height_ratios=[p.y, h, max(PAGE_H_IN - p.y - h, 1e-3)])
+    f.draw(fig=p.page.add_subfigure(gs[1, 1]))
+    p.y += h + 0.05
+    p.lines(cap, 7.5, color="0.3")
+    p.y += 0.15
+
+
+def _block(p: _Pager, b: Any) -> None:
+    if isinstance(b, Para):
+        size = 7.8 if b.kind == "note" else 8.5
+        color = "0.35" if b.kind == "note" else ("#8b1a1a" if b.kind == "warn" else "0.1")
+        p.lines(_wrap(b.text, _chars(TEXT_W_IN, size)), size, color=color)
+        p.y += 0.08
+    elif isinstance(b, TableBlock):
+        _table(p, b)
+    elif isinstance(b, FigureBlock):
+        _figure(p, b)
+    elif isinstance(b, Code):
+        if b.caption:
+            p.lines(_wrap(b.caption, _chars(TEXT_W_IN, 7.8)), 7.8, color="0.35")
+        lines = [seg for ln in b.text.splitlines() for seg in _wrap(ln, _chars(TEXT_W_IN, 6.0, True))]
+        p.lines(lines, 6.0, family="DejaVu Sans Mono")
+        p.y += 0.15
+    else:
+        raise TypeError(f"unknown report block {type(b).__name__}")
+
+
+def render_pdf(report: Report) -> bytes:
+    """The whole report as PDF bytes (A4 portrait)."""
+    import matplotlib
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    buf = io.BytesIO()
+    with matplotlib.rc_context(rc()), PdfPages(buf, metadata={"Title": report.title,
+                                                               "Creator": "optnano"}) as pdf:
+        p = _Pager(pdf, report.title)
+        p.new_page()
+        p.lines(_wrap(report.title, _chars(TEXT_W_IN, 15)), 15, weight="bold")
+        p.lines(_wrap(report.subtitle, _chars(TEXT_W_IN, 8.5)), 8.5, color="0.35")
+        p.y += 0.1
+        p.lines([f"{i}. {s.title}" for i, s in enumerate(report.sections, 1)], 8.5)
+        p.y += 0.2
+        for i, s in enumerate(report.sections, 1):
+            p.need(0.45 + 1.2)
+            p.text(MARGIN_IN, p.y, f"{i}. {s.title}", 12.5, weight="bold")
+            p.y += 0.3
+            p.page.add_artist(_rule(p.y - 0.04))
+            p.y += 0.06
+            for b in s.blocks:
+                _block(p, b)
+        p.flush()
+    return buf.getvalue()

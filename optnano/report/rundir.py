@@ -1,0 +1,173 @@
+"""What a run folder holds, read once for the report.
+
+``optnano run`` leaves documents in its folder (``summary.json``, ``model.json``, ``gains.json``,
+``frf.csv``, the trajectory and simulation CSVs, the exported files, ``problem.yaml`` and
+``provenance.json``).  :func:`load_run` reads every one that is there; the report shows what it
+finds and says what is missing.  Only ``summary.json`` is required.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optnano.errors import InputError, ModelError
+from optnano.jsonable import read_json
+
+__all__ = ["Table", "SimRun", "RunFolder", "load_run", "read_columns", "SIM_AXES"]
+
+#: the axis suffixes of a simulation CSV (``r_x, y_x, u_x, e_x`` ...)
+SIM_AXES = ("x", "y")
+
+Table = dict[str, np.ndarray]
+
+
+@dataclass
+class SimRun:
+    """One simulation of the run: ``summary.json`` ``steps.simulate.runs`` entry and its CSV.
+
+    Attributes
+    ----------
+    trajectory : str
+        The trajectory file's name.
+    controller : str
+        ``open-loop``, ``open-loop+compensation``, the tuned structure or ``mpc``.
+    metrics : dict
+        The simulation summary (``optnano.sim/1``: ``axes``, ``contour`` ...).
+    file : str or None
+        The ``sim_*.csv`` it wrote, when known.
+    columns : dict or None
+        That CSV's columns (name -> array; ``t`` in s, positions in m).
+    """
+
+    trajectory: str
+    controller: str
+    metrics: dict[str, Any]
+    file: str | None = None
+    columns: Table | None = None
+
+    @property
+    def axes(self) -> list[str]:
+        """The axes present in the CSV (or the metrics)."""
+        if self.columns is not None:
+            return [a for a in SIM_AXES if f"e_{a}" in self.columns]
+        return [a for a in SIM_AXES if a in (self.metrics.get("axes") or {})]
+
+
+@dataclass
+class RunFolder:
+    """The documents of one run folder (None where a document is absent)."""
+
+    path: Path
+    summary: dict[str, Any]
+    model: dict[str, Any] | None = None
+    gains: dict[str, Any] | None = None
+    frf_path: Path | None = None
+    problem_path: Path | None = None
+    provenance: dict[str, Any] | None = None
+    trajectories: dict[str, Table] = field(default_factory=dict)
+    sims: list[SimRun] = field(default_factory=list)
+    exports: list[str] = field(default_factory=list)
+
+    def step(self, name: str) -> dict[str, Any]:
+        """``summary.json`` ``steps.NAME`` (empty when the step did not run)."""
+        steps = self.summary.get("steps") or {}
+        out = steps.get(name) if isinstance(steps, dict) else None
+        return out if isinstance(out, dict) else {}
+
+
+def read_columns(path: Path, max_rows: int | None = None) -> Table:
+    """A numeric CSV with one header row (``#`` lines are comments) as name -> column.
+
+    Raises
+    ------
+    ModelError
+        The file is unreadable, has no header, or a value is not a number.
+    """
+    try:
+        with open(path, encoding="utf-8") as fh:
+            header = ""
+            for line in fh:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    header = line
+                    break
+            names = [h.strip() for h in header.split(",")]
+            if not header or not all(names):
+                raise ModelError(f"{path}: no header row (expected column names such as t, x).")
+            data = np.loadtxt(fh, delimiter=",", comments="#", ndmin=2, max_rows=max_rows)
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read it ({exc.strerror}).") from None
+    except ValueError as exc:
+        raise ModelError(f"{path}: not a numeric CSV ({exc}).") from None
+    if data.size and data.shape[1] != len(names):
+        raise ModelError(f"{path}: {data.shape[1]} values per row for {len(names)} columns.")
+    if data.size and not np.all(np.isfinite(data)):
+        raise ModelError(f"{path}: contains NaN or infinite values.")
+    return {n: data[:, i] if data.size else np.zeros(0) for i, n in enumerate(names)}
+
+
+def _optional_json(path: Path, what: str) -> dict[str, Any] | None:
+    if not path.exists():
+        return None
+    doc = read_json(path, what)
+    if not isinstance(doc, dict):
+        raise ModelError(f"{path}: {what} must be a JSON object.")
+    return doc
+
+
+def _sim_runs(folder: Path, summary: dict[str, Any]) -> list[SimRun]:
+    steps = summary.get("steps") or {}
+    raw = (steps.get("simulate") or {}).get("runs") if isinstance(steps, dict) else None
+    runs: list[SimRun] = []
+    for i, r in enumerate(raw or []):
+        if not isinstance(r, dict) or not isinstance(r.get("metrics", {}), dict):
+            raise ModelError(f"{folder / 'summary.json'}: steps.simulate.runs[{i}] must be an "
+                             "object with trajectory, controller and metrics.")
+        file = r.get("file") or r.get("sim")
+        run = SimRun(str(r.get("trajectory", "")), str(r.get("controller", "")),
+                     dict(r.get("metrics") or {}), str(file) if file else None)
+        if run.file and (folder / run.file).is_file():
+            run.columns = read_columns(folder / run.file)
+        runs.append(run)
+    return runs
+
+
+def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None) -> RunFolder:
+    """Read every document of a run folder.
+
+    ``summary`` stands in for ``summary.json`` when that is not written yet (``optnano run``
+    builds the report before it writes the summary that lists the report).
+
+    Raises
+    ------
+    InputError
+        The folder or its ``summary.json`` is missing, or a document is invalid (the message
+        names the file).
+    """
+    path = Path(folder)
+    if not path.is_dir():
+        raise InputError(f"{path}: no such folder (optnano report reads a folder that "
+                         "optnano run wrote).")
+    if summary is None:
+        summary = _optional_json(path / "summary.json", "a run summary (summary.json)")
+    if summary is None:
+        raise InputError(f"{path}: has no summary.json; is it a folder written by optnano run?")
+    run = RunFolder(path, summary,
+                    model=_optional_json(path / "model.json", "a model document (model.json)"),
+                    gains=_optional_json(path / "gains.json", "a gains document (gains.json)"),
+                    provenance=_optional_json(path / "provenance.json",
+                                              "a provenance record (provenance.json)"))
+    if (path / "frf.csv").is_file():
+        run.frf_path = path / "frf.csv"
+    if (path / "problem.yaml").is_file():
+        run.problem_path = path / "problem.yaml"
+    for name in sorted(p.name for p in path.glob("trajectory_*.csv")):
+        run.trajectories[name] = read_columns(path / name)
+    run.sims = _sim_runs(path, summary)
+    export = run.step("export")
+    run.exports = [f for f in export.get("files", []) if (path / f).is_file()]
+    return run

@@ -1,0 +1,110 @@
+"""The motion half of the report: the trajectories and the simulations."""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any, Mapping
+
+import numpy as np
+
+from optnano.report.content import FigureBlock, Para, Section, TableBlock, fmt
+from optnano.report.rundir import RunFolder, SimRun
+
+__all__ = ["trajectory_section", "simulation_section", "sim_rows"]
+
+
+def trajectory_section(run: RunFolder) -> Section:
+    """Every trajectory file: position, velocity, acceleration and jerk, with their peaks."""
+    from optnano.report.fig_time import plot_trajectory
+
+    sec = Section("trajectories", "The trajectories")
+    rows_by_file = {r.get("file"): r for r in run.step("trajectory").get("trajectories", [])}
+    if not run.trajectories:
+        sec.blocks.append(Para("No trajectory files in the folder.", "warn"))
+        return sec
+    rows = []
+    for name, cols in run.trajectories.items():
+        info: Mapping[str, Any] = rows_by_file.get(name, {})
+        t = cols.get("t", np.zeros(1))
+        peaks = []
+        for pre in ("", "v", "a", "j"):
+            vals = [float(np.max(np.abs(cols[f"{pre}{a}"]))) for a in ("x", "y") if f"{pre}{a}" in cols]
+            peaks.append(fmt(max(vals)) if vals else "—")
+        ts = float(t[1] - t[0]) if t.size > 1 else float("nan")
+        rows.append([name, str(info.get("kind", "")), fmt(float(t[-1]) if t.size else None),
+                     str(t.size), fmt(ts), *peaks])
+    sec.blocks.append(TableBlock(["file", "kind", "duration [s]", "samples", "Ts [s]",
+                                  "max |pos| [m]", "max |vel| [m/s]", "max |acc| [m/s²]",
+                                  "max |jerk| [m/s³]"], rows,
+                                 "The trajectory files (derivatives analytic, as written).",
+                                 key="trajectories"))
+    for name, cols in run.trajectories.items():
+        sec.blocks.append(FigureBlock(
+            f"traj-{name}", f"{name}: position, velocity, acceleration and jerk of every axis.",
+            partial(plot_trajectory, cols), 7.0, 4.6))
+    return sec
+
+
+def sim_rows(runs: list[SimRun]) -> list[list[str]]:
+    """One row per simulation and axis: the errors of the simulation summary (m)."""
+    rows = []
+    for r in runs:
+        axes = r.metrics.get("axes") or {}
+        contour = r.metrics.get("contour") or {}
+        for i, (axis, m) in enumerate(axes.items()):
+            rows.append([r.trajectory if i == 0 else "", r.controller if i == 0 else "", axis,
+                         fmt(m.get("rms_error_m")), fmt(m.get("max_error_m")),
+                         fmt(m.get("steady_error_m")), fmt(m.get("max_abs_command")),
+                         str(m.get("saturated_samples", "—")),
+                         fmt(contour.get("max_error_m")) if i == 0 and contour else ""])
+    return rows
+
+
+def _is_circle(runs: list[SimRun]) -> bool:
+    c = next((r.columns for r in runs if r.columns is not None), None)
+    return c is not None and "r_y" in c and float(np.ptp(c["r_y"])) > 0 and float(np.ptp(c["r_x"])) > 0
+
+
+def simulation_section(run: RunFolder, sims_available: bool) -> Section:
+    """The simulations: error table, open vs closed loop vs MPC, tracking errors per axis and
+    circles with the contour error magnified."""
+    from optnano.report import fig_time as ft
+
+    sec = Section("simulations", "The simulations")
+    runs = run.sims
+    if not runs:
+        sec.blocks.append(Para("This run has no simulations (summary.json has no "
+                               "steps.simulate.runs)" + ("." if sims_available else
+                                                         ": this optnano has no simulate step yet."),
+                               "warn"))
+        return sec
+    sec.blocks.append(TableBlock(["trajectory", "controller", "axis", "RMS error [m]",
+                                  "max error [m]", "steady error [m]", "max |command|",
+                                  "saturated samples", "contour max [m]"], sim_rows(runs),
+                                 "Every simulation of the run (summary.json steps.simulate.runs).",
+                                 key="sims"))
+    if len({r.controller for r in runs}) > 1 or len(runs) > 1:
+        sec.blocks.append(FigureBlock(
+            "compare", "Open loop against closed loop against MPC: RMS and maximum tracking "
+            "error of the worst axis, per trajectory and controller (log scale).",
+            partial(ft.plot_comparison, runs), 7.0, 3.0))
+    by_traj: dict[str, list[SimRun]] = {}
+    for r in runs:
+        if r.columns is not None:
+            by_traj.setdefault(r.trajectory, []).append(r)
+    for traj, rs in by_traj.items():
+        n_axes = len({a for r in rs for a in r.axes})
+        sec.blocks.append(FigureBlock(
+            f"track-{traj}", f"{traj}: tracking error r − y per axis, every controller.",
+            partial(ft.plot_tracking, rs), 7.0, 1.0 + 1.5 * n_axes))
+        if _is_circle(rs):
+            sec.blocks.append(FigureBlock(
+                f"circle-{traj}", f"{traj}: the circle, the stage's path with its deviation from "
+                "the reference magnified (factor in the title), and the contour error against time.",
+                partial(ft.plot_contour, rs), 7.0, 3.4))
+    missing = [r for r in runs if r.columns is None]
+    if missing:
+        sec.blocks.append(Para(f"{len(missing)} simulation(s) have no CSV in the folder; their "
+                               "numbers are in the table only.", "note"))
+    return sec
+

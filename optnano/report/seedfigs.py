@@ -1,0 +1,169 @@
+"""Every figure of the seed papers beside the run's counterpart: a table.
+
+The seeds are text extracted from PDFs, so their figures are not available as images: each row
+names the seed's figure, what it shows and the numbers the paper states, beside the figure of
+this report that reproduces it and the run's own number.  A row whose counterpart the run did
+not produce says so.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from optnano.report.content import Para, Section, TableBlock, fmt
+from optnano.report.rundir import RunFolder
+
+__all__ = ["SeedFigure", "SEED_FIGURES", "seed_of", "seed_section"]
+
+Ours = Callable[[RunFolder], str]
+
+
+@dataclass(frozen=True)
+class SeedFigure:
+    """One figure of a seed paper and where the report shows its counterpart.
+
+    Attributes
+    ----------
+    figure : str
+        The seed's figure, e.g. ``"Fig. 6"``.
+    shows : str
+        What it shows.
+    published : str
+        The numbers the paper states about it.
+    ours_key : str
+        A glob over the report's figure keys (``"bode"``, ``"track-*circle*"``).
+    ours : callable
+        The run's corresponding number, as text.
+    """
+
+    figure: str
+    shows: str
+    published: str
+    ours_key: str
+    ours: Ours
+
+
+def _margins(run: RunFolder) -> list[Mapping[str, Any]]:
+    return list((run.gains or {}).get("margins") or [])
+
+
+def _worst(run: RunFolder, key: str) -> float | None:
+    vals = [float(m[key]) for m in _margins(run) if isinstance(m.get(key), (int, float))]
+    return min(vals) if vals else None
+
+
+def _sim(run: RunFolder, ctrl: str, traj: str, key: str, contour: bool = False) -> float | None:
+    vals = []
+    for r in run.sims:
+        if not fnmatch.fnmatch(r.controller, ctrl) or not fnmatch.fnmatch(r.trajectory, traj):
+            continue
+        groups = [r.metrics.get("contour") or {}] if contour else list((r.metrics.get("axes") or {}).values())
+        vals += [float(m[key]) for m in groups if isinstance(m.get(key), (int, float))]
+    return max(vals) if vals else None
+
+
+def _nm(v: float | None, what: str) -> str:
+    return "not simulated in this run" if v is None else f"{what} {fmt(v * 1e9)} nm"
+
+
+def _modes(run: RunFolder) -> str:
+    prm = (run.model or {}).get("parameters") or {}
+    if "modes" in prm:
+        return "modes " + ", ".join(f"{fmt(m['fn_hz'])} Hz" for m in prm["modes"])
+    if {"m", "k"} <= set(prm):
+        return f"resonance {fmt(np.sqrt(prm['k'] / prm['m']) / (2 * np.pi))} Hz"
+    return "—"
+
+
+def _traj_peak(run: RunFolder, pattern: str) -> str:
+    for name, cols in run.trajectories.items():
+        if fnmatch.fnmatch(name, pattern) and "x" in cols:
+            return f"peak {fmt(float(np.max(np.abs(cols['x']))) * 1e6)} µm"
+    return "no such trajectory in this run"
+
+
+def _noise_ratio(run: RunFolder) -> str:
+    obj = (run.gains or {}).get("objective") or {}
+    r = obj.get("noise_area_ratio_worst")
+    return f"area ratio {fmt(r)} (worst plant)" if isinstance(r, (int, float)) else "see the noise table"
+
+
+def _margins_text(run: RunFolder) -> str:
+    return f"worst GM {fmt(_worst(run, 'gm_db'))} dB, PM {fmt(_worst(run, 'pm_deg'))}°"
+
+
+SEED_FIGURES: dict[str, list[SeedFigure]] = {
+    "000": [
+        SeedFigure("eq. (8)", "lumped m, b, k from the first resonance", "(Table I illegible)",
+                   "fit", lambda r: "fit and eq. (8) side by side in the parameter table"),
+        SeedFigure("Fig. 5(b)", "cross-axis coupling and hysteresis (X driven)",
+                   "coupling 0.91 % and 0.89 %", "track-*poly*",
+                   lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m"), "open-loop max error")),
+        SeedFigure("Fig. 6", "jerk-free 1-DOF desired trajectory", "20 µm, 4th-7th order polynomials",
+                   "traj-*poly*", lambda r: _traj_peak(r, "*poly*")),
+        SeedFigure("Fig. 7", "open-loop tracking with coupling compensation",
+                   "error < 2.0 µm; coupling 225 → 65 nm", "track-*poly*",
+                   lambda r: _nm(_sim(r, "open-loop*", "*poly*", "max_error_m"), "max error")),
+        SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
+                   "error < 50 nm; coupling < 225 nm", "track-*poly*",
+                   lambda r: _nm(_sim(r, "smc", "*poly*", "max_error_m"), "max error")),
+        SeedFigure("Fig. 9", "closed-loop 1-DOF tracking with coupling compensation",
+                   "coupling error 10 nm", "track-*poly*",
+                   lambda r: _nm(_sim(r, "smc", "*poly*", "steady_error_m"), "steady error")),
+        SeedFigure("Fig. 10", "closed-loop circles of 10 µm and 1 µm radius",
+                   "error < 20 nm dynamic", "circle-*circle*",
+                   lambda r: _nm(_sim(r, "smc", "*circle*", "max_error_m", contour=True),
+                                 "contour max")),
+        SeedFigure("Fig. 11", "closed-loop 250 nm circle, errors in X and Y",
+                   "< 20 nm dynamic, 8 nm steady state", "track-*circle*",
+                   lambda r: _nm(_sim(r, "smc", "*circle*", "rms_error_m"), "RMS error")),
+    ],
+    "001": [
+        SeedFigure("Fig. 4", "X frequency response, measured and analytical, y = 0 and 5 mm",
+                   "modes 18 Hz and 1315 Hz (150 Hz at y = 5 mm)", "fit", _modes),
+        SeedFigure("Fig. 6", "loop transfer function L(s)", "GM 12.9 dB, PM 37.2° (measured)",
+                   "bode", _margins_text),
+        SeedFigure("Fig. 7", "closed loop r → x", "(no number given)", "nyquist",
+                   lambda r: f"crossover {fmt(_worst(r, 'crossover_hz'))} Hz (lowest)"),
+        SeedFigure("Fig. 8", "amplifier noise to position, P and T_dx",
+                   "area ratio about 4 (closed loop better)", "noise", _noise_ratio),
+        SeedFigure("Fig. 9", "distribution of the positioning noise", "< 4 nm RMS closed loop",
+                   "track-*poly*", lambda r: _nm(_sim(r, "lag-lead", "*poly*", "steady_error_m"),
+                                                 "steady error")),
+        SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "noise",
+                   lambda r: _nm(_sim(r, "lag-lead", "*poly*", "max_error_m"), "max error (500 µm move)")),
+        SeedFigure("Fig. 11", "5 mm diameter circle at 1 Hz", "deviation ≤ 2.25 µm, 12 nm RMS noise",
+                   "circle-*circle*", lambda r: _nm(_sim(r, "lag-lead", "*circle*", "max_error_m",
+                                                         contour=True), "contour max")),
+    ],
+}
+
+
+def seed_of(provenance: Mapping[str, str]) -> str | None:
+    """The seed a problem is built from: the one its sources quote most ("seed 000" ...)."""
+    counts = {s: sum(f"seed {s}" in src for src in provenance.values()) for s in SEED_FIGURES}
+    best = max(counts, key=lambda s: counts[s]) if counts else None
+    return best if best is not None and counts[best] > 0 else None
+
+
+def seed_section(run: RunFolder, seed: str | None, figure_numbers: Mapping[str, int]) -> Section:
+    """The table of the seed's figures beside this report's."""
+    sec = Section("seeds", "The seed's figures beside this run's")
+    if seed is None:
+        sec.blocks.append(Para("The problem quotes neither seed paper: no figures to compare.", "note"))
+        return sec
+    rows = []
+    for sf in SEED_FIGURES[seed]:
+        nums = sorted(n for k, n in figure_numbers.items() if fnmatch.fnmatch(k, sf.ours_key))
+        ours_fig = ", ".join(f"Figure {n}" for n in nums[:2]) if nums else "not in this run"
+        rows.append([f"seed {seed} {sf.figure}", sf.shows, sf.published, ours_fig, sf.ours(run)])
+    sec.blocks.append(TableBlock(["seed figure", "shows", "published", "this report", "this run"],
+                                 rows, "The seed papers' figures are not reproduced as images "
+                                 "(only their text is available); each is listed with its "
+                                 "published numbers beside the figure and number of this run.",
+                                 key="seedtable"))
+    return sec
