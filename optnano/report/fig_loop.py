@@ -37,15 +37,25 @@ def annotated(curves: Sequence[LoopCurve], all_up_to: int = 3) -> list[int]:
     return sorted(set(pick))
 
 
+def _taken(done: list[tuple[float, float]], f0: float, y0: float, dy: float) -> bool:
+    """True if a label already sits within 8 % in frequency and ``dy`` in value."""
+    if any(abs(np.log(f0 / f)) < 0.08 and abs(y0 - y) < dy for f, y in done):
+        return True
+    done.append((f0, y0))
+    return False
+
+
 def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: str,
-                    label: bool) -> None:
+                    label: bool, done: dict[str, list[tuple[float, float]]]) -> None:
+    """Markers at every crossing of the document; labels where they do not overlap another's
+    (coinciding curves share one label)."""
     m = c.margins
     lf = np.log(c.f_hz)
     for f0, pm in zip(m.get("gain_crossings_hz") or [], m.get("phase_margins_deg") or []):
         p0 = float(np.interp(np.log(f0), lf, ph))
         a_mag.plot([f0], [0.0], "o", ms=3.5, color=color, mfc="white", zorder=5)
         a_ph.plot([f0], [p0], "o", ms=3.5, color=color, mfc="white", zorder=5)
-        if label:
+        if label and not _taken(done["pm"], f0, p0, 40.0):
             a_ph.annotate(f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4, 6),
                           textcoords="offset points", fontsize=6.2, color=color)
     for f0, gm in zip(m.get("phase_crossings_hz") or [], m.get("gain_margins_db") or []):
@@ -53,7 +63,7 @@ def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: 
         p0 = float(np.interp(np.log(f0), lf, ph))
         a_mag.plot([f0], [g0], "s", ms=3.2, color=color, mfc="white", zorder=5)
         a_ph.plot([f0], [p0], "s", ms=3.2, color=color, mfc="white", zorder=5)
-        if label:
+        if label and not _taken(done["gm"], f0, g0, 12.0):
             a_mag.annotate(f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4, -16),
                            textcoords="offset points", fontsize=6.2, color=color)
 
@@ -64,13 +74,14 @@ def plot_bode(curves: Sequence[LoopCurve], nyquist_hz: float | None = None, fig:
     fig = new_figure(fig, 4.8)
     a_mag, a_ph = axes_grid(fig, 2, 1, sharex=True, hspace_in=0.12, top_in=0.15)[:, 0]
     labelled = annotated(curves)
+    done: dict[str, list[tuple[float, float]]] = {"pm": [], "gm": []}
     lows, highs = [], []
     for i, c in enumerate(curves):
         col = f"C{i % 10}"
         ph = loop_phase_deg(c.L)
         a_mag.semilogx(c.f_hz, _db(c.L), color=col, label=c.name)
         a_ph.semilogx(c.f_hz, ph, color=col)
-        _mark_crossings(a_mag, a_ph, c, ph, col, i in labelled)
+        _mark_crossings(a_mag, a_ph, c, ph, col, i in labelled, done)
         lows.append(np.min(ph))
         highs.append(np.max(ph))
     a_mag.axhline(0.0, color="k", lw=0.6)

@@ -20,7 +20,7 @@ FIG_WIDTH_IN = 7.0
 
 _RC = {"font.size": 8.0, "axes.titlesize": 8.5, "axes.labelsize": 8.0, "legend.fontsize": 7.0,
        "xtick.labelsize": 7.0, "ytick.labelsize": 7.0, "lines.linewidth": 1.0,
-       "axes.grid": False, "svg.fonttype": "none", "pdf.fonttype": 42,
+       "axes.grid": False, "svg.fonttype": "none", "pdf.fonttype": 3,
        "axes.prop_cycle": None}
 
 
@@ -63,11 +63,37 @@ def axes_grid(fig: Any, rows: int, cols: int = 1, left_in: float = 0.75, right_i
     return np.asarray(axes)
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _decade_label(v: float, _pos: Any = None) -> str:
+    """10⁻³ as plain Unicode text (matplotlib's default labels go through mathtext, which
+    costs more than the rest of a figure)."""
+    if v <= 0:
+        return ""
+    e = int(np.round(np.log10(v)))
+    return "1" if e == 0 else "10" + str(e).translate(_SUPERSCRIPT)
+
+
 def style_axes(ax: Any, log_x: bool = False) -> None:
-    """Light major grid; on log axes the minor grid too."""
-    ax.grid(True, which="major", lw=0.35, color="0.82")
-    if log_x:
-        ax.grid(True, which="minor", axis="x", lw=0.2, color="0.9")
+    """Light major grid, no minor ticks, plain-text decade labels on log axes spanning a
+    decade or more.
+
+    Minor ticks and mathtext labels are most of matplotlib's drawing time; a report draws every
+    figure twice (SVG and PDF), so they are left out.
+    """
+    from matplotlib.ticker import FuncFormatter, NullLocator
+
+    del log_x  # the scale is read from the axes
+    ax.grid(True, which="major", lw=0.35, color="0.85")
+    for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()),
+                             (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
+        if scale == "log":
+            lo, hi = sorted(lim)
+            if lo > 0 and hi / lo < 10:
+                continue  # less than a decade: keep matplotlib's minor labels
+            axis.set_major_formatter(FuncFormatter(_decade_label))
+        axis.set_minor_locator(NullLocator())
     for s in ("top", "right"):
         ax.spines[s].set_visible(False)
 

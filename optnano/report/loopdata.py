@@ -156,6 +156,32 @@ def _feedback(Ap: np.ndarray, Bp: np.ndarray, Cp: np.ndarray, Ac: np.ndarray, Bc
     return A, B, C
 
 
+#: the longest step response drawn, samples
+MAX_STEP_SAMPLES = 40000
+
+
+def _step_samples(A: np.ndarray, b: np.ndarray, c: np.ndarray, n_min: int) -> np.ndarray:
+    """y[k] = c x[k] of x[k+1] = A x[k] + b from rest (a stable A), in closed form through the
+    eigenvalues: y[k] = y_inf - c V diag(lambda^k) V^-1 x_inf.  The window is at least
+    ``n_min`` samples and five time constants of the slowest pole (a slow tail, such as a lag
+    zero, is drawn to its end), at most :data:`MAX_STEP_SAMPLES`."""
+    lam, V = np.linalg.eig(A)
+    x_inf = np.linalg.solve(np.eye(A.shape[0]) - A, b)
+    slowest = float(np.max(np.abs(lam))) if lam.size else 0.0
+    n_tau = int(np.ceil(5.0 / -np.log(slowest))) if 0.0 < slowest < 1.0 else 0
+    n = int(min(max(n_min, n_tau), MAX_STEP_SAMPLES))
+    if np.linalg.cond(V) > 1e8:  # defective eigenbasis: iterate (the reference)
+        x, out = np.zeros(A.shape[0]), np.empty(n)
+        for k in range(n):
+            out[k] = float(c @ x)
+            x = A @ x + b
+        return out
+    z = np.linalg.solve(V, x_inf.astype(complex))
+    k = np.arange(n)
+    powers = np.power(lam.astype(complex)[None, :], k[:, None])  # lambda_i^k (0^0 = 1)
+    return float(c @ x_inf) - np.real(powers @ ((c @ V) * z))
+
+
 def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
                   points: int = 400) -> tuple[np.ndarray, np.ndarray]:
     """Unit step response of the closed loop (reference to position): (t s, y).
@@ -175,13 +201,9 @@ def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
         A, B, C = _feedback(Ap, Bp, Cp, Ac, Bc, Cc, Dc)
         if np.max(np.abs(closed_loop_poles_discrete(sp.ss, (Ac, Bc, Cc, Dc)))) >= 1.0:
             return np.zeros(0), np.zeros(0)
-        n = int(min(max(duration_s / spec.ts_s, 10), 20000))
-        x = np.zeros(A.shape[0])
-        y = np.empty(n)
-        for k in range(n):
-            y[k] = float(C[0] @ x)
-            x = A @ x + B[:, 0]
-        t = np.arange(n) * spec.ts_s
+        n = int(min(max(duration_s / spec.ts_s, 10), MAX_STEP_SAMPLES))
+        y = _step_samples(A, B[:, 0], C[0], n)
+        t = np.arange(y.size) * spec.ts_s
         idx = np.unique(np.linspace(0, n - 1, min(points, n)).astype(int))
         return t[idx], y[idx]
     import control

@@ -30,8 +30,13 @@ def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
     return max(int(width_in * 72 / (size_pt * (0.61 if mono else _CHAR_EM))), 8)
 
 
+#: line step in font sizes: matplotlib steps a multi-line text by ``linespacing`` em
+#: (DejaVu Sans' "lp" is 1 em high), so the layout's line height and the drawn one agree
+_LINESPACING = 1.32
+
+
 def _line_h(size_pt: float) -> float:
-    return size_pt * 1.32 / 72
+    return size_pt * _LINESPACING / 72
 
 
 @dataclass
@@ -69,11 +74,15 @@ class _Pager:
                        ha="left", **kw)
 
     def lines(self, lines: list[str], size: float, x_in: float = MARGIN_IN, **kw: Any) -> None:
+        """Lines of text from the cursor on, one text artist per page they fall on (drawing
+        text is most of a page's cost)."""
         h = _line_h(size)
-        for ln in lines:
+        while lines:
             self.need(h)
-            self.text(x_in, self.y, ln, size, **kw)
-            self.y += h
+            fit = max(int(self.room() / h), 1)
+            chunk, lines = lines[:fit], lines[fit:]
+            self.text(x_in, self.y, "\n".join(chunk), size, linespacing=_LINESPACING, **kw)
+            self.y += h * len(chunk)
 
 
 def _wrap(text: str, width: int) -> list[str]:
@@ -107,25 +116,37 @@ def _table(p: _Pager, t: TableBlock) -> None:
         cells = [_wrap(h, widths[j]) for j, h in enumerate(t.header)]
         h = max(len(c) for c in cells) * lh + 0.04
         for j, c in enumerate(cells):
-            p.text(xs[j], p.y, "\n".join(c), size, weight="bold")
+            p.text(xs[j], p.y, "\n".join(c), size, weight="bold", linespacing=_LINESPACING)
         p.y += h
         p.page.add_artist(_rule(p.y - 0.02))
+
+    def flush(cols: list[list[str]], y0: float) -> None:
+        # one text artist per column and page: every row padded to the row's line count
+        for j, c in enumerate(cols):
+            if any(c):
+                p.text(xs[j], y0, "\n".join(c), size, linespacing=_LINESPACING)
 
     p.need(len(cap) * _line_h(7.5) + 4 * lh)
     p.lines(cap, 7.5, color="0.35")
     p.y += 0.03
     header()
+    cols: list[list[str]] = [[] for _ in range(ncol)]
+    y0 = p.y
     for i, row in enumerate(t.rows):
         cells = [_wrap(row[j] if j < len(row) else "", widths[j]) for j in range(ncol)]
-        h = max(len(c) for c in cells) * lh + 0.03
-        if p.room() < h:
+        n = max(len(c) for c in cells)
+        if p.room() < n * lh:
+            flush(cols, y0)
+            cols = [[] for _ in range(ncol)]
             p.new_page()
             header()
+            y0 = p.y
         if i < len(t.flagged) and t.flagged[i]:
-            p.page.add_artist(_band(p.y - 0.01, h))
+            p.page.add_artist(_band(p.y - 0.01, n * lh))
         for j, c in enumerate(cells):
-            p.text(xs[j], p.y, "\n".join(c), size)
-        p.y += h
+            cols[j].extend(c + [""] * (n - len(c)))
+        p.y += n * lh
+    flush(cols, y0)
     p.y += 0.15
 
 
