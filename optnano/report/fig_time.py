@@ -10,7 +10,7 @@ import numpy as np
 from optnano.report.figbase import axes_grid, minmax_thin, new_figure, style_axes
 from optnano.report.rundir import SimRun
 
-__all__ = ["si_scale", "plot_trajectory", "plot_tracking", "plot_contour", "plot_comparison",
+__all__ = ["si_scale", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
            "contour_error"]
 
 _PREFIX = [(1e-9, "n"), (1e-6, "µ"), (1e-3, "m"), (1.0, "")]
@@ -25,47 +25,63 @@ def si_scale(peak: float) -> tuple[float, str]:
     return 1.0, ""
 
 
-def plot_trajectory(cols: Mapping[str, np.ndarray], fig: Any = None, max_points: int = 500) -> Any:
-    """Position, velocity, acceleration and jerk of a trajectory file, every axis."""
-    fig = new_figure(fig, 4.6)
-    ax = axes_grid(fig, 2, 2, sharex=True, hspace_in=0.3, wspace_in=0.75, top_in=0.15)
-    t = cols["t"]
-    rows = [("", "position", "m"), ("v", "velocity", "m/s"), ("a", "acceleration", "m/s²"),
-            ("j", "jerk", "m/s³")]
-    for k, (pre, label, unit) in enumerate(rows):
+def _label(name: str) -> str:
+    return name.replace("trajectory_", "").replace("sim_", "").replace(".csv", "")
+
+
+def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
+                      max_points: int = 300) -> Any:
+    """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
+    by its own peak (the report's table gives the peaks): x solid, y dashed."""
+    fig = new_figure(fig, 4.4)
+    ax = axes_grid(fig, 2, 2, hspace_in=0.45, wspace_in=0.55, top_in=0.2, left_in=0.6)
+    rows = [("", "position"), ("v", "velocity"), ("a", "acceleration"), ("j", "jerk")]
+    for k, (pre, label) in enumerate(rows):
         a = ax.flat[k]
-        names = [f"{pre}{axis}" for axis in ("x", "y") if f"{pre}{axis}" in cols]
-        peak = max([float(np.max(np.abs(cols[n]))) for n in names] + [1e-300])
-        fac, p = si_scale(peak)
-        for i, n in enumerate(names):
-            tt, yy = minmax_thin(t, cols[n], max_points)
-            a.plot(tt, fac * yy, color=f"C{i}", label=n)
-        a.set_ylabel(f"{label} [{p}{unit}]")
-        if k == 0:
-            a.legend(loc="upper right", frameon=False)
-        style_axes(a)
-    for a in ax[-1]:
+        for i, (name, cols) in enumerate(trajs.items()):
+            t = cols["t"]
+            idx = np.unique(np.linspace(0, t.size - 1, min(max_points, t.size)).astype(int))
+            for axis, ls in (("x", "-"), ("y", "--")):
+                col = f"{pre}{axis}"
+                if col not in cols:
+                    continue
+                peak = float(np.max(np.abs(cols[col]))) or 1.0
+                a.plot(t[idx], cols[col][idx] / peak, color=f"C{i % 10}", ls=ls, lw=0.8,
+                       label=_label(name) if axis == "x" else None)
+        a.set_title(f"{label} / its peak", fontsize=7.5)
+        a.set_ylim(-1.08, 1.08)
         a.set_xlabel("time [s]")
+        style_axes(a)
+    ax.flat[0].legend(loc="lower left", frameon=False, fontsize=6.2, ncol=2)
     return fig
 
 
-def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
-    """Tracking error r - y against time, per axis, of every simulation of one trajectory."""
-    axes_all = sorted({a for r in runs for a in r.axes})
-    fig = new_figure(fig, 1.0 + 1.5 * len(axes_all))
-    ax = axes_grid(fig, len(axes_all), 1, sharex=True, hspace_in=0.2, top_in=0.15)[:, 0]
-    for j, axis in enumerate(axes_all):
-        peak = max([float(np.max(np.abs(r.columns[f"e_{axis}"]))) for r in runs
-                    if r.columns is not None and f"e_{axis}" in r.columns] + [1e-300])
-        fac, p = si_scale(peak)
-        for i, r in enumerate(runs):
-            if r.columns is None or f"e_{axis}" not in r.columns:
+def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
+    """|r - y| against time on a log scale, one panel per trajectory, every controller (its
+    colour; x solid, y dashed)."""
+    trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
+    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    fig = new_figure(fig, 0.55 + 1.25 * max(len(trajs), 1))
+    ax = axes_grid(fig, max(len(trajs), 1), 1, hspace_in=0.4, top_in=0.2)[:, 0]
+    for j, tr in enumerate(trajs):
+        lo = np.inf
+        for r in runs:
+            if r.trajectory != tr or r.columns is None:
                 continue
-            tt, ee = minmax_thin(r.columns["t"], r.columns[f"e_{axis}"], max_points)
-            ax[j].plot(tt, fac * ee, color=f"C{i % 10}", lw=0.7, label=r.controller)
-        ax[j].set_ylabel(f"e_{axis} [{p}m]")
+            i = ctrls.index(r.controller)
+            for axis, ls in (("x", "-"), ("y", "--")):
+                if f"e_{axis}" not in r.columns:
+                    continue
+                e = np.abs(r.columns[f"e_{axis}"])
+                tt, ee = minmax_thin(r.columns["t"], e, max_points)
+                floor = max(float(np.max(e)) * 1e-4, 1e-13)
+                lo = min(lo, floor)
+                ax[j].semilogy(tt, np.maximum(ee, floor), color=f"C{i % 10}", ls=ls, lw=0.7,
+                               label=r.controller if axis == "x" else None)
+        ax[j].set_title(_label(tr), fontsize=7.5, loc="left")
+        ax[j].set_ylabel("|e| [m]")
         style_axes(ax[j])
-    ax[0].legend(loc="upper right", frameon=False, ncol=3)
+    ax[0].legend(loc="upper right", frameon=False, ncol=len(ctrls))
     ax[-1].set_xlabel("time [s]")
     return fig
 
@@ -75,43 +91,40 @@ def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.hypot(cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"])
 
 
-def plot_contour(runs: Sequence[SimRun], fig: Any = None, max_points: int = 1500) -> Any:
-    """The circle: reference path and the stage's path with its deviation magnified (the same
-    factor for every controller, stated in the legend), and the contour error against time."""
-    fig = new_figure(fig, 3.4)
-    a_xy, a_e = axes_grid(fig, 1, 2, wspace_in=0.8, top_in=0.25, left_in=0.7)[0]
-    runs = [r for r in runs if r.columns is not None and "r_y" in r.columns]
-    if not runs:
-        return fig
-    c0 = runs[0].columns
-    assert c0 is not None
-    radius = float(np.max(np.hypot(c0["r_x"], c0["r_y"]) if np.any(c0["r_y"]) else np.abs(c0["r_x"])))
-    cx, cy = 0.5 * (np.max(c0["r_x"]) + np.min(c0["r_x"])), 0.5 * (np.max(c0["r_y"]) + np.min(c0["r_y"]))
-    radius = 0.5 * (np.max(c0["r_x"]) - np.min(c0["r_x"])) or radius
-    worst = max(float(np.max(contour_error(r.columns))) for r in runs if r.columns is not None)
-    mag = 10 ** np.floor(np.log10(max(0.15 * radius / max(worst, 1e-300), 1.0)))
-    fac, p = si_scale(radius)
-    k = np.unique(np.linspace(0, c0["t"].size - 1, min(max_points, c0["t"].size)).astype(int))
-    a_xy.plot(fac * c0["r_x"][k], fac * c0["r_y"][k], color="k", lw=0.6, ls="--", label="reference")
-    for i, r in enumerate(runs):
-        c = r.columns
-        assert c is not None
-        x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
-        y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
-        a_xy.plot(fac * x[k], fac * y[k], color=f"C{i % 10}", lw=0.8, label=r.controller)
-        tt, ee = minmax_thin(c["t"], contour_error(c), 700)
-        fe, pe = si_scale(worst)
-        a_e.plot(tt, fe * ee, color=f"C{i % 10}", lw=0.7, label=r.controller)
-        a_e.set_ylabel(f"contour error [{pe}m]")
-    a_xy.set_title(f"deviation × {mag:g}", fontsize=7.5)
-    a_xy.set_aspect("equal", adjustable="datalim")
-    a_xy.set_xlabel(f"x [{p}m]")
-    a_xy.set_ylabel(f"y [{p}m]")
-    a_xy.legend(loc="center", frameon=False, fontsize=6.5)
-    a_e.set_xlabel("time [s]")
-    del cx, cy
-    for a in (a_xy, a_e):
+def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
+    """Each circle trajectory: the reference (dashed) and every controller's path with its
+    deviation from the reference magnified by the factor in the panel's title (the same for
+    every controller of a panel)."""
+    by: dict[str, list[SimRun]] = {}
+    for r in runs:
+        if r.columns is not None and "r_y" in r.columns:
+            by.setdefault(r.trajectory, []).append(r)
+    n = max(len(by), 1)
+    fig = new_figure(fig, 2.9)
+    ax = axes_grid(fig, 1, n, wspace_in=0.55, top_in=0.35, left_in=0.55)[0]
+    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    for a, (tr, rs) in zip(ax, by.items()):
+        c0 = rs[0].columns
+        assert c0 is not None
+        radius = 0.5 * float(np.ptp(c0["r_x"])) or 1.0
+        worst = max(float(np.max(contour_error(r.columns))) for r in rs if r.columns is not None)
+        mag = 10 ** np.floor(np.log10(max(0.2 * radius / max(worst, 1e-300), 1.0)))
+        fac, p = si_scale(radius)
+        k = np.unique(np.linspace(0, c0["t"].size - 1, min(max_points, c0["t"].size)).astype(int))
+        a.plot(fac * c0["r_x"][k], fac * c0["r_y"][k], color="k", lw=0.6, ls="--")
+        for r in rs:
+            c = r.columns
+            assert c is not None
+            x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
+            y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
+            a.plot(fac * x[k], fac * y[k], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
+                   label=r.controller)
+        a.set_title(f"{_label(tr)}: deviation × {mag:g}", fontsize=7.0)
+        a.set_aspect("equal", adjustable="datalim")
+        a.set_xlabel(f"x [{p}m]")
+        a.set_ylabel(f"y [{p}m]")
         style_axes(a)
+    ax[0].legend(loc="center", frameon=False, fontsize=6.2)
     return fig
 
 

@@ -16,11 +16,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from optnano.gains import GainsDocument, gains_from_dict
+from optnano.linsys.features import design_grid
+from optnano.linsys.loop import LoopSpec, loop_response, sampled_loop_plant
+from optnano.linsys.margins import closed_loop_poles_discrete
 from optnano.plants import MBK, Plant
-from optnano.tune import LoopSpec, controller_from_gains, smc_plants
-from optnano.tune.loop import design_grid, plant_loop_response, sample_plant
-from optnano.tune.margins import closed_loop_poles_discrete
-from optnano.tune.smc import SmcSpec
+from optnano.tune.structures import SmcSpec, smc_plants
 
 __all__ = ["LoopCurve", "loop_spec", "loop_plants", "loop_curves", "step_response"]
 
@@ -65,13 +66,11 @@ class LoopCurve:
         return self.P / (1.0 + self.L)
 
 
-def loop_spec(gains: Mapping[str, Any]) -> LoopSpec:
+def loop_spec(gains: Mapping[str, Any] | GainsDocument) -> LoopSpec:
     """Sample time and computation delay of a gains document's loop."""
-    loop = gains.get("loop") if isinstance(gains.get("loop"), Mapping) else {}
-    disc = gains.get("discrete") if isinstance(gains.get("discrete"), Mapping) else None
-    ts = (loop or {}).get("ts") or (disc or {}).get("ts")
-    delay = float((loop or {}).get("compute_delay_samples", 1.0))
-    return LoopSpec(float(ts) if ts and disc else None, delay)
+    doc = gains if isinstance(gains, GainsDocument) else gains_from_dict(gains)
+    return LoopSpec(doc.discrete.ts_s if doc.discrete is not None else None,
+                    doc.compute_delay_samples)
 
 
 def _smc_corners(gains: Mapping[str, Any], delay_s: float) -> dict[str, Plant]:
@@ -126,17 +125,13 @@ def loop_curves(gains: Mapping[str, Any], plants: Sequence[tuple[str, Plant]],
     """
     if not plants:
         return []
-    spec = loop_spec(gains)
-    ctrl, dc = controller_from_gains(gains)
+    doc = gains_from_dict(gains)
+    spec = loop_spec(doc)
     w = design_grid([p for _, p in plants], spec, per_decade=per_decade, cluster_points=9)
     margins = {str(m.get("plant")): dict(m) for m in gains.get("margins") or []}
     out = []
     for name, plant in plants:
-        if spec.digital and dc is not None:
-            C = dc.freqresp_w(w)
-        else:
-            C = ctrl.freqresp_w(w)
-        L = C * plant_loop_response(plant, w, spec)
+        L = loop_response(plant, w, spec, controller=doc.controller, discrete=doc.discrete)
         out.append(LoopCurve(name, w / (2 * np.pi), L, plant.freqresp(w / (2 * np.pi)),
                              margins.get(name, {})))
     return out
@@ -177,8 +172,7 @@ def _step_samples(A: np.ndarray, b: np.ndarray, c: np.ndarray, n_min: int) -> np
             x = A @ x + b
         return out
     z = np.linalg.solve(V, x_inf.astype(complex))
-    k = np.arange(n)
-    powers = np.power(lam.astype(complex)[None, :], k[:, None])  # lambda_i^k (0^0 = 1)
+    powers = np.power(lam.astype(complex)[None, :], np.arange(n)[:, None])  # lambda_i^k (0^0 = 1)
     return float(c @ x_inf) - np.real(powers @ ((c @ V) * z))
 
 
@@ -190,10 +184,11 @@ def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
     controller's state space, exact at the sample instants.  Analogue loops: the continuous
     loop with the delay as a Padé approximant, by python-control.
     """
-    spec = loop_spec(gains)
-    ctrl, dc = controller_from_gains(gains)
+    doc = gains_from_dict(gains)
+    spec = loop_spec(doc)
+    dc, ctrl = doc.discrete, doc.controller
     if spec.digital and dc is not None and spec.ts_s is not None:
-        sp = sample_plant(plant, spec.ts_s, spec.compute_delay_samples * spec.ts_s)
+        sp = sampled_loop_plant(plant, spec)
         Ac, Bc, Cc, Dc = (np.atleast_2d(v) for v in dc.state_space())
         Ap, Bp, Cp, Dp = sp.ss.A, sp.ss.B, sp.ss.C, sp.ss.D
         if np.any(Dp != 0):  # a direct plant term would make the loop algebraic
@@ -204,8 +199,10 @@ def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
         n = int(min(max(duration_s / spec.ts_s, 10), MAX_STEP_SAMPLES))
         y = _step_samples(A, B[:, 0], C[0], n)
         t = np.arange(y.size) * spec.ts_s
-        idx = np.unique(np.linspace(0, n - 1, min(points, n)).astype(int))
+        idx = np.unique(np.linspace(0, y.size - 1, min(points, y.size)).astype(int))
         return t[idx], y[idx]
+    if ctrl is None:
+        return np.zeros(0), np.zeros(0)
     import control
 
     order = int(min(20, 8 + np.ceil(plant.delay_s / max(duration_s, 1e-12) * 50)))

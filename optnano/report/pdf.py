@@ -26,6 +26,44 @@ _CHAR_EM = 0.56  # mean advance of a DejaVu Sans character, in em (for wrapping)
 _FLAG = "#fff3c4"
 
 
+#: characters of the report outside the core fonts' encoding (cp1252), and their stand-ins
+_CORE_SUBST = str.maketrans({"≥": ">=", "≤": "<=", "−": "-", "→": "->", "ζ": "zeta", "√": "sqrt",
+                             "∫": "int ", "∞": "inf", "⁻": "-", "⁰": "0", "¹": "1", "⁴": "4",
+                             "⁵": "5", "⁶": "6", "⁷": "7", "⁸": "8", "⁹": "9", "Ω": "Ohm",
+                             "λ": "lambda", "τ": "tau", "ω": "omega", "φ": "phi", "Δ": "delta"})
+
+
+def core_text(s: str) -> str:
+    """``s`` in the PDF core fonts' encoding (cp1252): the few mathematical characters the
+    report uses spelled out, anything else unknown as ``?``."""
+    return s.translate(_CORE_SUBST).encode("cp1252", "replace").decode("cp1252")
+
+
+_CORE_TEXT_CLASS: Any = None
+
+
+def _core_text() -> Any:
+    """A matplotlib ``Text`` drawn in the PDF's built-in Helvetica/Courier.
+
+    Page text (tables, paragraphs, the C header) is most of the report's characters; drawn in
+    an embedded TrueType font it costs matplotlib's PDF backend ~5 ms a line (a thousand
+    lines: seconds), in a core font (no embedding, no glyph layout) about 1/25 of that.
+    Figures keep their embedded DejaVu fonts.
+    """
+    global _CORE_TEXT_CLASS
+    if _CORE_TEXT_CLASS is None:
+        import matplotlib
+        from matplotlib.text import Text
+
+        class CoreText(Text):
+            def draw(self, renderer: Any) -> None:
+                with matplotlib.rc_context({"pdf.use14corefonts": True}):
+                    super().draw(renderer)
+
+        _CORE_TEXT_CLASS = CoreText
+    return _CORE_TEXT_CLASS
+
+
 def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
     return max(int(width_in * 72 / (size_pt * (0.61 if mono else _CHAR_EM))), 8)
 
@@ -70,8 +108,13 @@ class _Pager:
             self.new_page()
 
     def text(self, x_in: float, y_top_in: float, s: str, size: float, **kw: Any) -> None:
-        self.page.text(x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, s, fontsize=size, va="top",
-                       ha="left", **kw)
+        """Page text (not figure text) at inches from the top-left, in the PDF core font."""
+        mono = kw.pop("family", None) is not None
+        kw.setdefault("weight", "medium")  # the core fonts' regular weight is called medium
+        self.page.add_artist(_core_text()(
+            x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, core_text(s), fontsize=size, va="top",
+            ha="left", family="Courier" if mono else "Helvetica",
+            transform=self.page.transFigure, **kw))
 
     def lines(self, lines: list[str], size: float, x_in: float = MARGIN_IN, **kw: Any) -> None:
         """Lines of text from the cursor on, one text artist per page they fall on (drawing
@@ -120,33 +163,24 @@ def _table(p: _Pager, t: TableBlock) -> None:
         p.y += h
         p.page.add_artist(_rule(p.y - 0.02))
 
-    def flush(cols: list[list[str]], y0: float) -> None:
-        # one text artist per column and page: every row padded to the row's line count
-        for j, c in enumerate(cols):
-            if any(c):
-                p.text(xs[j], y0, "\n".join(c), size, linespacing=_LINESPACING)
-
     p.need(len(cap) * _line_h(7.5) + 4 * lh)
     p.lines(cap, 7.5, color="0.35")
     p.y += 0.03
     header()
-    cols: list[list[str]] = [[] for _ in range(ncol)]
-    y0 = p.y
     for i, row in enumerate(t.rows):
         cells = [_wrap(row[j] if j < len(row) else "", widths[j]) for j in range(ncol)]
         n = max(len(c) for c in cells)
         if p.room() < n * lh:
-            flush(cols, y0)
-            cols = [[] for _ in range(ncol)]
             p.new_page()
             header()
-            y0 = p.y
         if i < len(t.flagged) and t.flagged[i]:
             p.page.add_artist(_band(p.y - 0.01, n * lh))
+        # one artist per cell, placed at its row (a multi-line artist's line step is the
+        # font's, which drifts from the layout's over a long table)
         for j, c in enumerate(cells):
-            cols[j].extend(c + [""] * (n - len(c)))
+            if any(c):
+                p.text(xs[j], p.y, "\n".join(c), size, linespacing=_LINESPACING)
         p.y += n * lh
-    flush(cols, y0)
     p.y += 0.15
 
 

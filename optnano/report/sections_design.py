@@ -164,7 +164,7 @@ def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tu
                  missing: Sequence[str], noise_units: str) -> Section:
     """The tuned loop on every plant: margins table, Bode, Nyquist, S and T, T_dx, steps."""
     from optnano.report import fig_loop as fl
-    from optnano.tune.verify import noise_figures
+    from optnano.linsys.verify import noise_figures
 
     sec = Section("loop", "The tuned loop on every plant")
     gains = run.gains

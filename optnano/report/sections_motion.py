@@ -15,7 +15,7 @@ __all__ = ["trajectory_section", "simulation_section", "sim_rows"]
 
 def trajectory_section(run: RunFolder) -> Section:
     """Every trajectory file: position, velocity, acceleration and jerk, with their peaks."""
-    from optnano.report.fig_time import plot_trajectory
+    from optnano.report.fig_time import plot_trajectories
 
     sec = Section("trajectories", "The trajectories")
     rows_by_file = {r.get("file"): r for r in run.step("trajectory").get("trajectories", [])}
@@ -38,10 +38,10 @@ def trajectory_section(run: RunFolder) -> Section:
                                   "max |jerk| [m/s³]"], rows,
                                  "The trajectory files (derivatives analytic, as written).",
                                  key="trajectories"))
-    for name, cols in run.trajectories.items():
-        sec.blocks.append(FigureBlock(
-            f"traj-{name}", f"{name}: position, velocity, acceleration and jerk of every axis.",
-            partial(plot_trajectory, cols), 7.0, 4.6))
+    sec.blocks.append(FigureBlock(
+        "trajectories", "Every trajectory: position, velocity, acceleration and jerk, each curve "
+        "divided by its own peak (the peaks are in the table); x solid, y dashed.",
+        partial(plot_trajectories, dict(run.trajectories)), 7.0, 4.4))
     return sec
 
 
@@ -88,20 +88,19 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
             "compare", "Open loop against closed loop against MPC: RMS and maximum tracking "
             "error of the worst axis, per trajectory and controller (log scale).",
             partial(ft.plot_comparison, runs), 7.0, 3.0))
-    by_traj: dict[str, list[SimRun]] = {}
-    for r in runs:
-        if r.columns is not None:
-            by_traj.setdefault(r.trajectory, []).append(r)
-    for traj, rs in by_traj.items():
-        n_axes = len({a for r in rs for a in r.axes})
+    with_csv = [r for r in runs if r.columns is not None]
+    if with_csv:
+        n_traj = len({r.trajectory for r in with_csv})
         sec.blocks.append(FigureBlock(
-            f"track-{traj}", f"{traj}: tracking error r − y per axis, every controller.",
-            partial(ft.plot_tracking, rs), 7.0, 1.0 + 1.5 * n_axes))
-        if _is_circle(rs):
-            sec.blocks.append(FigureBlock(
-                f"circle-{traj}", f"{traj}: the circle, the stage's path with its deviation from "
-                "the reference magnified (factor in the title), and the contour error against time.",
-                partial(ft.plot_contour, rs), 7.0, 3.4))
+            "tracking", "Tracking error |r − y| of every simulation against time (log scale), one "
+            "panel per trajectory; colour: controller, x solid, y dashed.",
+            partial(ft.plot_tracking, with_csv), 7.0, 0.55 + 1.25 * n_traj))
+    circles = [r for r in with_csv if _is_circle([r])]
+    if circles:
+        sec.blocks.append(FigureBlock(
+            "circles", "The circles: reference (dashed) and each controller's path with its "
+            "deviation from the reference magnified (the factor in each panel's title).",
+            partial(ft.plot_circles, circles), 7.0, 2.9))
     missing = [r for r in runs if r.columns is None]
     if missing:
         sec.blocks.append(Para(f"{len(missing)} simulation(s) have no CSV in the folder; their "

@@ -35,7 +35,7 @@ class SeedFigure:
     published : str
         The numbers the paper states about it.
     ours_key : str
-        A glob over the report's figure keys (``"bode"``, ``"track-*circle*"``).
+        A glob over the report's figure keys (``"bode"``, ``"tracking"``).
     ours : callable
         The run's corresponding number, as text.
     """
@@ -101,25 +101,25 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
         SeedFigure("eq. (8)", "lumped m, b, k from the first resonance", "(Table I illegible)",
                    "fit", lambda r: "fit and eq. (8) side by side in the parameter table"),
         SeedFigure("Fig. 5(b)", "cross-axis coupling and hysteresis (X driven)",
-                   "coupling 0.91 % and 0.89 %", "track-*poly*",
+                   "coupling 0.91 % and 0.89 %", "tracking",
                    lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m"), "open-loop max error")),
         SeedFigure("Fig. 6", "jerk-free 1-DOF desired trajectory", "20 µm, 4th-7th order polynomials",
-                   "traj-*poly*", lambda r: _traj_peak(r, "*poly*")),
+                   "trajectories", lambda r: _traj_peak(r, "*poly*")),
         SeedFigure("Fig. 7", "open-loop tracking with coupling compensation",
-                   "error < 2.0 µm; coupling 225 → 65 nm", "track-*poly*",
+                   "error < 2.0 µm; coupling 225 → 65 nm", "tracking",
                    lambda r: _nm(_sim(r, "open-loop*", "*poly*", "max_error_m"), "max error")),
         SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
-                   "error < 50 nm; coupling < 225 nm", "track-*poly*",
+                   "error < 50 nm; coupling < 225 nm", "tracking",
                    lambda r: _nm(_sim(r, "smc", "*poly*", "max_error_m"), "max error")),
         SeedFigure("Fig. 9", "closed-loop 1-DOF tracking with coupling compensation",
-                   "coupling error 10 nm", "track-*poly*",
+                   "coupling error 10 nm", "tracking",
                    lambda r: _nm(_sim(r, "smc", "*poly*", "steady_error_m"), "steady error")),
         SeedFigure("Fig. 10", "closed-loop circles of 10 µm and 1 µm radius",
-                   "error < 20 nm dynamic", "circle-*circle*",
+                   "error < 20 nm dynamic", "circles",
                    lambda r: _nm(_sim(r, "smc", "*circle*", "max_error_m", contour=True),
                                  "contour max")),
         SeedFigure("Fig. 11", "closed-loop 250 nm circle, errors in X and Y",
-                   "< 20 nm dynamic, 8 nm steady state", "track-*circle*",
+                   "< 20 nm dynamic, 8 nm steady state", "tracking",
                    lambda r: _nm(_sim(r, "smc", "*circle*", "rms_error_m"), "RMS error")),
     ],
     "001": [
@@ -132,12 +132,12 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
         SeedFigure("Fig. 8", "amplifier noise to position, P and T_dx",
                    "area ratio about 4 (closed loop better)", "noise", _noise_ratio),
         SeedFigure("Fig. 9", "distribution of the positioning noise", "< 4 nm RMS closed loop",
-                   "track-*poly*", lambda r: _nm(_sim(r, "lag-lead", "*poly*", "steady_error_m"),
+                   "tracking", lambda r: _nm(_sim(r, "lag-lead", "*poly*", "steady_error_m"),
                                                  "steady error")),
         SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "noise",
                    lambda r: _nm(_sim(r, "lag-lead", "*poly*", "max_error_m"), "max error (500 µm move)")),
         SeedFigure("Fig. 11", "5 mm diameter circle at 1 Hz", "deviation ≤ 2.25 µm, 12 nm RMS noise",
-                   "circle-*circle*", lambda r: _nm(_sim(r, "lag-lead", "*circle*", "max_error_m",
+                   "circles", lambda r: _nm(_sim(r, "lag-lead", "*circle*", "max_error_m",
                                                          contour=True), "contour max")),
     ],
 }
