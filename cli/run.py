@@ -28,7 +28,8 @@ def register(sub: Any) -> None:
         "under the problem's margins, export of the gains (C header, coefficient files) and the "
         "problem's trajectories, with a summary. With no PROBLEM it runs the bundled default "
         "problem. DIR receives model.json, gains.json, the C header, the trajectory CSVs, "
-        "summary.txt and summary.json; nothing is written if any step fails.",
+        "summary.txt, summary.json and, last, the reports report.html and report.pdf (see "
+        "optnano report); nothing is written if any step fails.",
         epilog=EXAMPLE, formatter_class=Formatter)
     p.add_argument("problem", nargs="?", default=None,
                    help="a problem file (YAML) or the name of a bundled problem")

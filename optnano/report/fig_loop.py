@@ -38,8 +38,8 @@ def annotated(curves: Sequence[LoopCurve], all_up_to: int = 3) -> list[int]:
 
 
 def _taken(done: list[tuple[float, float]], f0: float, y0: float, dy: float) -> bool:
-    """True if a label already sits within 8 % in frequency and ``dy`` in value."""
-    if any(abs(np.log(f0 / f)) < 0.08 and abs(y0 - y) < dy for f, y in done):
+    """True if a label already sits within 35 % in frequency and ``dy`` in value."""
+    if any(abs(np.log(f0 / f)) < 0.3 and abs(y0 - y) < dy for f, y in done):
         return True
     done.append((f0, y0))
     return False
@@ -114,7 +114,6 @@ def plot_nyquist(curves: Sequence[LoopCurve], ms_bound_db: float | None = None, 
     th = np.linspace(0, 2 * np.pi, 200)
     for i, c in enumerate(curves):
         ax.plot(c.L.real, c.L.imag, color=f"C{i % 10}", lw=0.9)
-        ax.plot(c.L.real, -c.L.imag, color=f"C{i % 10}", lw=0.4, alpha=0.5)
     ms = [float(c.margins["ms_db"]) for c in curves if isinstance(c.margins.get("ms_db"), (int, float))]
     if ms:
         r = 10 ** (-max(ms) / 20)

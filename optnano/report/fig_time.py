@@ -93,8 +93,8 @@ def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
 
 def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
     """Each circle trajectory: the reference (dashed) and every controller's path with its
-    deviation from the reference magnified by the factor in the panel's title (the same for
-    every controller of a panel)."""
+    deviation from the reference magnified by a power of ten (each controller its own, given
+    in the legend), so that a 10 nm error on a 10 um circle shows its shape."""
     by: dict[str, list[SimRun]] = {}
     for r in runs:
         if r.columns is not None and "r_y" in r.columns:
@@ -107,24 +107,25 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700)
         c0 = rs[0].columns
         assert c0 is not None
         radius = 0.5 * float(np.ptp(c0["r_x"])) or 1.0
-        worst = max(float(np.max(contour_error(r.columns))) for r in rs if r.columns is not None)
-        mag = 10 ** np.floor(np.log10(max(0.2 * radius / max(worst, 1e-300), 1.0)))
         fac, p = si_scale(radius)
         k = np.unique(np.linspace(0, c0["t"].size - 1, min(max_points, c0["t"].size)).astype(int))
         a.plot(fac * c0["r_x"][k], fac * c0["r_y"][k], color="k", lw=0.6, ls="--")
         for r in rs:
             c = r.columns
             assert c is not None
+            # each controller's deviation magnified to about a quarter of the radius
+            worst = float(np.max(contour_error(c)))
+            mag = 10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0)))
             x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
             y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
             a.plot(fac * x[k], fac * y[k], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
-                   label=r.controller)
-        a.set_title(f"{_label(tr)}: deviation × {mag:g}", fontsize=7.0)
+                   label=f"{r.controller} × {mag:g}")
+        a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
+        a.legend(loc="center", frameon=False, fontsize=6.0)
         a.set_aspect("equal", adjustable="datalim")
         a.set_xlabel(f"x [{p}m]")
         a.set_ylabel(f"y [{p}m]")
         style_axes(a)
-    ax[0].legend(loc="center", frameon=False, fontsize=6.2)
     return fig
 
 

@@ -99,7 +99,7 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
     if circles:
         sec.blocks.append(FigureBlock(
             "circles", "The circles: reference (dashed) and each controller's path with its "
-            "deviation from the reference magnified (the factor in each panel's title).",
+            "deviation from the reference magnified (each controller's factor in the legend).",
             partial(ft.plot_circles, circles), 7.0, 2.9))
     missing = [r for r in runs if r.columns is None]
     if missing:
