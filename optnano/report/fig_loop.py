@@ -37,12 +37,20 @@ def annotated(curves: Sequence[LoopCurve], all_up_to: int = 3) -> list[int]:
     return sorted(set(pick))
 
 
-def _taken(done: list[tuple[float, float]], f0: float, y0: float, dy: float) -> bool:
-    """True if a label already sits within 35 % in frequency and ``dy`` in value."""
-    if any(abs(np.log(f0 / f)) < 0.3 and abs(y0 - y) < dy for f, y in done):
-        return True
-    done.append((f0, y0))
-    return False
+#: crossings with larger margins are marked but not labelled (the margins table lists them all)
+LABEL_GM_MAX_DB = 40.0
+LABEL_PM_MAX_DEG = 150.0
+
+
+def _place(done: list[tuple[float, float]], f0: float, margin: float) -> int | None:
+    """Where a crossing's label goes: None when a label with the same margin (within 0.5)
+    already sits within 35 % in frequency (coinciding curves share it), else how many other
+    labels are that near (the label is stacked past them)."""
+    near = [m for f, m in done if abs(np.log(f0 / f)) < 0.3]
+    if any(abs(m - margin) < 0.5 for m in near):
+        return None
+    done.append((f0, margin))
+    return len(near)
 
 
 def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: str,
@@ -51,21 +59,29 @@ def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: 
     (coinciding curves share one label)."""
     m = c.margins
     lf = np.log(c.f_hz)
+
+    def side(f0: float) -> int:  # labels near the right edge go to the left of their marker
+        return -1 if np.log(f0) > lf[0] + 0.85 * (lf[-1] - lf[0]) else 1
+
     for f0, pm in zip(m.get("gain_crossings_hz") or [], m.get("phase_margins_deg") or []):
         p0 = float(np.interp(np.log(f0), lf, ph))
         a_mag.plot([f0], [0.0], "o", ms=3.5, color=color, mfc="white", zorder=5)
         a_ph.plot([f0], [p0], "o", ms=3.5, color=color, mfc="white", zorder=5)
-        if label and not _taken(done["pm"], f0, p0, 40.0):
-            a_ph.annotate(f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4, 6),
-                          textcoords="offset points", fontsize=6.2, color=color)
+        slot = _place(done["pm"], f0, pm) if label and abs(pm) < LABEL_PM_MAX_DEG else None
+        if slot is not None:
+            a_ph.annotate(f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4 * side(f0), 6 + 17 * slot),
+                          textcoords="offset points", fontsize=6.2, color=color,
+                          ha="left" if side(f0) > 0 else "right")
     for f0, gm in zip(m.get("phase_crossings_hz") or [], m.get("gain_margins_db") or []):
         g0 = float(np.interp(np.log(f0), lf, _db(c.L)))
         p0 = float(np.interp(np.log(f0), lf, ph))
         a_mag.plot([f0], [g0], "s", ms=3.2, color=color, mfc="white", zorder=5)
         a_ph.plot([f0], [p0], "s", ms=3.2, color=color, mfc="white", zorder=5)
-        if label and not _taken(done["gm"], f0, g0, 12.0):
-            a_mag.annotate(f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4, -16),
-                           textcoords="offset points", fontsize=6.2, color=color)
+        slot = _place(done["gm"], f0, gm) if label and abs(gm) < LABEL_GM_MAX_DB else None
+        if slot is not None:
+            a_mag.annotate(f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4 * side(f0), -16 - 17 * slot),
+                           textcoords="offset points", fontsize=6.2, color=color,
+                           ha="left" if side(f0) > 0 else "right")
 
 
 def plot_bode(curves: Sequence[LoopCurve], nyquist_hz: float | None = None, fig: Any = None) -> Any:
