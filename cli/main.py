@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "trajectory": "trajectory",
     "run": "run",
     "plant": "plant",
+    "report": "report",
     "mpc": "mpc",
 }
 
