@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "run": "run",
     "plant": "plant",
     "mpc": "mpc",
+    "simulate": "simulate",
 }
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3

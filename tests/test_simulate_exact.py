@@ -87,7 +87,8 @@ def test_coupled_loop_is_exact_against_python_control():
     sysm = cpl.mimo()
     sos = _lag_lead_sos(AXIS, 3.0)
     n = 2500
-    rx, ry = _smooth_steps(n), 0.4 * _smooth_steps(n)[::-1].copy()
+    rx = _smooth_steps(n)
+    ry = 0.4 * np.concatenate([np.zeros(300), _smooth_steps(n - 300)])
     res = simulate(sysm, _gains(sos), _reference(np.column_stack([rx, ry])))
     ss = cpl.state_space()
     Pd = control.c2d(control.ss(ss.A, ss.B, ss.C, ss.D), TS, method="zoh")
@@ -99,6 +100,16 @@ def test_coupled_loop_is_exact_against_python_control():
     for j, a in enumerate("xy"):
         scale = np.max(np.abs(y_ref[j]))
         np.testing.assert_allclose(res.columns[f"y_{a}"], y_ref[j], atol=1e-8 * scale, rtol=0)
+
+
+def test_a_run_starts_at_rest_at_its_first_point():
+    """A circle starts at (R, 0): the stage is there, at rest, before the run (no transient)."""
+    sos = _lag_lead_sos(AXIS)
+    n = 400
+    still = _reference(np.column_stack([np.full(n, 10e-6), np.zeros(n)]))
+    res = simulate(AXIS, _gains(sos), still)
+    assert np.max(np.abs(res.columns["e_x"])) < 1e-18
+    assert res.columns["u_x"][0] == pytest.approx(10e-6 / AXIS.static_gain, rel=1e-12)
 
 
 GCC = shutil.which("gcc")

@@ -224,7 +224,12 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     ctrls = _controllers(controller, stage, smc_law, free_axes)
     ts, delay = _timing(ctrls, ref, compute_delay_samples)
     ref = ref.extended(hold_s)
-    r, rv, ra = _references(ref, stage.axes)
+    r_abs, rv, ra = _references(ref, stage.axes)
+    # the run starts at rest at its first point: the loop runs in deviations from that
+    # equilibrium, whose static command joins the operating point (exact for the linear parts)
+    r0 = r_abs[0].copy()
+    u0 = _static_command(stage, r0)
+    r = r_abs - r0
     sampled = stage.sampled(ts, delay)
     if sampled.feedthrough_lag == 0 and np.any(sampled.D != 0):
         raise InputError("the plant has a direct feedthrough and the loop no delay; give a "
@@ -241,22 +246,35 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
             raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
                                 f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
     noise_u, noise_y = stage.noise(ref.n, seed)
-    eff = stage.effects(_command_range(stage, r, W))
+    eff = stage.effects(_command_range(stage, r_abs, W), u0)
+    sens = stage.sensing(r0)
     bound = 1e3 * max(float(np.max(np.abs(r))), 1e-9) + 1e-3
     if isinstance(ctrls, list):
-        out = _run_compiled(stage, sampled, eff, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+        out = _run_compiled(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
     else:
-        out = _run_python(stage, sampled, eff, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+        out = _run_python(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
     y, ym, u, sat, secs, done = out
+    y, ym, u = y + r0, ym + r0, u + u0
     if done < ref.n:
         raise DivergedError(f"the loop diverged: |y| passed {bound:.3g} m at t = {ref.t[done]:.6g} s "
                             f"(sample {done}); it is unstable.", t_s=float(ref.t[done]))
-    res = _result(stage, ref, r, rv, ra, y, ym, u, sat, secs, settle_s)
+    res = _result(stage, ref, r_abs, rv, ra, y, ym, u, sat, secs, settle_s)
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling),
                 "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
     return res
+
+
+def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:
+    """The plant input that holds ``position`` at rest (zero without a static inverse)."""
+    if not np.any(position):
+        return np.zeros(stage.system.n_inputs)
+    try:
+        return np.linalg.solve(stage.system.dc_gain(), position)
+    except np.linalg.LinAlgError:
+        raise InputError("the trajectory starts away from 0 but the plant has no static "
+                         "inverse (an integrator); start the trajectory at 0.") from None
 
 
 def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
@@ -268,7 +286,7 @@ def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
     return np.column_stack([u.min(axis=0), u.max(axis=0)])
 
 
-def _run_compiled(stage: Stage, sp: Any, eff: np.ndarray, ctrls: list[AxisController], W: np.ndarray,
+def _run_compiled(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrls: list[AxisController], W: np.ndarray,
                   noise_u: np.ndarray, noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray,
                   ra: np.ndarray, bound: float) -> tuple[Any, ...]:
     n, nu, ny = r.shape[0], sp.G0.shape[1], sp.C.shape[0]
@@ -276,17 +294,14 @@ def _run_compiled(stage: Stage, sp: Any, eff: np.ndarray, ctrls: list[AxisContro
     sat = np.zeros(nu, dtype=np.int64)
     ticks = np.zeros(n, dtype=np.int64)
     kind, sos, nsec, smc, inv = pack_controllers(ctrls)
-    key = ("csr", id(sp))
-    if key not in stage._cache:
-        stage._cache[key] = (K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1))
-    phi, g0, g1 = stage._cache[key]
+    phi, g0, g1 = _csr_of(sp)
     done = K.run_loop(phi, g0, g1, sp.C, sp.D, sp.d, sp.feedthrough_lag, eff,
-                      stage.sensing(), noise_u, noise_y, kind, sos, nsec, smc, inv,
+                      sens, noise_u, noise_y, kind, sos, nsec, smc, inv,
                       np.ascontiguousarray(W, dtype=float), r, rv, ra, bound, y, ym, u, sat, ticks)
     return y, ym, u, sat, ticks[:done] / K.ticks_per_second(), done
 
 
-def _run_python(stage: Stage, sp: Any, eff: np.ndarray, ctrl: StepController, W: np.ndarray, noise_u: np.ndarray,
+def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController, W: np.ndarray, noise_u: np.ndarray,
                 noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
                 bound: float) -> tuple[Any, ...]:
     n, nu, ny, nx = r.shape[0], sp.G0.shape[1], sp.C.shape[0], sp.Phi.shape[0]
@@ -295,7 +310,6 @@ def _run_python(stage: Stage, sp: Any, eff: np.ndarray, ctrl: StepController, W:
     sat = np.zeros(nu, dtype=np.int64)
     secs = np.zeros(n)
     x, ring = np.zeros(nx), np.zeros((sp.d + 2, nu))
-    sens = stage.sensing()
     hyst = np.column_stack([eff[:, K.E_H_OP], eff[:, K.E_V_OP]])
     w = np.zeros(nu)
     padded = np.vstack([r, np.repeat(r[-1:], horizon, axis=0)])
@@ -315,6 +329,20 @@ def _run_python(stage: Stage, sp: Any, eff: np.ndarray, ctrl: StepController, W:
         K.stage_actuate(W @ cmd, noise_u, k, eff, hyst, w, u, sat)
         K.stage_advance(k, x, sp.Phi, sp.G0, sp.G1, sp.d, ring, w)
     return y, ym, u, sat, secs, n
+
+
+_CSR: dict[int, tuple[Any, Any, Any, Any]] = {}
+
+
+def _csr_of(sp: Any) -> tuple[Any, Any, Any]:
+    """The sampled matrices in the kernel's sparse form, kept per sampled plant."""
+    hit = _CSR.get(id(sp))
+    if hit is None or hit[0] is not sp:
+        if len(_CSR) > 64:
+            _CSR.clear()
+        hit = (sp, K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1))
+        _CSR[id(sp)] = hit
+    return hit[1], hit[2], hit[3]
 
 
 def _result(stage: Stage, ref: Reference, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,

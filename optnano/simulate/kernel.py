@@ -38,8 +38,8 @@ E_OP, E_DAC_LO, E_DAC_HI, E_DAC_LSB, E_GAIN, E_AMP_LO, E_AMP_HI = range(7)
 E_ALPHA, E_BETA, E_GAMMA, E_SCALE, E_H_OP, E_V_OP = range(7, 13)
 E_COLS = 13
 # per-output sensing: A/D range and step
-S_ADC_LO, S_ADC_HI, S_ADC_LSB = range(3)
-S_COLS = 3
+S_ADC_LO, S_ADC_HI, S_ADC_LSB, S_OFFSET = range(4)
+S_COLS = 4
 # controller kinds
 K_SOS, K_SMC, K_INVERSE, K_ZERO = 0, 1, 2, 3
 # sliding-mode parameters (columns of ``smc``)
@@ -111,7 +111,9 @@ def stage_sense(x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.ndarray, l
             for i in range(ring.shape[1]):
                 acc += D[j, i] * ring[lag_slot, i]
         y[j] = acc
-        ym[j] = _quantise(acc + noise[k, j], sens[j, S_ADC_LO], sens[j, S_ADC_HI], sens[j, S_ADC_LSB])
+        off = sens[j, S_OFFSET]  # the start position: the A/D reads absolute positions
+        ym[j] = _quantise(acc + off + noise[k, j], sens[j, S_ADC_LO], sens[j, S_ADC_HI],
+                          sens[j, S_ADC_LSB]) - off
 
 
 @njit(cache=True, inline="always")

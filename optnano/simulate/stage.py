@@ -108,30 +108,34 @@ class Stage:
         return self._cache[key]
 
     # -- the packed effects ----------------------------------------------------------------
-    def effects(self, command_range: np.ndarray | None = None) -> np.ndarray:
+    def effects(self, command_range: np.ndarray | None = None,
+                start_command: np.ndarray | None = None) -> np.ndarray:
         """Per-input effect parameters for the kernel, shape (nu, E_COLS).
 
         ``command_range`` (nu x 2, the run's static commands about the operating point, plant
         input unit) sets the hysteresis's initial state: before a run the actuator is cycled
         twice over that range (as one settles a piezo before a measurement), so that the run
         starts on the loop it will follow; an axis that hardly moves is settled by one cycle of
-        the major loop instead.
+        the major loop instead.  ``start_command`` (nu) is the static command that holds the
+        run's first point: the loop runs in deviations from it, so it joins the operating point.
         """
         rng = None if command_range is None else np.round(np.asarray(command_range, float), 12)
-        key = ("effects", None if rng is None else rng.tobytes())
+        u0 = (np.zeros(self.system.n_inputs) if start_command is None
+              else np.asarray(start_command, dtype=float).ravel())
+        key = ("effects", None if rng is None else rng.tobytes(), u0.tobytes())
         if key in self._cache:
             return self._cache[key]
         st = self.settings
         hy = st.hysteresis
         eff = np.zeros((self.system.n_inputs, K.E_COLS))
         op = st.operating_point
-        eff[:, K.E_OP] = op
+        eff[:, K.E_OP] = op + u0
         eff[:, K.E_DAC_LO], eff[:, K.E_DAC_HI] = st.dac.range
         eff[:, K.E_DAC_LSB] = st.dac.lsb
         eff[:, K.E_GAIN] = st.amplifier.gain
         eff[:, K.E_AMP_LO], eff[:, K.E_AMP_HI] = st.amplifier.range
         eff[:, K.E_SCALE] = 1.0
-        eff[:, K.E_V_OP] = op
+        eff[:, K.E_V_OP] = op + u0
         if hy.alpha > 0:
             lo, hi = hy.major_loop
             kappa = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
@@ -139,16 +143,20 @@ class Stage:
             eff[:, K.E_SCALE] = 1.0 / (1.0 - kappa)
             for i in range(eff.shape[0]):
                 a, b = (lo - op, hi - op) if rng is None or rng[i, 1] - rng[i, 0] < 1e-3 else rng[i]
-                path = np.concatenate([np.linspace(op, op + b, 200), np.linspace(op + b, op + a, 400),
+                start = op + u0[i]
+                path = np.concatenate([np.linspace(start, op + b, 200), np.linspace(op + b, op + a, 400),
                                        np.linspace(op + a, op + b, 400), np.linspace(op + b, op + a, 400),
-                                       np.linspace(op + a, op, 200)])
+                                       np.linspace(op + a, start, 200)])
                 eff[i, K.E_H_OP] = bouc_wen_path(path, hy.alpha, hy.beta_per_v, hy.gamma_per_v)[-1]
         self._cache[key] = eff
         return eff
 
-    def sensing(self) -> np.ndarray:
-        """Per-output A/D parameters for the kernel, shape (ny, S_COLS)."""
+    def sensing(self, start_position: np.ndarray | None = None) -> np.ndarray:
+        """Per-output A/D parameters for the kernel, shape (ny, S_COLS); ``start_position`` (m,
+        the run's first point) is where the deviations the loop runs in start."""
         sens = np.zeros((self.system.n_outputs, K.S_COLS))
+        if start_position is not None:
+            sens[:, K.S_OFFSET] = np.asarray(start_position, dtype=float).ravel()
         sens[:, K.S_ADC_LO], sens[:, K.S_ADC_HI] = self.settings.adc.range
         sens[:, K.S_ADC_LSB] = self.settings.adc.lsb
         return sens

@@ -1,0 +1,131 @@
+"""``optnano simulate``: the closed (or open) loop in time, written as sim.csv with a summary.
+
+A thin shell over :func:`optnano.simulate.api.simulate`: it parses the controller options,
+runs the simulation, writes ``sim.csv`` atomically (nothing when the loop diverges) and prints
+the summary (``--json``: the ``optnano.sim/1`` document on stdout).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import numpy as np
+
+from optnano.atomic import check_writable
+from optnano.errors import InputError
+from optnano.jsonable import to_jsonable
+from optnano_cli.common import Formatter, add_common_options, emit_json, progress
+
+__all__ = ["register", "run"]
+
+EPILOG = """examples:
+  optnano plant piezo_2dof --coupled -o plant.json
+  optnano trajectory poly --order 7 --amplitude 20e-6 --move-time 0.1 --ts 1e-4 -o traj.csv
+  optnano simulate --plant piezo_2dof --controller open-loop --trajectory traj.csv -o ol.csv
+  optnano simulate --plant piezo_2dof --controller open-loop --compensate-coupling \\
+      --trajectory traj.csv -o olc.csv            # the seed's eq. (10) decoupling
+  optnano simulate --plant piezo_2dof --controller gains.json --trajectory traj.csv \\
+      --seed 3 --json -o cl.csv                   # every non-ideal effect, seeded noise
+  optnano simulate --plant plant.json --controller x=gx.json --controller y=gy.json \\
+      --trajectory circle.csv -o circle.csv       # the ideal coupled plant, one gain per axis
+"""
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser(
+        "simulate", help="simulate the loop in time (closed loop, open loop, MPC)",
+        description="Simulate a controller on a plant in the time domain, exactly at the "
+        "sample instants: the controller runs at its document's ts, its output is held "
+        "(zero-order hold) after the computation delay. A problem file's plant is the stage "
+        "it describes (coupling, hysteresis, creep, amplifier range and noise, D/A and A/D "
+        "quantisation, sensor noise); a model document is the ideal linear plant. Writes "
+        "sim.csv (t, then r_, y_, u_, e_ [and ym_] per axis). Exit 3 when the loop is "
+        "unstable (no CSV is written).",
+        epilog=EPILOG, formatter_class=Formatter)
+    p.add_argument("--plant", required=True, metavar="PLANT",
+                   help="a model document (any kind, SISO or coupled ss) or a problem file / "
+                   "bundled problem name (the non-ideal stage it describes)")
+    p.add_argument("--controller", action="append", default=[], metavar="CTRL",
+                   help="a gains document (every axis), AXIS=gains.json (one per axis; an axis "
+                   "not named is left free), an MPC document, or open-loop (the inverse "
+                   "model, seed 000 eq. 9)")
+    p.add_argument("--trajectory", required=True, metavar="CSV",
+                   help="a trajectory file (optnano trajectory), on the controller's sample grid")
+    p.add_argument("--ideal", action="store_true", help="turn every non-ideal effect off")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise")
+    p.add_argument("--compensate-coupling", action="store_true",
+                   help="the eq. (10) decoupling matrix in front of the plant")
+    p.add_argument("--compute-delay", type=float, default=None, metavar="SAMPLES",
+                   help="computation delay, samples (default: the controller document's, or 1)")
+    p.add_argument("--free-axis", action="append", default=[], metavar="AXIS",
+                   help="give this axis no controller (zero command); repeatable")
+    p.add_argument("--hold", type=float, default=0.0, metavar="SECONDS",
+                   help="append this long at rest at the trajectory's end (steady error)")
+    p.add_argument("--smc-linear", action="store_true",
+                   help="run an smc document's linear equivalent (its sections), not the law")
+    add_common_options(p, out_help="the simulation to write (sim.csv)")
+    p.set_defaults(func=run)
+
+
+def _controller_spec(values: list[str]) -> Any:
+    if not values:
+        raise InputError("give --controller (a gains document, AXIS=gains.json, an MPC document "
+                         "or open-loop).")
+    named = [v for v in values if "=" in v]
+    if not named:
+        if len(values) > 1:
+            raise InputError("several --controller need AXIS=FILE each (e.g. --controller "
+                             "x=gx.json --controller y=gy.json).")
+        return values[0]
+    if len(named) != len(values):
+        raise InputError("mix of --controller FILE and --controller AXIS=FILE; name every axis.")
+    spec: dict[str, str] = {}
+    for v in named:
+        axis, _, path = v.partition("=")
+        if not axis or not path or axis in spec:
+            raise InputError(f"--controller {v!r}: expected AXIS=FILE once per axis, e.g. x=gx.json.")
+        spec[axis] = path
+    return spec
+
+
+def _summary_text(metrics: dict[str, Any], out: str) -> str:
+    lines = [f"optnano simulate: {metrics['samples']} samples in {metrics['time_s']:.3f} s; wrote {out}"]
+    for a, m in metrics["axes"].items():
+        lines.append(f"  {a}: max error {m['max_error_m']:.4g} m, rms {m['rms_error_m']:.4g} m, "
+                     f"steady {m['steady_error_m']:.4g} m, |u| <= {m['max_abs_command']:.4g}, "
+                     f"{m['saturated_samples']} saturated samples")
+    if "contour" in metrics:
+        c = metrics["contour"]
+        lines.append(f"  contour: max {c['max_error_m']:.4g} m, rms {c['rms_error_m']:.4g} m")
+    if "ellipse" in metrics:
+        e = metrics["ellipse"]
+        lines.append(f"  fitted ellipse: max deviation from the circle {e['max_deviation_m']:.4g} m, "
+                     f"residual rms {e['residual_rms_m']:.4g} m")
+    t = metrics["controller_time_us"]
+    lines.append(f"  controller time per step: median {t['median']:.3g} us, p99 {t['p99']:.3g} us, "
+                 f"max {t['max']:.3g} us")
+    return "\n".join(lines) + "\n"
+
+
+def run(args: argparse.Namespace) -> int:
+    from optnano.simulate.api import simulate
+
+    if not args.out:
+        raise InputError("give -o/--out PATH for the simulation (sim.csv).")
+    check_writable(args.out)
+    if not (np.isfinite(args.hold) and args.hold >= 0):
+        raise InputError(f"--hold must be >= 0 s (received {args.hold!r}).")
+    progress("optnano simulate: running the loop ...")
+    res = simulate(args.plant, _controller_spec(args.controller), args.trajectory,
+                   ideal=args.ideal, seed=args.seed, compensate_coupling=args.compensate_coupling,
+                   compute_delay_samples=args.compute_delay, free_axes=args.free_axis,
+                   hold_s=args.hold, smc_law=not args.smc_linear)
+    res.to_csv(args.out)
+    metrics = to_jsonable(res.metrics)
+    if args.json:
+        emit_json(metrics)
+    else:
+        sys.stderr.write(_summary_text(metrics, args.out))
+    return 0
