@@ -1,0 +1,158 @@
+"""Time-domain figures: trajectories (position to jerk), tracking errors, circles with the
+contour error magnified, and open loop against closed loop against MPC."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from optnano.report.figbase import axes_grid, minmax_thin, new_figure, style_axes
+from optnano.report.rundir import SimRun
+
+__all__ = ["si_scale", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
+           "contour_error"]
+
+_PREFIX = [(1e-9, "n"), (1e-6, "µ"), (1e-3, "m"), (1.0, "")]
+
+
+def si_scale(peak: float) -> tuple[float, str]:
+    """(factor, prefix) so that ``peak * factor`` reads between 1 and 1000 (n, µ, m or none)."""
+    peak = abs(float(peak))
+    for unit, pre in _PREFIX:
+        if peak < 1000 * unit:
+            return 1.0 / unit, pre
+    return 1.0, ""
+
+
+def _label(name: str) -> str:
+    return name.replace("trajectory_", "").replace("sim_", "").replace(".csv", "")
+
+
+def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
+                      max_points: int = 300) -> Any:
+    """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
+    by its own peak (the report's table gives the peaks): x solid, y dashed."""
+    fig = new_figure(fig, 4.4)
+    ax = axes_grid(fig, 2, 2, hspace_in=0.45, wspace_in=0.55, top_in=0.2, left_in=0.6)
+    rows = [("", "position"), ("v", "velocity"), ("a", "acceleration"), ("j", "jerk")]
+    for k, (pre, label) in enumerate(rows):
+        a = ax.flat[k]
+        for i, (name, cols) in enumerate(trajs.items()):
+            t = cols["t"]
+            idx = np.unique(np.linspace(0, t.size - 1, min(max_points, t.size)).astype(int))
+            for axis, ls in (("x", "-"), ("y", "--")):
+                col = f"{pre}{axis}"
+                if col not in cols:
+                    continue
+                peak = float(np.max(np.abs(cols[col]))) or 1.0
+                a.plot(t[idx], cols[col][idx] / peak, color=f"C{i % 10}", ls=ls, lw=0.8,
+                       label=_label(name) if axis == "x" else None)
+        a.set_title(f"{label} / its peak", fontsize=7.5)
+        a.set_ylim(-1.08, 1.08)
+        a.set_xlabel("time [s]")
+        style_axes(a)
+    ax.flat[0].legend(loc="lower left", frameon=False, fontsize=6.2, ncol=2)
+    return fig
+
+
+def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
+    """|r - y| against time on a log scale, one panel per trajectory, every controller (its
+    colour; x solid, y dashed)."""
+    trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
+    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    fig = new_figure(fig, 0.55 + 1.25 * max(len(trajs), 1))
+    ax = axes_grid(fig, max(len(trajs), 1), 1, hspace_in=0.4, top_in=0.2)[:, 0]
+    for j, tr in enumerate(trajs):
+        lo = np.inf
+        for r in runs:
+            if r.trajectory != tr or r.columns is None:
+                continue
+            i = ctrls.index(r.controller)
+            for axis, ls in (("x", "-"), ("y", "--")):
+                if f"e_{axis}" not in r.columns:
+                    continue
+                e = np.abs(r.columns[f"e_{axis}"])
+                tt, ee = minmax_thin(r.columns["t"], e, max_points)
+                floor = max(float(np.max(e)) * 1e-4, 1e-13)
+                lo = min(lo, floor)
+                ax[j].semilogy(tt, np.maximum(ee, floor), color=f"C{i % 10}", ls=ls, lw=0.7,
+                               label=r.controller if axis == "x" else None)
+        ax[j].set_title(_label(tr), fontsize=7.5, loc="left")
+        ax[j].set_ylabel("|e| [m]")
+        style_axes(ax[j])
+    ax[0].legend(loc="upper right", frameon=False, ncol=len(ctrls))
+    ax[-1].set_xlabel("time [s]")
+    return fig
+
+
+def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Distance from the reference point to the stage position, m (the contract's contour)."""
+    return np.hypot(cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"])
+
+
+def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
+    """Each circle trajectory: the reference (dashed) and every controller's path with its
+    deviation from the reference magnified by a power of ten (each controller its own, given
+    in the legend), so that a 10 nm error on a 10 um circle shows its shape."""
+    by: dict[str, list[SimRun]] = {}
+    for r in runs:
+        if r.columns is not None and "r_y" in r.columns:
+            by.setdefault(r.trajectory, []).append(r)
+    n = max(len(by), 1)
+    fig = new_figure(fig, 2.9)
+    ax = axes_grid(fig, 1, n, wspace_in=0.55, top_in=0.35, left_in=0.55)[0]
+    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    for a, (tr, rs) in zip(ax, by.items()):
+        c0 = rs[0].columns
+        assert c0 is not None
+        radius = 0.5 * float(np.ptp(c0["r_x"])) or 1.0
+        fac, p = si_scale(radius)
+        k = np.unique(np.linspace(0, c0["t"].size - 1, min(max_points, c0["t"].size)).astype(int))
+        a.plot(fac * c0["r_x"][k], fac * c0["r_y"][k], color="k", lw=0.6, ls="--")
+        for r in rs:
+            c = r.columns
+            assert c is not None
+            # each controller's deviation magnified to about a quarter of the radius
+            worst = float(np.max(contour_error(c)))
+            mag = 10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0)))
+            x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
+            y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
+            a.plot(fac * x[k], fac * y[k], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
+                   label=f"{r.controller} × {mag:g}")
+        a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
+        a.legend(loc="center", frameon=False, fontsize=6.0)
+        a.set_aspect("equal", adjustable="datalim")
+        a.set_xlabel(f"x [{p}m]")
+        a.set_ylabel(f"y [{p}m]")
+        style_axes(a)
+    return fig
+
+
+def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
+    """RMS and maximum tracking error (worst axis) of every simulation, by trajectory and
+    controller, on a log scale: open loop against closed loop against MPC."""
+    trajs = list(dict.fromkeys(r.trajectory for r in runs))
+    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    fig = new_figure(fig, 3.0)
+    a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.25, bottom_in=1.0)[0]
+    width = 0.8 / max(len(ctrls), 1)
+    for j, ctrl in enumerate(ctrls):
+        for key, a in (("rms_error_m", a_rms), ("max_error_m", a_max)):
+            vals = []
+            for tr in trajs:
+                v = [max(float(m.get(key) or 0.0) for m in (r.metrics.get("axes") or {}).values())
+                     for r in runs if r.trajectory == tr and r.controller == ctrl
+                     and r.metrics.get("axes")]
+                vals.append(v[0] if v else np.nan)
+            x = np.arange(len(trajs)) + (j - (len(ctrls) - 1) / 2) * width
+            a.bar(x, np.asarray(vals) * 1e9, width * 0.95, color=f"C{j % 10}", label=ctrl)
+    for a, title in ((a_rms, "RMS error, worst axis [nm]"), (a_max, "max error, worst axis [nm]")):
+        a.set_yscale("log")
+        a.set_xticks(np.arange(len(trajs)))
+        a.set_xticklabels([t.replace("trajectory_", "").replace(".csv", "") for t in trajs],
+                          rotation=30, ha="right")
+        a.set_title(title, fontsize=7.5)
+        style_axes(a)
+    a_rms.legend(loc="upper left", frameon=False, fontsize=6.5)
+    return fig
