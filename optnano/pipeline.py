@@ -28,7 +28,7 @@ from optnano.plants import MBK, Plant
 from optnano.problem import Problem
 
 __all__ = ["StepResult", "RunResult", "measure_step", "identify_step", "tune_step",
-           "export_step", "trajectory_step", "report_step", "run_pipeline"]
+           "export_step", "trajectory_step", "mpc_step", "report_step", "run_pipeline"]
 
 Progress = Callable[[str], None]
 
@@ -222,6 +222,73 @@ def trajectory_step(problem: Problem, ts_s: float, staging: Path) -> StepResult:
                       time.perf_counter() - t0)
 
 
+def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
+             staging: Path) -> tuple[StepResult, list[dict[str, Any]]] | None:
+    """The problem's ``mpc:`` section: build the MPC of the coupled stage, export it to C and
+    simulate it on every trajectory (the stage the problem describes, every effect on).
+
+    Writes ``mpc.json``, ``NAME.h``/``NAME.c`` and ``sim_NN_KIND_mpc.csv``; returns the step
+    and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.  None when the
+    problem has no (enabled) ``mpc:`` section.
+    """
+    from optnano.linsys.mimo import mimo_from_plant
+    from optnano.mpc import MpcController, design_mpc, design_to_dict
+    from optnano.mpc.export_c import export_c
+    from optnano.mpc.model import check_coupled
+    from optnano.mpc.reference import check_reference, read_reference
+    from optnano.simulate import simulate
+
+    section = problem.section("mpc")
+    if section is None or not section.enabled:
+        return None
+    t0 = time.perf_counter()
+    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
+    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
+    ctrl = MpcController(design)
+    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
+    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
+    exported = export_c(design, section.name, staging)
+    files = ["mpc.json"] + [Path(f).name for f in exported.files]
+    runs = []
+    for traj in trajectories:
+        t, R = read_reference(staging / traj, design.axes)
+        check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
+        res = simulate(problem, staging / "mpc.json", staging / traj)
+        out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
+        res.to_csv(staging / out)
+        files.append(out)
+        runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
+                     "file": out})
+    summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
+               "solver": design.solver.value, "name": section.name,
+               "weights": doc["weights"], "bounds": doc["bounds"],
+               "observer": {"disturbance": design.observer.disturbance.value,
+                            "spectral_radius": design.observer.spectral_radius},
+               "runs": [{k: r[k] for k in ("trajectory", "file")} | {
+                   "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
+                   "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
+                   "controller_time_us": r["metrics"].get("controller_time_us")} for r in runs]}
+    return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
+
+
+def _add_mpc(problem: Problem, ts_s: float, steps: list[StepResult], staging: Path,
+             say: Progress) -> None:
+    """Run :func:`mpc_step` and put its runs into ``steps.simulate.runs`` (created if absent)."""
+    traj = next((s for s in steps if s.name == "trajectory"), None)
+    files = [f for f in (traj.files if traj else []) if f.endswith(".csv")]
+    say("mpc: the coupled stage's MPC, simulated on every trajectory")
+    got = mpc_step(problem, ts_s, files, staging)
+    if got is None:
+        return
+    step, runs = got
+    steps.append(step)
+    sim = next((s for s in steps if s.name == "simulate"), None)
+    if sim is None:
+        sim = StepResult("simulate", {"runs": []}, [], 0.0)
+        steps.append(sim)
+    sim.summary.setdefault("runs", []).extend(runs)
+
+
 def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
                 command_line: list[str] | None = None) -> StepResult:
     """The last step: ``report.html`` and ``report.pdf`` from the staged documents.
@@ -299,6 +366,7 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         ts = float(problem.tune.get("ts_s") or 1e-4)
         say(f"[5/5] trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
+        _add_mpc(problem, ts, steps, staging, say)
         say("report: report.html and report.pdf")
         steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
@@ -315,6 +383,24 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         return result
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
+    """summary.txt lines of the mpc step (none without one)."""
+    if not m:
+        return []
+    b = m.get("bounds", {})
+    out = [f"  mpc       {m.get('name')}: axes {', '.join(m.get('axes', []))}, Ts {m.get('ts_s')} s, "
+           f"horizon {m.get('horizon')}, {m.get('solver')}, u in [{b.get('umin')}, {b.get('umax')}] V, "
+           f"|du| <= {b.get('dumax')} V/sample; simulated on the stage:"]
+    for r in m.get("runs", []):
+        errs = ", ".join(f"{a} {1e9 * v:.3g} nm" for a, v in (r.get("max_errors_m") or {}).items())
+        contour = r.get("rms_contour_m")
+        ctime = (r.get("controller_time_us") or {}).get("median")
+        out.append(f"            {r['trajectory']}: max error {errs}"
+                   + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
+                   + (f", step {ctime:.3g} us (median)" if ctime is not None else ""))
+    return out
 
 
 def summary_text(result: RunResult) -> str:
@@ -357,6 +443,7 @@ def summary_text(result: RunResult) -> str:
     for row in tr.get("trajectories", []):
         lines.append(f"  trajectory {row['file']}: {row.get('kind')}, "
                      f"{_f(row.get('duration_s', np.nan), 's')}, {row.get('samples')} samples")
+    lines += _mpc_lines(d.get("mpc"))
     lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
         f for s in result.steps for f in s.files))
     return "\n".join(lines)

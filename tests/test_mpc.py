@@ -183,3 +183,21 @@ def test_problem_mpc_section(tmp_path, capsys):
     bad.write_text(text.replace("\n  horizon: 20\n", "\n  horizon: 0\n"))
     assert main(["mpc", "--plant", str(bad), "-o", str(tmp_path / "m.json")]) == 2
     assert "mpc.horizon" in capsys.readouterr().err
+
+
+def test_pipeline_mpc_step_simulates_on_the_stage(tmp_path):
+    from optnano.pipeline import mpc_step
+    from optnano.problem import load_problem
+    from optnano.trajectory import TrajectoryKind, circle, sample
+
+    problem = load_problem("piezo_2dof")
+    sample(circle(1e-6, 5.0, 1), 1e-4, TrajectoryKind.CIRCLE).to_csv(tmp_path / "trajectory_01_circle.csv")
+    step, runs = mpc_step(problem, 1e-4, ["trajectory_01_circle.csv"], tmp_path)
+    assert {"mpc.json", "piezo_mpc.h", "piezo_mpc.c", "sim_01_circle_mpc.csv"} <= set(step.files)
+    assert all((tmp_path / f).exists() for f in step.files)
+    (run,) = runs
+    assert run["controller"] == "mpc" and run["trajectory"] == "trajectory_01_circle.csv"
+    m = run["metrics"]
+    # the stage with hysteresis, creep, noise and quantisation: the 1 um circle within 5 nm
+    assert m["contour"]["rms_error_m"] < 5e-9
+    assert all(a["saturated_samples"] == 0 for a in m["axes"].values())
