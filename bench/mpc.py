@@ -14,9 +14,11 @@ references; the times are per step, measured in that loop.
   backend; daqp is the default, gi the whole step compiled by numba (the exported C's algorithm).
 * C: the exported sources compiled with ``cc -O2``, the same loop closed in C
   (``clock_gettime`` around each step).
-* lag-lead: ``optnano.tune`` (structure lag-lead, GM >= 6 dB, PM >= 45 deg, Ms <= 6 dB, the
-  problem's tune constraints) on each axis's own SISO model at the same Ts, the discrete SOS run
-  per axis, the command clipped to the same input bounds.
+* tracking: ``optnano.simulate`` on the problem's stage (hysteresis, creep, amplifier range,
+  D/A and A/D quantisation, sensor noise, the eq. (10) coupling) and on the ideal linear plant,
+  the MPC in the simulator's controller slot against per-axis lag-lead loops from
+  ``optnano.tune`` (structure lag-lead, GM >= 6 dB, PM >= 45 deg, Ms <= 6 dB, the problem's tune
+  constraints) on each axis's own SISO model at the same Ts.
 
     python bench/mpc.py
 """
@@ -36,7 +38,6 @@ from optnano.trajectory import TrajectoryKind, circle, oscillation, sample
 
 warnings.filterwarnings("ignore")
 TS, N = 1e-4, 20
-SETTLE = 500  # samples at rest before each reference; metrics start after them
 BOUNDS = {"umin": -9.9, "umax": 9.9, "dumax": 0.5}
 
 
@@ -111,83 +112,14 @@ def lag_lead_sections():
         res = tune([plant], structure="lag-lead", ts_s=TS,
                    constraints=Constraints(gm_db=6.0, pm_deg=45.0, ms_db=6.0))
         doc = res.to_dict()
-        out.append((np.array(doc["discrete"]["sos"], dtype=float), doc["margins"][0]))
+        out.append((doc, doc["margins"][0]))
     return out
 
 
-class LagLead:
-    """Per-axis SOS controllers (transposed direct form II), e = r_k - y_k -> u_k."""
-
-    def __init__(self, sections):
-        self.sections = [s for s, _ in sections]
-        self.reset()
-
-    def reset(self):
-        self.z = [np.zeros((len(s), 2)) for s in self.sections]
-
-    def step(self, y, r_preview, r_now):
-        u = np.zeros(2)
-        for a, sos in enumerate(self.sections):
-            v = r_now[a] - y[a]
-            for i, (b0, b1, b2, _a0, a1, a2) in enumerate(sos):
-                z = self.z[a][i]
-                out = b0 * v + z[0]
-                z[0] = b1 * v - a1 * out + z[1]
-                z[1] = b2 * v - a2 * out
-                v = out
-            u[a] = v
-        return u
-
-
-class Stage:
-    """The loop's non-ideal effects: a constant input disturbance (V), sensor noise (m RMS),
-    D/A quantisation (V per LSB) and the amplifier range (the input bounds)."""
-
-    def __init__(self, name, d=(0.0, 0.0), noise_m=0.0, lsb_v=0.0, seed=1):
-        self.name, self.d, self.noise, self.lsb = name, np.array(d), noise_m, lsb_v
-        self.seed = seed
-
-
-def run_loop(step, model, refs, stage, samples=None):
-    """Close the loop of step(y_measured, r_preview, r_now) -> u on the exact model."""
-    T = refs.shape[0] if samples is None else samples
-    rng = np.random.default_rng(stage.seed)
-    xi = np.zeros(model.A.shape[0])
-    Y, U = np.zeros((T, 2)), np.zeros((T, 2))
-    for k in range(T):
-        y = model.C @ xi
-        ym = y + stage.noise * rng.standard_normal(2) if stage.noise else y
-        u = np.clip(step(ym, preview(refs, k, N), refs[k]), BOUNDS["umin"], BOUNDS["umax"])
-        if stage.lsb:
-            u = stage.lsb * np.round(u / stage.lsb)
-        xi = model.A @ xi + model.B @ (u + stage.d)
-        Y[k], U[k] = y, u
-    return Y, U
-
-
-def references():
-    """(name, refs) at TS: a 50 Hz circle of 5 um (from rest at the origin: centre (-5 um, 0))
-    and a 20 um move of the x axis alone."""
+def timing_reference():
+    """A 50 Hz circle of 5 um from rest at the origin (centre (-5 um, 0)), at TS."""
     c = sample(circle(5e-6, 50.0, 6, centre_m=(-5e-6, 0.0)), TS, TrajectoryKind.CIRCLE)
-    mv = sample(oscillation(20e-6, 0.02, order=7, dwell_s=0.02, cycles=1), TS, TrajectoryKind.POLY)
-    move = np.zeros((mv.pos.shape[0], 2))
-    move[:, 0] = mv.pos[:, 0]
-    rest = np.zeros((SETTLE, 2))  # the loops settle on the constant disturbance first
-    return [("circle 5 um 50 Hz", np.vstack([rest, c.pos[:, :2]])),
-            ("x move 20 um (poly7)", np.vstack([rest, move]))]
-
-
-def metrics(Y, U, R, u_prev0=np.zeros(2)):
-    """Errors after the settling samples; bound violations over the whole run."""
-    e = (R[:Y.shape[0]] - Y)[SETTLE:]
-    contour = np.hypot(e[:, 0], e[:, 1])
-    du = np.abs(np.diff(np.vstack([u_prev0, U]), axis=0))
-    viol = int(np.sum((U < BOUNDS["umin"]) | (U > BOUNDS["umax"])) +
-               np.sum(du > BOUNDS["dumax"] * (1 + 1e-14)))
-    return {"rms_contour_nm": 1e9 * float(np.sqrt(np.mean(contour ** 2))),
-            "max_contour_nm": 1e9 * float(np.max(contour)),
-            "max_y_nm": 1e9 * float(np.max(np.abs(e[:, 1]))),
-            "violations": viol, "du_viol": int(np.sum(du > BOUNDS["dumax"] * (1 + 1e-14)))}
+    return c.pos[:, :2]
 
 
 def pct(a, p):
@@ -200,8 +132,7 @@ def main():
                for s in ("daqp", "gi", "osqp", "osqp-condensed")}
     d0 = designs["daqp"]
     model = d0.model
-    refs = references()
-    R = refs[0][1][SETTLE:]
+    R = timing_reference()
     T = min(2000, R.shape[0])
     rows = []
     t_plain = run_state_feedback(plain_osqp(model), model, R, T)
@@ -226,48 +157,65 @@ def main():
     print(f"C commands vs Python commands, max |du|: "
           f"{np.max(np.abs(crun.u - run_python(MpcController(d0), model, R, None, T).u)):.3g} V")
 
-    print("\nTracking in the same closed loop: MPC (daqp) vs per-axis lag-lead tuned by optnano")
+    print("\nTracking in optnano.simulate (the same loop for both): MPC (daqp) vs per-axis "
+          "lag-lead tuned by optnano")
     sections = lag_lead_sections()
-    for a, (sos, mg) in zip("xy", sections):
-        print(f"  lag-lead {a}: {len(sos)} sections, GM {mg['gm_db']:.2f} dB, PM {mg['pm_deg']:.1f} deg, "
-              f"Ms {mg['ms_db']:.2f} dB, crossover {mg['crossover_hz']:.1f} Hz")
-    true = perturbed_model(plant, d0)
-    stages = [(Stage("ideal (the model)"), model),
-              (Stage("real: 0.2/-0.15 V offset, 1 nm noise, 16-bit D/A, +10 % k, +5 % m",
-                     d=(0.2, -0.15), noise_m=1e-9, lsb_v=20.0 / 2 ** 16), true)]
-    print(f"\n{'stage':9s} {'reference':22s} {'controller':10s} {'RMS contour nm':>15s} "
-          f"{'max contour nm':>15s} {'max |e_y| nm':>13s} {'bound viol.':>11s}")
-    for stage, pm in stages:
-        print(f"-- {stage.name}")
-        for name, Rr in refs:
-            mpc = MpcController(d0)
-            mpc_step = lambda y, rp, rn: mpc.step(y, rp)  # noqa: E731
-            ll = LagLead(sections)
-            Ym, Um = run_loop(mpc_step, pm, Rr, stage)
-            Yl, Ul = run_loop(ll.step, pm, Rr, stage)
-            m_mpc, m_ll = metrics(Ym, Um, Rr), metrics(Yl, Ul, Rr)
-            m_ll["violations"] -= m_ll["du_viol"]  # lag-lead has no slew bound to keep
-            for label, m in (("mpc", m_mpc), ("lag-lead", m_ll)):
-                print(f"{'':9s} {name:22s} {label:10s} {m['rms_contour_nm']:15.3f} "
-                      f"{m['max_contour_nm']:15.3f} {m['max_y_nm']:13.3f} {m['violations']:11d}")
-            key = "rms_contour_nm" if "circle" in name else "max_y_nm"
-            print(f"{'':9s} {'':22s} {'ratio':10s} lag-lead / mpc = {m_ll[key] / m_mpc[key]:.1f}x "
-                  f"on {key.replace('_nm', '').replace('_', ' ')}; MPC QP held {mpc.stats.held}, "
-                  f"inexact {mpc.stats.inexact}")
+    for a, (doc, mg) in zip("xy", sections):
+        print(f"  lag-lead {a}: {len(doc['discrete']['sos'])} sections, GM {mg['gm_db']:.2f} dB, "
+              f"PM {mg['pm_deg']:.1f} deg, Ms {mg['ms_db']:.2f} dB, crossover "
+              f"{mg['crossover_hz']:.1f} Hz")
+    tracking(d0, sections)
 
 
-def perturbed_model(plant, design):
-    """The stage the controllers were not designed for: +10 % stiffness, +5 % mass per axis."""
-    from optnano.linsys.mimo import MimoSystem
-    from optnano.mpc import discretise
+class Recorder:
+    """The MPC in the simulator's controller slot, keeping every command it returns."""
 
-    A = plant.A.copy()
-    for i in (0, 2):  # rows of the velocity states: x'' = (-k x - b x' + u) / m
-        A[i + 1] *= 1.0 / 1.05
-        A[i + 1, i] *= 1.10
-    B = plant.B / 1.05
-    return discretise(MimoSystem(A, B, plant.C, plant.D, plant.delay_s, plant.axes), TS,
-                      design.compute_delay)
+    def __init__(self, ctrl):
+        self.ctrl, self.design, self.horizon, self.ts_s = ctrl, ctrl.design, ctrl.horizon, ctrl.ts_s
+        self.u = []
+
+    def reset(self):
+        self.ctrl.reset()
+        self.u = []
+
+    def step(self, y, r_preview):
+        u = self.ctrl.step(y, r_preview)
+        self.u.append(u.copy())
+        return u
+
+
+def violations(U, b):
+    du = np.abs(np.diff(np.vstack([np.zeros((1, U.shape[1])), U]), axis=0))
+    return int(np.sum((U < b.umin) | (U > b.umax)) + np.sum(du > b.dumax * (1 + 1e-14)))
+
+
+def tracking(design, sections):
+    from optnano.simulate import simulate
+
+    problem = load_problem("piezo_2dof")
+    gains = {"x": sections[0][0], "y": sections[1][0]}
+    c = sample(circle(5e-6, 50.0, 6), TS, TrajectoryKind.CIRCLE)
+    mv = sample(oscillation(20e-6, 0.02, order=7, dwell_s=0.02, cycles=1), TS, TrajectoryKind.POLY)
+    print(f"\n{'stage':22s} {'reference':22s} {'controller':10s} {'RMS contour nm':>15s} "
+          f"{'max contour nm':>15s} {'max |e_y| nm':>13s} {'MPC bound viol.':>15s}")
+    for stage, ideal in (("ideal linear plant", True), ("problem's stage (all)", False)):
+        for name, traj, key in (("circle 5 um 50 Hz", c, "rms_error_m"),
+                                ("x move 20 um (poly7)", mv, "max_y")):
+            rec = Recorder(MpcController(design))
+            out = {}
+            for label, ctrl in (("mpc", rec), ("lag-lead", gains)):
+                m = simulate(problem, ctrl, traj, ideal=ideal).metrics
+                cont = m.get("contour") or {}
+                out[label] = {"rms_error_m": cont.get("rms_error_m", np.nan),
+                              "max_contour": cont.get("max_error_m", np.nan),
+                              "max_y": m["axes"]["y"]["max_error_m"]}
+                viol = str(violations(np.array(rec.u), design.bounds)) if label == "mpc" else "-"
+                o = out[label]
+                print(f"{stage:22s} {name:22s} {label:10s} {1e9 * o['rms_error_m']:15.3f} "
+                      f"{1e9 * o['max_contour']:15.3f} {1e9 * o['max_y']:13.3f} {viol:>15s}")
+            what = "RMS contour" if key == "rms_error_m" else "max coupling error (y)"
+            print(f"{'':22s} {'':22s} {'ratio':10s} lag-lead / mpc = "
+                  f"{out['lag-lead'][key] / out['mpc'][key]:.1f}x on {what}")
 
 
 if __name__ == "__main__":
