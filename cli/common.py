@@ -5,13 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
+import threading
+import time
 from typing import Any
 
 from optnano.jsonable import to_jsonable
 
 __all__ = ["add_common_options", "emit_json", "progress", "to_jsonable", "Formatter",
-           "positive_int", "positive_float"]
+           "positive_int", "positive_float", "StepProgress"]
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
@@ -59,7 +62,69 @@ def emit_json(summary: dict[str, Any]) -> None:
 
 
 def progress(message: str) -> None:
-    """Show a progress line on stderr when it is a terminal."""
-    if sys.stderr.isatty():
-        sys.stderr.write(message + "\n")
-        sys.stderr.flush()
+    """Show a progress line on stderr (results go to stdout, progress and warnings to stderr)."""
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
+
+
+class StepProgress:
+    """Each step of a long command on stderr as it starts; on a terminal, a line that counts
+    the step's seconds while it runs (a bar of the steps done) and ends with its time.
+
+    Use as the ``progress`` callback of :func:`optnano.pipeline.run_pipeline` (called with
+    ``"[i/n] name: ..."`` as each step starts), inside ``with StepProgress() as p:``.
+    """
+
+    def __init__(self, stream: Any = None, tick_s: float = 0.5) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.tick_s = tick_s
+        self._line = ""
+        self._t0 = 0.0
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def __enter__(self) -> "StepProgress":
+        if self.tty:
+            self._thread = threading.Thread(target=self._tick, daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+        self._finish()
+
+    def __call__(self, message: str) -> None:
+        with self._lock:
+            self._finish()
+            self._line, self._t0 = message, time.perf_counter()
+            self._draw(end="" if self.tty else "\n")
+
+    def _bar(self) -> str:
+        m = re.match(r"\[(\d+)/(\d+)\]", self._line)
+        if not m:
+            return ""
+        done, total = int(m.group(1)) - 1, int(m.group(2))
+        return "[" + "#" * done + "." * (total - done) + "] "
+
+    def _draw(self, end: str) -> None:
+        if self.tty:
+            elapsed = time.perf_counter() - self._t0
+            self.stream.write(f"\r{self._bar()}{self._line} ({elapsed:.0f} s)\x1b[K{end}")
+        else:
+            self.stream.write(self._line + end)
+        self.stream.flush()
+
+    def _finish(self) -> None:
+        if self._line and self.tty:
+            self._draw(end="\n")
+        self._line = ""
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.tick_s):
+            with self._lock:
+                if self._line:
+                    self._draw(end="")

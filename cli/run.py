@@ -8,7 +8,7 @@ from typing import Any
 
 from optnano.pipeline import run_pipeline, summary_text
 from optnano.problem import default_problem, list_problems, load_problem
-from optnano_cli.common import Formatter, emit_json, progress
+from optnano_cli.common import Formatter, StepProgress, emit_json
 
 __all__ = ["register", "run"]
 
@@ -50,7 +50,11 @@ def run(args: argparse.Namespace) -> int:
 
         raise InputError("--out DIR is required (the folder that receives the results).")
     problem = load_problem(args.problem) if args.problem else default_problem()
-    result = run_pipeline(problem, args.out, progress=progress)
+    with StepProgress() as steps:
+        result = run_pipeline(problem, args.out, progress=steps)
+    if result.removed:
+        sys.stderr.write(f"optnano run: removed {len(result.removed)} file(s) of the earlier run in "
+                         f"{args.out} that this run does not write: {', '.join(result.removed)}\n")
     if args.json:
         emit_json(result.to_dict())
     else:

@@ -51,13 +51,15 @@ class RunResult:
     title: str
     out_dir: str
     steps: list[StepResult]
+    removed: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {"schema": "optnano.run/1", "problem": self.problem, "title": self.title,
                 "out_dir": self.out_dir,
                 "steps": {s.name: {**s.summary, "files": s.files, "time_s": s.time_s}
                           for s in self.steps},
-                "files": sorted({f for s in self.steps for f in s.files})}
+                "files": sorted({f for s in self.steps for f in s.files}),
+                "removed": list(self.removed)}
 
 
 def _f(v: float, unit: str = "") -> str:
@@ -236,6 +238,20 @@ def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
     return out
 
 
+def _earlier_run_files(out: Path) -> list[str]:
+    """The files an earlier run wrote into ``out``, from its ``summary.json`` (plain names only)."""
+    try:
+        doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(doc, dict) or doc.get("schema") != "optnano.run/1":
+        return []
+    files = doc.get("files", [])
+    if not isinstance(files, list):
+        return []
+    return [f for f in files if isinstance(f, str) and f == Path(f).name and not f.startswith(".")]
+
+
 def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
                  progress: Progress | None = None) -> RunResult:
     """Run a problem end to end and write its results into ``out_dir``.
@@ -247,7 +263,10 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out_dir : path-like
         Folder to receive ``frf.csv``, ``model.json``, ``gains.json``, the C header and
         coefficient files, the trajectory CSVs and ``summary.txt`` / ``summary.json``.
-        Created if missing; files of the same names are replaced, others are left alone.
+        Created if missing; files of the same names are replaced.  The files of an earlier run
+        (listed in the folder's ``summary.json``) that this run does not write are removed, so
+        no stale header or trajectory is left beside the new ones (:attr:`RunResult.removed`);
+        other files are left alone.
     progress : callable, optional
         Called with a line of text as each step starts.
 
@@ -276,16 +295,20 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         say(f"[5/5] trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
-        result = RunResult(problem.name, problem.title, str(out), steps)
+        files = [f for s in steps for f in s.files]
+        stale = sorted(f for f in set(_earlier_run_files(out)) - set(files)
+                       if (out / f).is_file() and not (out / f).is_symlink())
+        result = RunResult(problem.name, problem.title, str(out), steps, stale)
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
-        files = [f for s in steps for f in s.files]
         out.mkdir(parents=True, exist_ok=True)
         for f in files:
             # same file system only for the staging folder's parent; copy then rename in place
             tmp = out / f".{f}.optnano-tmp"
             shutil.copyfile(staging / f, tmp)
             os.replace(tmp, out / f)
+        for f in stale:
+            (out / f).unlink(missing_ok=True)
         return result
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -333,4 +356,6 @@ def summary_text(result: RunResult) -> str:
                      f"{_f(row.get('duration_s', np.nan), 's')}, {row.get('samples')} samples")
     lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
         f for s in result.steps for f in s.files))
+    if result.removed:
+        lines.append("  removed the earlier run's " + ", ".join(result.removed))
     return "\n".join(lines)

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 from importlib import resources
 from pathlib import Path
 
@@ -202,16 +200,15 @@ def test_deep_nesting_is_refused_cleanly(tmp_path, opening):
         load_problem(deep)
 
 
-def test_cli_refuses_a_bad_problem_before_any_work(tmp_path):
+def test_cli_refuses_a_bad_problem_before_any_work(tmp_path, cli):
     doc = _raw("piezo_2dof")
     doc["tune"]["gm_db"] = "six"
     path = _write(tmp_path, doc)
     out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "optnano_cli.main", "run", str(path), "--out", str(out)],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2, r.stderr
-    assert "field tune.gm_db must be a number" in r.stderr and "Traceback" not in r.stderr
-    assert "measure" not in r.stderr and not out.exists()
+    r = cli("run", path, "--out", out)
+    assert r.code == 2, r
+    assert "field tune.gm_db must be a number" in r.err and "Traceback" not in r.err
+    assert "[1/5] measure" not in r.err and not out.exists()  # no step started
 
 
 # -- sections defined in other modules ----------------------------------------------------------

@@ -19,10 +19,38 @@ def default_run(tmp_path_factory):
     import io
 
     out = tmp_path_factory.mktemp("run") / "result"
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
+    # an earlier run of another problem in the same folder, and a file of the user's
+    out.mkdir()
+    earlier = ["xy_x.h", "trajectory_09_circle.csv", "model.json", "summary.json"]
+    for name in earlier + ["notes.txt"]:
+        (out / name).write_text("earlier\n")
+    (out / "summary.json").write_text(json.dumps({"schema": "optnano.run/1", "files": earlier}))
+    buf, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
         code = main(["run", "--out", str(out)])
+    default_run_stderr.append(err.getvalue())
     return code, out, buf.getvalue()
+
+
+default_run_stderr: list[str] = []
+
+
+def test_default_run_clears_the_earlier_runs_files_and_says_so(default_run):
+    code, out, text = default_run
+    assert code == 0
+    names = {p.name for p in out.iterdir()}
+    assert "xy_x.h" not in names and "trajectory_09_circle.csv" not in names
+    assert (out / "notes.txt").read_text() == "earlier\n"  # not the run's: left alone
+    assert (out / "model.json").read_text() != "earlier\n"  # replaced by the new run
+    err = default_run_stderr[0]
+    assert "removed 2 file(s) of the earlier run" in err and "xy_x.h" in err
+    assert json.loads((out / "summary.json").read_text())["removed"] == [
+        "trajectory_09_circle.csv", "xy_x.h"]
+    # progress on stderr, each step as it starts, in order; results on stdout
+    steps = [ln for ln in err.splitlines() if ln.startswith("[")]
+    assert [s.split(":")[0] for s in steps] == ["[1/5] measure", "[2/5] identify", "[3/5] tune",
+                                                "[4/5] export", "[5/5] trajectories at 0.0001 s"]
+    assert "[1/5]" not in text and "optnano run: piezo-2dof" in text
 
 
 def test_default_run_writes_every_output(default_run):
@@ -33,6 +61,7 @@ def test_default_run_writes_every_output(default_run):
               "trajectory_01_poly7.csv"):
         assert f in names
     assert not [n for n in names if n.startswith(".")]  # no temporary files left
+    assert "notes.txt" in names
     assert "optnano run: piezo-2dof" in text and "identify" in text and "tune" in text
 
 

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from optnano.errors import NotConvergedError
+from optnano.interrupt import interruptible
 
 __all__ = ["Transform", "Layout", "FitSolution", "solve_fit", "pad_size"]
 
@@ -221,7 +222,8 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
     statuses = []
     for p0 in starts:
         p0c = np.clip(p0, lbx, ubx)
-        sol = comp.solver(x0=p0c, p=P, lbx=lbx, ubx=ubx)
+        with interruptible():  # CasADi swallows Ctrl-C: raised here when the solve returns
+            sol = comp.solver(x0=p0c, p=P, lbx=lbx, ubx=ubx)
         st = comp.solver.stats()
         status = str(st.get("return_status", "unknown"))
         statuses.append(status)

@@ -17,6 +17,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from optnano.interrupt import interruptible
+
 __all__ = ["SolverStatus", "SolveOutcome", "IpoptSolver"]
 
 
@@ -122,7 +124,8 @@ class IpoptSolver:
         t0 = time.perf_counter()
         x0c = np.clip(np.asarray(x0, float), lbx, ubx)
         try:
-            sol = self._solver(x0=x0c, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            with interruptible():  # CasADi swallows Ctrl-C: raised here when the solve returns
+                sol = self._solver(x0=x0c, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         except RuntimeError as exc:  # CasADi evaluation errors (NaN in the model)
             return SolveOutcome(x0c, float("nan"), SolverStatus.FAILED, f"error: {exc}", 0,
                                 time.perf_counter() - t0)

@@ -1,0 +1,92 @@
+"""Ctrl-C stops every command promptly with exit 130 and no new output, CasADi solves included."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from optnano.interrupt import interruptible
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="SIGINT delivery needs POSIX")
+
+
+def _slow_ipopt():
+    x = ca.MX.sym("x", 1500)
+    A = np.random.default_rng(0).normal(size=(1500, 1500))
+    f = ca.sumsqr(ca.mtimes(ca.DM(A), ca.sin(x)) - 0.3) + 1e-3 * ca.sumsqr(x)
+    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 3000,
+            "ipopt.tol": 1e-30, "ipopt.hessian_approximation": "limited-memory"}
+    return ca.nlpsol("slow", "ipopt", {"x": x, "f": f}, opts)
+
+
+def _sigint_after(seconds: float) -> None:
+    threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+
+def test_casadi_swallows_ctrl_c_and_interruptible_raises_it():
+    solver = _slow_ipopt()
+    _sigint_after(0.3)
+    t0 = time.perf_counter()
+    solver(x0=1.0)  # returns: CasADi caught the KeyboardInterrupt and stopped IPOPT
+    assert solver.stats()["return_status"] == "NonIpopt_Exception_Thrown"
+    _sigint_after(0.3)
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        with interruptible():
+            solver(x0=1.0)
+    assert time.perf_counter() - t0 < 5.0
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def _interrupt_when(args: list[str], marker: str, cwd, delay_s: float) -> tuple[int, str, float]:
+    """Start ``optnano ARGS``, send SIGINT ``delay_s`` after ``marker`` shows on stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "optnano_cli.main", *args], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        seen.append(line)
+        if marker in line:
+            break
+    time.sleep(delay_s)
+    assert proc.poll() is None, "".join(seen)  # still working: the interrupt lands mid-solve
+    proc.send_signal(signal.SIGINT)
+    t0 = time.perf_counter()
+    try:
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    err = "".join(seen) + proc.stderr.read()
+    return proc.returncode, err, time.perf_counter() - t0
+
+
+def test_ctrl_c_during_run_exits_130_and_writes_nothing(tmp_path):
+    out = tmp_path / "out"
+    rc, err, waited = _interrupt_when(["run", "--out", str(out)], "[3/5] tune", tmp_path, 1.0)
+    assert rc == 130, err
+    assert "interrupted; no output written" in err and "Traceback" not in err
+    assert waited < 10.0
+    assert not out.exists() and not list(tmp_path.glob(".optnano*"))
+
+
+def test_ctrl_c_during_tune_exits_130_and_leaves_the_old_gains(tmp_path):
+    from optnano.plants.document import save_model
+    from optnano.problem import load_problem
+
+    save_model(load_problem("xy_stage").plants()[1], tmp_path / "p.json")
+    gains = tmp_path / "gains.json"
+    gains.write_text("old\n")
+    rc, err, waited = _interrupt_when(
+        ["tune", "--plant", "p.json", "--structure", "lag-lead", "--gm", "12.9", "--pm", "37.2",
+         "--ts", "2e-4", "-o", "gains.json"], "optnano tune:", tmp_path, 1.0)
+    assert rc == 130, err
+    assert gains.read_text() == "old\n" and waited < 10.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gains.json", "p.json"]
