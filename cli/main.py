@@ -28,7 +28,9 @@ COMMANDS: dict[str, str] = {
     "trajectory": "trajectory",
     "run": "run",
     "plant": "plant",
+    "report": "report",
     "mpc": "mpc",
+    "simulate": "simulate",
 }
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3
