@@ -19,7 +19,8 @@ import numpy as np
 from optnano.errors import InputError
 from optnano.mpc.prediction import Bounds, Prediction, Weights
 
-__all__ = ["CondensedQP", "build_condensed", "prediction_matrices", "difference_matrix"]
+__all__ = ["CondensedQP", "build_condensed", "prediction_matrices", "difference_matrix",
+           "target_matrix"]
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ def difference_matrix(horizon: int, nu: int) -> np.ndarray:
     return np.eye(nv) - np.eye(nv, k=-nu)
 
 
-def _target_matrix(pred: Prediction, horizon: int) -> np.ndarray:
+def target_matrix(pred: Prediction, horizon: int) -> np.ndarray:
     """U_ss = T p: u_ss,i = Tr r_(k+1+min(i+M, N-1)) + Td d (M = the buffered commands)."""
     N, nu, ny, nx = horizon, pred.nu, pred.ny, pred.nx
     n_p = nx + nu + N * ny
@@ -143,7 +144,7 @@ def build_condensed(pred: Prediction, horizon: int, weights: Weights, bounds: Bo
     Rsel[:, nx + nu:] = np.eye(N * ny)
     Xsel = np.zeros((nx, n_p))
     Xsel[:, :nx] = np.eye(nx)
-    T = _target_matrix(pred, N)
+    T = target_matrix(pred, N)
     H_U = Theta.T @ Qb @ Theta + Rb + Dm.T @ Rdb @ Dm
     F_U = Theta.T @ Qb @ (Psi @ Xsel - Rsel) - Rb @ T - Dm.T @ Rdb @ E
     H = s[:, None] * H_U * s[None, :]

@@ -209,9 +209,9 @@ class MpcController:
         -> the command u_k (nu, V), to be applied after the computation delay."""
         z, sl = self._z, self._sl
         R = np.asarray(r_preview, dtype=float).reshape(-1)
-        if R.size != self.horizon * self.ny:
-            raise InputError(f"r_preview must hold {self.horizon} x {self.ny} references "
-                             f"(received {R.size} values).")
+        if R.size != self.horizon * self.ny or np.size(y) != self.ny:
+            raise InputError(f"step takes {self.ny} outputs and {self.horizon} x {self.ny} "
+                             f"references (received {np.size(y)} and {R.size} values).")
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
         z[sl["y"]] = y

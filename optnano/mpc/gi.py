@@ -19,7 +19,7 @@ from optnano.mpc.design import MpcDesign
 from optnano.mpc.qp import from_condensed
 from optnano.mpc.solvers import INF
 
-__all__ = ["GiData", "gi_data", "gi_step", "gi_qp", "pack"]
+__all__ = ["GiData", "gi_data", "gi_step", "gi_qp", "pack", "constraint_rows"]
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class GiData:
     slices: dict[str, slice]
 
 
-def _constraint_rows(A: np.ndarray) -> tuple[np.ndarray, ...]:
+def constraint_rows(A: np.ndarray) -> tuple[np.ndarray, ...]:
     """Each row of A as at most two (index, coefficient) pairs."""
     from optnano.errors import InputError
 
@@ -79,7 +79,7 @@ def gi_data(design: MpcDesign) -> GiData:
     Hinv = 0.5 * (Hinv + Hinv.T)
     nv = qp.nv
     W = np.ascontiguousarray(np.vstack([-Hinv @ sm.W[:nv], sm.W[nv:]]))
-    i1, a1, i2, a2 = _constraint_rows(form.A)
+    i1, a1, i2, a2 = constraint_rows(form.A)
     sl = sm.slices
     return GiData(W, np.ascontiguousarray(sm.Nu), np.ascontiguousarray(Hinv),
                   np.clip(form.l0, -INF, INF), np.clip(form.u0, -INF, INF),

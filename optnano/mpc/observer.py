@@ -128,9 +128,12 @@ def design_observer(model: DiscreteModel, disturbance: Disturbance, bandwidth_hz
         # the error's decay rate first grows with the noise ratio, then falls again as the
         # poles approach the sampled plant's zeros (one near z = -1): take the smallest ratio
         # that reaches the target, else the fastest
-        grid = [radius(lr) for lr in np.linspace(-6.0, 10.0, 33)]
-        ok = [g for g in grid if g[0] <= target]
-        rad, Ls = ok[0] if ok else min(grid, key=lambda g: g[0])
+        grid = []
+        for lr in np.linspace(-6.0, 10.0, 33):  # ascending: stop at the first that reaches it
+            grid.append(radius(lr))
+            if grid[-1][0] <= target:
+                break
+        rad, Ls = grid[-1] if grid[-1][0] <= target else min(grid, key=lambda g: g[0])
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise SolveError(f"the observer's Riccati equation has no stabilising solution "
                          f"({exc}); the {disturbance.value} disturbance is not observable.") from None

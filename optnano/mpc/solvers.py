@@ -188,12 +188,12 @@ class GiBackend:
     _STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE)
 
     def __init__(self, form: QpForm, tolerance: float = 1e-6, max_iter: int = 1000) -> None:
-        from optnano.mpc.gi import _constraint_rows, gi_qp
+        from optnano.mpc.gi import constraint_rows, gi_qp
 
         if form.n_box != form.P.shape[0]:
             raise InputError("the gi solver needs the condensed formulation.")
         self._Hinv = np.ascontiguousarray(0.5 * (np.linalg.inv(form.P) + np.linalg.inv(form.P).T))
-        self._rows = _constraint_rows(form.A)
+        self._rows = constraint_rows(form.A)
         self._qp = gi_qp()
         nv, nc = form.P.shape[0], form.A.shape[0]
         self._ws = (np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64),

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from optnano.mpc.condensed import _target_matrix, difference_matrix
+from optnano.mpc.condensed import target_matrix, difference_matrix
 from optnano.mpc.prediction import Bounds, Prediction, Weights
 from optnano.mpc.qp import QpForm
 
@@ -53,7 +53,7 @@ def build_sparse(pred: Prediction, horizon: int, weights: Weights, bounds: Bound
     P[nX:, nX:] = s[:, None] * (Rb + Dm.T @ Rdb @ Dm) * s[None, :]
     E = np.zeros((nV, n_p))
     E[:nu, nx:nx + nu] = np.eye(nu)
-    Fq[nX:] = -(s[:, None] * (Rb @ _target_matrix(pred, N) + Dm.T @ Rdb @ E))
+    Fq[nX:] = -(s[:, None] * (Rb @ target_matrix(pred, N) + Dm.T @ Rdb @ E))
     c = float(np.max(np.diag(P)))
     P, Fq = P / c, Fq / c
     # dynamics
