@@ -238,7 +238,7 @@ def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_di
     record = provenance_record(text, str(problem.path), command_line)
     (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    files = write_report(staging, summary=summary, command_line=command_line)
+    files = write_report(staging, summary=summary, command_line=command_line, problem=problem)
     return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
                                                   "provenance.json"], time.perf_counter() - t0)
 

@@ -42,12 +42,14 @@ class ReportFiles:
                 "pdf_bytes": self.pdf_bytes, "figures": self.figures, "time_s": self.time_s}
 
 
-def _problem(run: RunFolder) -> tuple[Any, str | None]:
+def _problem(run: RunFolder, given: Any = None) -> tuple[Any, str | None]:
     from optnano.problem import load_problem
 
     if run.problem_path is None:
         return None, None
     text = run.problem_path.read_text(encoding="utf-8")
+    if given is not None:
+        return given, text
     try:
         return load_problem(run.problem_path), text
     except OptnanoError:  # e.g. a data file next to the original problem: show what we can
@@ -65,7 +67,9 @@ def _loop(run: RunFolder, plant: Any, problem: Any) -> tuple[list[Any], list[Any
     cross = [float(m.get("crossover_hz")) for m in run.gains.get("margins") or []
              if isinstance(m.get("crossover_hz"), (int, float)) and m.get("crossover_hz", 0) > 0]
     duration = 12.0 / min(cross) if cross else 0.05
-    steps = [(name, *step_response(run.gains, p, duration)) for name, p in plants]
+    sampled = {c.name: c.sampled for c in curves}
+    steps = [(name, *step_response(run.gains, p, duration, sampled=sampled.get(name)))
+             for name, p in plants]
     return curves, steps, missing
 
 
@@ -85,7 +89,7 @@ def _provenance_section(run: RunFolder, now: dict[str, Any]) -> Section:
 
 
 def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
-                 command_line: Sequence[str] | None = None) -> Report:
+                 command_line: Sequence[str] | None = None, problem: Any = None) -> Report:
     """The report of a run folder (no file written).
 
     Parameters
@@ -97,6 +101,8 @@ def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         report before it writes the summary that lists the report).
     command_line : sequence of str, optional
         The command building the report (for provenance; default ``sys.argv``).
+    problem : Problem, optional
+        The loaded ``problem.yaml`` (``optnano run`` has it already); default: read it.
     """
     from optnano.frf.reader import read_frf
     from optnano.plants.document import plant_from_dict
@@ -107,7 +113,7 @@ def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     from optnano.report.seedfigs import seed_of, seed_section
 
     run = load_run(folder, summary)
-    problem, problem_text = _problem(run)
+    problem, problem_text = _problem(run, problem)
     frf = read_frf(run.frf_path) if run.frf_path is not None else None
     plant = plant_from_dict(run.model, source=str(run.path / "model.json")) if run.model else None
     curves, steps, missing = _loop(run, plant, problem)
@@ -138,7 +144,7 @@ def _has_simulate() -> bool:
 
 
 def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
-                 command_line: Sequence[str] | None = None) -> ReportFiles:
+                 command_line: Sequence[str] | None = None, problem: Any = None) -> ReportFiles:
     """Build the report of ``folder`` and write ``report.html`` and ``report.pdf`` into it.
 
     Both are rendered in memory first and then written atomically, so a failure leaves any
@@ -158,7 +164,7 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         raise InputError(f"{path}: no such folder (optnano report reads a folder that optnano run wrote).")
     for name in REPORT_FILES:
         check_writable(path / name)
-    report = build_report(path, summary, command_line)
+    report = build_report(path, summary, command_line, problem)
     html_text = render_html(report)
     pdf_bytes = render_pdf(report)
     html_path = atomic_write(path / REPORT_FILES[0], html_text)

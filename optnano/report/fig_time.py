@@ -135,7 +135,7 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
     trajs = list(dict.fromkeys(r.trajectory for r in runs))
     ctrls = list(dict.fromkeys(r.controller for r in runs))
     fig = new_figure(fig, 3.0)
-    a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.25, bottom_in=1.0)[0]
+    a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.45, bottom_in=0.8)[0]
     width = 0.8 / max(len(ctrls), 1)
     for j, ctrl in enumerate(ctrls):
         for key, a in (("rms_error_m", a_rms), ("max_error_m", a_max)):
@@ -154,5 +154,6 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
                           rotation=30, ha="right")
         a.set_title(title, fontsize=7.5)
         style_axes(a)
-    a_rms.legend(loc="upper left", frameon=False, fontsize=6.5)
+    handles, labels = a_rms.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(ctrls), frameon=False, fontsize=6.5)
     return fig

@@ -63,16 +63,22 @@ def axes_grid(fig: Any, rows: int, cols: int = 1, left_in: float = 0.75, right_i
     return np.asarray(axes)
 
 
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
-
 def _decade_label(v: float, _pos: Any = None) -> str:
-    """10⁻³ as plain Unicode text (matplotlib's default labels go through mathtext, which
-    costs more than the rest of a figure)."""
+    """A decade as plain text: 0.01 ... 1000 as decimals, beyond that 1e-5, 1e6
+    (matplotlib's default labels go through mathtext, which costs more than the rest of a
+    figure; plain ASCII also reads the same in the PDF's core fonts)."""
     if v <= 0:
         return ""
     e = int(np.round(np.log10(v)))
-    return "1" if e == 0 else "10" + str(e).translate(_SUPERSCRIPT)
+    if -2 <= e <= 3:
+        return f"{10.0 ** e:g}"
+    return f"1e{e}"
+
+
+def _FixedLocator() -> type:
+    from matplotlib.ticker import FixedLocator
+
+    return FixedLocator
 
 
 def style_axes(ax: Any, log_x: bool = False) -> None:
@@ -82,7 +88,7 @@ def style_axes(ax: Any, log_x: bool = False) -> None:
     Minor ticks and mathtext labels are most of matplotlib's drawing time; a report draws every
     figure twice (SVG and PDF), so they are left out.
     """
-    from matplotlib.ticker import FuncFormatter, NullLocator
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocator
 
     del log_x  # the scale is read from the axes
     ax.grid(True, which="major", lw=0.35, color="0.85")
@@ -90,9 +96,15 @@ def style_axes(ax: Any, log_x: bool = False) -> None:
                              (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
         if scale == "log":
             lo, hi = sorted(lim)
-            if lo > 0 and hi / lo < 10:
-                continue  # less than a decade: keep matplotlib's minor labels
+            if lo > 0 and hi / lo < 10:  # less than a decade: label the minor ticks too
+                plain = FuncFormatter(lambda v, _pos: f"{v:.3g}")
+                axis.set_major_formatter(plain)
+                axis.set_minor_formatter(plain)
+                continue
+            axis.set_major_locator(LogLocator(base=10.0, numticks=7))
             axis.set_major_formatter(FuncFormatter(_decade_label))
+        elif scale == "linear" and not isinstance(axis.get_major_locator(), _FixedLocator()):
+            axis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
         axis.set_minor_locator(NullLocator())
     for s in ("top", "right"):
         ax.spines[s].set_visible(False)

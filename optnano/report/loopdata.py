@@ -20,6 +20,7 @@ from optnano.gains import GainsDocument, gains_from_dict
 from optnano.linsys.features import design_grid
 from optnano.linsys.loop import LoopSpec, loop_response, sampled_loop_plant
 from optnano.linsys.margins import closed_loop_poles_discrete
+from optnano.linsys.sampled import SampledPlant
 from optnano.plants import MBK, Plant
 from optnano.tune.structures import SmcSpec, smc_plants
 
@@ -42,6 +43,8 @@ class LoopCurve:
         The continuous plant P(j 2 pi f) (m per input unit), for T_dx.
     margins : dict
         The gains document's ``margins`` entry for this plant.
+    sampled : SampledPlant or None
+        The plant sampled through the loop (digital loops), reused by :func:`step_response`.
     """
 
     name: str
@@ -49,6 +52,7 @@ class LoopCurve:
     L: np.ndarray
     P: np.ndarray
     margins: dict[str, Any]
+    sampled: SampledPlant | None = None
 
     @property
     def S(self) -> np.ndarray:
@@ -131,9 +135,11 @@ def loop_curves(gains: Mapping[str, Any], plants: Sequence[tuple[str, Plant]],
     margins = {str(m.get("plant")): dict(m) for m in gains.get("margins") or []}
     out = []
     for name, plant in plants:
-        L = loop_response(plant, w, spec, controller=doc.controller, discrete=doc.discrete)
+        sp = sampled_loop_plant(plant, spec) if spec.digital else None
+        L = loop_response(plant, w, spec, controller=doc.controller, discrete=doc.discrete,
+                          sampled=sp)
         out.append(LoopCurve(name, w / (2 * np.pi), L, plant.freqresp(w / (2 * np.pi)),
-                             margins.get(name, {})))
+                             margins.get(name, {}), sp))
     return out
 
 
@@ -177,18 +183,20 @@ def _step_samples(A: np.ndarray, b: np.ndarray, c: np.ndarray, n_min: int) -> np
 
 
 def step_response(gains: Mapping[str, Any], plant: Plant, duration_s: float,
-                  points: int = 400) -> tuple[np.ndarray, np.ndarray]:
+                  points: int = 400, sampled: SampledPlant | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Unit step response of the closed loop (reference to position): (t s, y).
 
     Digital loops: the sampled plant (ZOH, computation delay) in feedback with the discrete
     controller's state space, exact at the sample instants.  Analogue loops: the continuous
-    loop with the delay as a Padé approximant, by python-control.
+    loop with the delay as a Padé approximant, by python-control.  ``sampled``: the plant
+    already sampled through the loop (:attr:`LoopCurve.sampled`).
     """
     doc = gains_from_dict(gains)
     spec = loop_spec(doc)
     dc, ctrl = doc.discrete, doc.controller
     if spec.digital and dc is not None and spec.ts_s is not None:
-        sp = sampled_loop_plant(plant, spec)
+        sp = sampled if sampled is not None else sampled_loop_plant(plant, spec)
         Ac, Bc, Cc, Dc = (np.atleast_2d(v) for v in dc.state_space())
         Ap, Bp, Cp, Dp = sp.ss.A, sp.ss.B, sp.ss.C, sp.ss.D
         if np.any(Dp != 0):  # a direct plant term would make the loop algebraic

@@ -10,6 +10,7 @@ repeated, figures never split.
 from __future__ import annotations
 
 import io
+import logging
 import textwrap
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,7 +23,7 @@ __all__ = ["render_pdf", "PAGE_W_IN", "PAGE_H_IN"]
 PAGE_W_IN, PAGE_H_IN = 8.27, 11.69
 MARGIN_IN = 0.6
 TEXT_W_IN = PAGE_W_IN - 2 * MARGIN_IN
-_CHAR_EM = 0.56  # mean advance of a DejaVu Sans character, in em (for wrapping)
+_CHAR_EM = 0.54  # mean advance of a Helvetica character (digits 0.556), in em, for wrapping
 _FLAG = "#fff3c4"
 
 
@@ -39,29 +40,22 @@ def core_text(s: str) -> str:
     return s.translate(_CORE_SUBST).encode("cp1252", "replace").decode("cp1252")
 
 
-_CORE_TEXT_CLASS: Any = None
+#: the PDF is drawn in the core fonts (no embedding): matplotlib's PDF writer lays out and
+#: embeds TrueType text glyph by glyph, ~5 ms a line of a table, seconds for a report; the core
+#: fonts cost about 1/25 of that.  Text is spelled in their encoding (:func:`core_text`).
+_PDF_RC = {"pdf.use14corefonts": True, "axes.unicode_minus": False, "font.family": "sans-serif",
+           "font.sans-serif": ["Helvetica"], "font.monospace": ["Courier"],
+           "mathtext.default": "regular"}
 
 
-def _core_text() -> Any:
-    """A matplotlib ``Text`` drawn in the PDF's built-in Helvetica/Courier.
+def _core_texts(page: Any) -> None:
+    """Every text of a page (figures' labels, legends, titles) in the core fonts' encoding."""
+    from matplotlib.text import Text
 
-    Page text (tables, paragraphs, the C header) is most of the report's characters; drawn in
-    an embedded TrueType font it costs matplotlib's PDF backend ~5 ms a line (a thousand
-    lines: seconds), in a core font (no embedding, no glyph layout) about 1/25 of that.
-    Figures keep their embedded DejaVu fonts.
-    """
-    global _CORE_TEXT_CLASS
-    if _CORE_TEXT_CLASS is None:
-        import matplotlib
-        from matplotlib.text import Text
-
-        class CoreText(Text):
-            def draw(self, renderer: Any) -> None:
-                with matplotlib.rc_context({"pdf.use14corefonts": True}):
-                    super().draw(renderer)
-
-        _CORE_TEXT_CLASS = CoreText
-    return _CORE_TEXT_CLASS
+    for t in page.findobj(Text):
+        s = t.get_text()
+        if s and not s.isascii():
+            t.set_text(core_text(s))
 
 
 def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
@@ -97,6 +91,7 @@ class _Pager:
 
     def flush(self) -> None:
         if self.page is not None:
+            _core_texts(self.page)
             self.pdf.savefig(self.page)
             self.page = None
 
@@ -108,13 +103,11 @@ class _Pager:
             self.new_page()
 
     def text(self, x_in: float, y_top_in: float, s: str, size: float, **kw: Any) -> None:
-        """Page text (not figure text) at inches from the top-left, in the PDF core font."""
+        """Page text (not figure text) at inches from the top-left."""
         mono = kw.pop("family", None) is not None
         kw.setdefault("weight", "medium")  # the core fonts' regular weight is called medium
-        self.page.add_artist(_core_text()(
-            x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, core_text(s), fontsize=size, va="top",
-            ha="left", family="Courier" if mono else "Helvetica",
-            transform=self.page.transFigure, **kw))
+        self.page.text(x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, core_text(s), fontsize=size,
+                       va="top", ha="left", family="monospace" if mono else "sans-serif", **kw)
 
     def lines(self, lines: list[str], size: float, x_in: float = MARGIN_IN, **kw: Any) -> None:
         """Lines of text from the cursor on, one text artist per page they fall on (drawing
@@ -140,13 +133,9 @@ def _table(p: _Pager, t: TableBlock) -> None:
     ncol = len(t.header)
     natural = [max([len(t.header[j])] + [len(r[j]) for r in t.rows if j < len(r)]) for j in range(ncol)]
     total_chars = _chars(TEXT_W_IN, size) - 2 * ncol
-    widths = [min(n, max(10, total_chars // ncol)) for n in natural]
-    spare = total_chars - sum(widths)
-    while spare > 0 and any(w < n for w, n in zip(widths, natural)):  # give the rest to wide columns
-        for j in range(ncol):
-            if widths[j] < natural[j] and spare > 0:
-                widths[j] += 1
-                spare -= 1
+    widths = list(natural)
+    while sum(widths) > total_chars and max(widths) > 6:  # narrow the widest column first
+        widths[widths.index(max(widths))] -= 1
     scale = TEXT_W_IN / max(sum(widths) + 2 * ncol, 1)
     xs = [MARGIN_IN]
     for w in widths[:-1]:
@@ -237,11 +226,24 @@ def _block(p: _Pager, b: Any) -> None:
 
 def render_pdf(report: Report) -> bytes:
     """The whole report as PDF bytes (A4 portrait)."""
+    params = rc()
+    params.update(_PDF_RC)
+    # font_manager logs that Helvetica's regular weight is named Medium, once per text style
+    fm_log = logging.getLogger("matplotlib.font_manager")
+    level = fm_log.level
+    fm_log.setLevel(logging.ERROR)
+    try:
+        return _render(report, params)
+    finally:
+        fm_log.setLevel(level)
+
+
+def _render(report: Report, params: Any) -> bytes:
     import matplotlib
     from matplotlib.backends.backend_pdf import PdfPages
 
     buf = io.BytesIO()
-    with matplotlib.rc_context(rc()), PdfPages(buf, metadata={"Title": report.title,
+    with matplotlib.rc_context(params), PdfPages(buf, metadata={"Title": report.title,
                                                                "Creator": "optnano"}) as pdf:
         p = _Pager(pdf, report.title)
         p.new_page()
