@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "plant": "plant",
     "report": "report",
     "mpc": "mpc",
+    "simulate": "simulate",
 }
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3
