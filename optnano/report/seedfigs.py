@@ -70,6 +70,22 @@ def _nm(v: float | None, what: str) -> str:
     return "not simulated in this run" if v is None else f"{what} {fmt(v * 1e9)} nm"
 
 
+def _closed(run: RunFolder, ctrl: str, traj: str, key: str, what: str,
+            contour: bool = False) -> str:
+    """The seed's controller's number on the run's simulations; else the closest stand-in the
+    run has (the tuned structure, then the MPC), named."""
+    v = _sim(run, ctrl, traj, key, contour)
+    if v is not None:
+        return _nm(v, what)
+    structure = str((run.gains or {}).get("structure", ""))
+    for other in dict.fromkeys([structure, "mpc"]):
+        if other and other != ctrl:
+            v = _sim(run, other, traj, key, contour)
+            if v is not None:
+                return f"{other} (not {ctrl}): " + _nm(v, what)
+    return _nm(None, what)
+
+
 def _modes(run: RunFolder) -> str:
     prm = (run.model or {}).get("parameters") or {}
     if "modes" in prm:
@@ -110,17 +126,16 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
                    lambda r: _nm(_sim(r, "open-loop*", "*poly*", "max_error_m"), "max error")),
         SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
                    "error < 50 nm; coupling < 225 nm", "tracking",
-                   lambda r: _nm(_sim(r, "smc", "*poly*", "max_error_m"), "max error")),
+                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "max error")),
         SeedFigure("Fig. 9", "closed-loop 1-DOF tracking with coupling compensation",
                    "coupling error 10 nm", "tracking",
-                   lambda r: _nm(_sim(r, "smc", "*poly*", "steady_error_m"), "steady error")),
+                   lambda r: _closed(r, "smc", "*poly*", "steady_error_m", "steady error")),
         SeedFigure("Fig. 10", "closed-loop circles of 10 µm and 1 µm radius",
                    "error < 20 nm dynamic", "circles",
-                   lambda r: _nm(_sim(r, "smc", "*circle*", "max_error_m", contour=True),
-                                 "contour max")),
+                   lambda r: _closed(r, "smc", "*circle*", "max_error_m", "contour max", True)),
         SeedFigure("Fig. 11", "closed-loop 250 nm circle, errors in X and Y",
                    "< 20 nm dynamic, 8 nm steady state", "tracking",
-                   lambda r: _nm(_sim(r, "smc", "*circle*", "rms_error_m"), "RMS error")),
+                   lambda r: _closed(r, "smc", "*circle*", "rms_error_m", "RMS error")),
     ],
     "001": [
         SeedFigure("Fig. 4", "X frequency response, measured and analytical, y = 0 and 5 mm",
@@ -132,13 +147,13 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
         SeedFigure("Fig. 8", "amplifier noise to position, P and T_dx",
                    "area ratio about 4 (closed loop better)", "noise", _noise_ratio),
         SeedFigure("Fig. 9", "distribution of the positioning noise", "< 4 nm RMS closed loop",
-                   "tracking", lambda r: _nm(_sim(r, "lag-lead", "*poly*", "steady_error_m"),
+                   "tracking", lambda r: _closed(r, "lag-lead", "*poly*", "steady_error_m",
                                                  "steady error")),
         SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "noise",
-                   lambda r: _nm(_sim(r, "lag-lead", "*poly*", "max_error_m"), "max error (500 µm move)")),
+                   lambda r: _closed(r, "lag-lead", "*poly*", "max_error_m", "max error (500 µm move)")),
         SeedFigure("Fig. 11", "5 mm diameter circle at 1 Hz", "deviation ≤ 2.25 µm, 12 nm RMS noise",
-                   "circles", lambda r: _nm(_sim(r, "lag-lead", "*circle*", "max_error_m",
-                                                         contour=True), "contour max")),
+                   "circles", lambda r: _closed(r, "lag-lead", "*circle*", "max_error_m",
+                                               "contour max", True)),
     ],
 }
 
