@@ -255,12 +255,13 @@ def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
     for traj in trajectories:
         t, R = read_reference(staging / traj, design.axes)
         check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
-        res = simulate(problem, staging / "mpc.json", staging / traj)
+        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
+        res = simulate(problem, run_ctrl, staging / traj)
         out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
         res.to_csv(staging / out)
         files.append(out)
         runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
-                     "file": out})
+                     "file": out, "qp": run_ctrl.stats.to_dict()})
     summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
                "solver": design.solver.value, "name": section.name,
                "weights": doc["weights"], "bounds": doc["bounds"],
@@ -269,7 +270,8 @@ def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
                "runs": [{k: r[k] for k in ("trajectory", "file")} | {
                    "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
                    "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
-                   "controller_time_us": r["metrics"].get("controller_time_us")} for r in runs]}
+                   "controller_time_us": r["metrics"].get("controller_time_us"),
+                   "qp": r["qp"]} for r in runs]}
     return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
 
 
@@ -420,9 +422,11 @@ def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
         errs = ", ".join(f"{a} {1e9 * v:.3g} nm" for a, v in (r.get("max_errors_m") or {}).items())
         contour = r.get("rms_contour_m")
         ctime = (r.get("controller_time_us") or {}).get("median")
+        qp = r.get("qp") or {}
         out.append(f"            {r['trajectory']}: max error {errs}"
                    + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
-                   + (f", step {ctime:.3g} us (median)" if ctime is not None else ""))
+                   + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
+                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
     return out
 
 

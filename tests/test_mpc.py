@@ -201,3 +201,4 @@ def test_pipeline_mpc_step_simulates_on_the_stage(tmp_path):
     # the stage with hysteresis, creep, noise and quantisation: the 1 um circle within 5 nm
     assert m["contour"]["rms_error_m"] < 5e-9
     assert all(a["saturated_samples"] == 0 for a in m["axes"].values())
+    assert run["qp"]["steps"] == m["samples"] and run["qp"]["held"] == 0
