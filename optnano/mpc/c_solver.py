@@ -11,9 +11,13 @@ vectors-mode code whose rho adaptation is off), has an iteration bound and retur
 
 D. Goldfarb, A. Idnani, "A numerically stable dual method for solving strictly convex
 quadratic programs", Mathematical Programming 27 (1983) 1-33.  This version keeps H^-1 N and
-re-solves the small system (N' H^-1 N) r = N' H^-1 n_p by Cholesky at each step instead of
-updating a QR factorisation; the active set is linearly independent by construction (a
-constraint is added only along a nonzero primal direction), so that system stays definite.
+the Cholesky factor of N' H^-1 N, extended by one row when a constraint joins (O(q^2)) and
+re-factored from the dropped row on when one leaves; the active set is linearly independent by
+construction (a constraint is added only along a nonzero primal direction), so that factor
+stays definite.  Warm start: the previous step's active rows are taken as equalities, the most
+negative multiplier dropped until none is, which gives the dual-feasible start the method
+needs; when the bounds stay active from one step to the next (saturation, a slew limit held)
+the step then needs few or no iterations.
 """
 
 from __future__ import annotations
@@ -51,12 +55,29 @@ static void hinv_n(int k, double *out)
     }
 }
 
-/* r = (N' H^-1 N)^-1 rhs by Cholesky; returns 0 if the system is not definite */
-static int active_solve(qp_ws *w, int q, const double *rhs, double *r)
+/* lv = L^-1 rhs, r = L^-T lv: the system (N' H^-1 N) r = rhs with its Cholesky factor L */
+static void active_solve(qp_ws *w, int q, const double *rhs, double *lv, double *r)
+{
+    int a, j;
+    const double *L = w->L;
+    for (a = 0; a < q; ++a) {
+        double s = rhs[a];
+        for (j = 0; j < a; ++j) s -= L[a * NV + j] * lv[j];
+        lv[a] = s / L[a * NV + a];
+    }
+    for (a = q - 1; a >= 0; --a) {
+        double s = lv[a];
+        for (j = a + 1; j < q; ++j) s -= L[j * NV + a] * r[j];
+        r[a] = s / L[a * NV + a];
+    }
+}
+
+/* rows from..q-1 of the Cholesky factor of N' H^-1 N; returns 0 if not definite */
+static int refactor(qp_ws *w, int q, int from)
 {
     int a, b, j;
     double *L = w->L;
-    for (a = 0; a < q; ++a) {
+    for (a = from; a < q; ++a) {
         for (b = 0; b <= a; ++b) {
             double s = n_dot(w->act[a], &w->V[b * NV]);
             for (j = 0; j < b; ++j) s -= L[a * NV + j] * L[b * NV + j];
@@ -68,20 +89,25 @@ static int active_solve(qp_ws *w, int q, const double *rhs, double *r)
             }
         }
     }
-    for (a = 0; a < q; ++a) {
-        double s = rhs[a];
-        for (j = 0; j < a; ++j) s -= L[a * NV + j] * r[j];
-        r[a] = s / L[a * NV + a];
-    }
-    for (a = q - 1; a >= 0; --a) {
-        double s = r[a];
-        for (j = a + 1; j < q; ++j) s -= L[j * NV + a] * r[j];
-        r[a] = s / L[a * NV + a];
-    }
     return 1;
 }
 
-static void drop_active(qp_ws *w, int *q, int a)
+/* constraint k joins the active set with multiplier u; hp = H^-1 n_k, lv = L^-1 N' hp and
+   d2 = n_k' hp - lv' lv (> 0: independent of the active rows) */
+static void add_active(qp_ws *w, int *q, int k, double u, const double *hp, const double *lv,
+                       double d2)
+{
+    int i;
+    w->act[*q] = k;
+    w->ua[*q] = u;
+    for (i = 0; i < NV; ++i) w->V[*q * NV + i] = hp[i];
+    for (i = 0; i < *q; ++i) w->L[*q * NV + i] = lv[i];
+    w->L[*q * NV + *q] = sqrt(d2);
+    w->in[k] = 1;
+    ++*q;
+}
+
+static int drop_active(qp_ws *w, int *q, int a)
 {
     int b, i;
     w->in[w->act[a]] = 0;
@@ -91,6 +117,47 @@ static void drop_active(qp_ws *w, int *q, int a)
         for (i = 0; i < NV; ++i) w->V[(b - 1) * NV + i] = w->V[b * NV + i];
     }
     --*q;
+    return refactor(w, *q, a);
+}
+
+/* Warm start: the previous step's active rows (those still independent) as equalities, the
+   most negative multiplier dropped until all are >= 0; then x = x0 + H^-1 N u.  The dual
+   method needs exactly this: a dual-feasible start (u >= 0) that is optimal on its set. */
+static int warm_start(qp_ws *w, double *x, const double *lo, const double *hi, int *q)
+{
+    int a, k, i;
+    for (a = 0; a < w->nprev; ++a) {
+        double d2, nhn;
+        k = w->prev[a];
+        hinv_n(k, w->hp);
+        for (i = 0; i < *q; ++i) w->rhs[i] = n_dot(w->act[i], w->hp);
+        active_solve(w, *q, w->rhs, w->lv, w->r);
+        nhn = n_dot(k, w->hp);
+        d2 = nhn;
+        for (i = 0; i < *q; ++i) d2 -= w->lv[i] * w->lv[i];
+        if (*q < NV && d2 > 1e-10 * nhn) add_active(w, q, k, 0.0, w->hp, w->lv, d2);
+    }
+    for (;;) {
+        int worst = -1;
+        double umin = 0.0;
+        for (a = 0; a < *q; ++a) w->rhs[a] = n_rhs(w->act[a], lo, hi) - n_dot(w->act[a], x);
+        active_solve(w, *q, w->rhs, w->lv, w->r);
+        for (a = 0; a < *q; ++a) if (w->r[a] < umin) { umin = w->r[a]; worst = a; }
+        if (worst < 0) break;
+        if (!drop_active(w, q, worst)) return 0;
+    }
+    for (a = 0; a < *q; ++a) {
+        w->ua[a] = w->r[a];
+        for (i = 0; i < NV; ++i) x[i] += w->r[a] * w->V[a * NV + i];
+    }
+    return 1;
+}
+
+static void keep_active(qp_ws *w, int q)
+{
+    int a;
+    for (a = 0; a < q; ++a) w->prev[a] = w->act[a];
+    w->nprev = q;
 }
 
 /* min 1/2 x'Hx + f'x s.t. lo <= A x <= hi, from x = x0 = -H^-1 f.
@@ -99,6 +166,7 @@ static int qp_solve(qp_ws *w, double *x, const double *lo, const double *hi, int
 {
     int q = 0, it = 0, k, a, i;
     for (k = 0; k < NK; ++k) w->in[k] = 0;
+    if (!warm_start(w, x, lo, hi, &q)) { w->nprev = 0; *iters = 0; return QP_INFEASIBLE; }
     for (;;) {
         int p = -1;
         double smin = -QP_TOL, up = 0.0;
@@ -108,14 +176,14 @@ static int qp_solve(qp_ws *w, double *x, const double *lo, const double *hi, int
                 if (s < smin) { smin = s; p = k; }
             }
         }
-        if (p < 0) { *iters = it; return QP_SOLVED; }
+        if (p < 0) { keep_active(w, q); *iters = it; return QP_SOLVED; }
         hinv_n(p, w->hp);
         for (;;) {
             double t1 = HUGE_VAL, t2 = HUGE_VAL, t, zn, sp, nhn;
             int kb = -1;
-            if (++it > QP_MAXIT) { *iters = it - 1; return QP_MAXIT_REACHED; }
+            if (++it > QP_MAXIT) { w->nprev = 0; *iters = it - 1; return QP_MAXIT_REACHED; }
             for (a = 0; a < q; ++a) w->rhs[a] = n_dot(w->act[a], w->hp);
-            if (q > 0 && !active_solve(w, q, w->rhs, w->r)) { *iters = it; return QP_INFEASIBLE; }
+            active_solve(w, q, w->rhs, w->lv, w->r);
             for (i = 0; i < NV; ++i) {
                 double s = w->hp[i];
                 for (a = 0; a < q; ++a) s -= w->V[a * NV + i] * w->r[a];
@@ -128,11 +196,11 @@ static int qp_solve(qp_ws *w, double *x, const double *lo, const double *hi, int
             }
             sp = n_dot(p, x) - n_rhs(p, lo, hi);
             if (q < NV && zn > 1e-10 * nhn) t2 = -sp / zn;
-            if (kb < 0 && t2 == HUGE_VAL) { *iters = it; return QP_INFEASIBLE; }
+            if (kb < 0 && t2 == HUGE_VAL) { w->nprev = 0; *iters = it; return QP_INFEASIBLE; }
             if (t2 == HUGE_VAL) {  /* n_p depends on the active rows: a dual step only */
                 for (a = 0; a < q; ++a) w->ua[a] -= t1 * w->r[a];
                 up += t1;
-                drop_active(w, &q, kb);
+                if (!drop_active(w, &q, kb)) { w->nprev = 0; *iters = it; return QP_INFEASIBLE; }
                 continue;
             }
             t = (t1 < t2) ? t1 : t2;
@@ -140,14 +208,11 @@ static int qp_solve(qp_ws *w, double *x, const double *lo, const double *hi, int
             for (a = 0; a < q; ++a) w->ua[a] -= t * w->r[a];
             up += t;
             if (t2 <= t1) {  /* full step: p joins the active set */
-                w->act[q] = p;
-                w->ua[q] = up;
-                for (i = 0; i < NV; ++i) w->V[q * NV + i] = w->hp[i];
-                w->in[p] = 1;
-                ++q;
+                add_active(w, &q, p, up, w->hp, w->lv, zn);
                 break;
             }
-            drop_active(w, &q, kb);  /* partial step: the blocking constraint leaves */
+            /* partial step: the blocking constraint leaves */
+            if (!drop_active(w, &q, kb)) { w->nprev = 0; *iters = it; return QP_INFEASIBLE; }
         }
     }
 }

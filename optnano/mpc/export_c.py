@@ -75,9 +75,10 @@ def render_c(design: MpcDesign, name: str) -> dict[str, str]:
            f"#define QP_MAXIT {int(design.max_iter)}\n",
            "#define QP_SOLVED 0\n#define QP_MAXIT_REACHED 1\n#define QP_INFEASIBLE 2\n",
            f"#define Z_Y {sl['y'].start}\n#define Z_U {sl['u'].start}\n#define Z_R {sl['r'].start}\n\n",
-           "typedef struct {\n    int in[NK];\n    int act[NV + 1];\n    double ua[NV + 1];\n"
-           "    double V[(NV + 1) * NV];\n    double L[NV * NV];\n    double hp[NV], z[NV], r[NV + 1], "
-           "rhs[NV + 1];\n} qp_ws;\n\n",
+           "typedef struct {\n    int in[NK];\n    int act[NV + 1];\n    int prev[NV + 1];\n"
+           "    int nprev;\n    double ua[NV + 1];\n"
+           "    double V[(NV + 1) * NV];\n    double L[(NV + 1) * NV];\n    double hp[NV], z[NV], "
+           "r[NV + 1], rhs[NV + 1], lv[NV + 1];\n} qp_ws;\n\n",
            _arr("HINV", g.Hinv), _arr("W", g.W), _arr("NU_M", g.Nu), _arr("LO0", g.lo0),
            _arr("HI0", g.hi0), _arr("SHIFT_ROWS", np.array(shift_rows or [0]), "int"),
            _arr("CI1", g.ci1, "int"), _arr("CI2", g.ci2, "int"), _arr("CA1", g.ca1),
@@ -139,8 +140,8 @@ int {name}_step({name}_state *s, const double y[{up}_NY], const double r[{up}_NH
 
 def _ws_doubles(nv: int, nc: int) -> int:
     """Doubles that hold qp_ws (ints rounded up), with room for alignment."""
-    ints = 2 * nc + nv + 1
-    doubles = (nv + 1) + (nv + 1) * nv + nv * nv + 2 * nv + 2 * (nv + 1)
+    ints = 2 * nc + 2 * (nv + 1) + 1
+    doubles = (nv + 1) + 2 * (nv + 1) * nv + 2 * nv + 3 * (nv + 1)
     return doubles + (ints + 1) // 2 + 4
 
 

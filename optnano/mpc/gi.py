@@ -95,25 +95,25 @@ def pack(g: GiData, tol: float, max_iter: int, nu: int, zy: int, zu: int,
     scalars, for the packed kernel (few arguments: numba's call overhead grows with them)."""
     nv, nc = g.nv, g.lo0.size
     floats = [g.W, g.Nu, g.Hinv, g.lo0, g.hi0, g.ca1, g.ca2, g.u_scale, g.umin, g.umax, g.dumax,
-              np.array([tol]), np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv, nv)),
+              np.array([tol]), np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv + 1, nv)),
               np.zeros(nv), np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1),
-              np.zeros(g.W.shape[0]), np.zeros(nc), np.zeros(nc), np.zeros(nu)]
+              np.zeros(g.W.shape[0]), np.zeros(nc), np.zeros(nc), np.zeros(nu), np.zeros(nv + 1)]
     ints = [g.shift_rows if g.shift_rows.size else np.zeros(1, dtype=np.int64), g.ci1, g.ci2,
-            np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64)]
-    M = np.zeros(84 + 7, dtype=np.int64)
+            np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64),
+            np.zeros(nv + 2, dtype=np.int64)]  # the last: previous active set, count at the end
+    M = np.zeros(90 + 7, dtype=np.int64)
     F_parts, off = [], 0
     for i, a in enumerate(floats):
-        a2 = np.atleast_2d(a) if a.ndim == 2 else a
-        M[3 * i:3 * i + 3] = (off, a2.shape[0], a2.shape[1] if a2.ndim == 2 else 1)
-        F_parts.append(a2.ravel())
-        off += a2.size
+        M[3 * i:3 * i + 3] = (off, a.shape[0], a.shape[1] if a.ndim == 2 else 1)
+        F_parts.append(a.ravel())
+        off += a.size
     I_parts, off = [], 0
     for j, a in enumerate(ints):
-        i = 23 + j
+        i = 24 + j
         M[3 * i:3 * i + 3] = (off, a.size, 1)
         I_parts.append(a.astype(np.int64))
         off += a.size
-    M[84:] = (g.ns, g.no, g.nb, zy, zu, zr, max_iter)
+    M[90:] = (g.ns, g.no, g.nb, zy, zu, zr, max_iter)
     return np.concatenate(F_parts), np.concatenate(I_parts), M
 
 

@@ -37,8 +37,24 @@ def hinv_n(k, Hinv, ci1, ci2, ca1, ca2, out):
 
 
 @jit
-def active_solve(act, q, V, L, rhs, r, ci1, ci2, ca1, ca2):
+def active_solve(q, L, rhs, lv, r):
+    """lv = L^-1 rhs, r = L^-T lv (L: the Cholesky factor of N' H^-1 N)."""
     for a in range(q):
+        s = rhs[a]
+        for j in range(a):
+            s -= L[a, j] * lv[j]
+        lv[a] = s / L[a, a]
+    for a in range(q - 1, -1, -1):
+        s = lv[a]
+        for j in range(a + 1, q):
+            s -= L[j, a] * r[j]
+        r[a] = s / L[a, a]
+
+
+@jit
+def refactor(act, q, start, V, L, ci1, ci2, ca1, ca2):
+    """Rows start..q-1 of the Cholesky factor; False if not definite."""
+    for a in range(start, q):
         for b in range(a + 1):
             s = n_dot(act[a], V[b], ci1, ci2, ca1, ca2)
             for j in range(b):
@@ -49,35 +65,85 @@ def active_solve(act, q, V, L, rhs, r, ci1, ci2, ca1, ca2):
                 L[a, a] = np.sqrt(s)
             else:
                 L[a, b] = s / L[b, b]
-    for a in range(q):
-        s = rhs[a]
-        for j in range(a):
-            s -= L[a, j] * r[j]
-        r[a] = s / L[a, a]
-    for a in range(q - 1, -1, -1):
-        s = r[a]
-        for j in range(a + 1, q):
-            s -= L[j, a] * r[j]
-        r[a] = s / L[a, a]
     return True
 
 
 @jit
-def drop(inn, act, ua, V, q, a):
+def add_active(inn, act, ua, V, L, q, k, u, hp, lv, d2):
+    act[q] = k
+    ua[q] = u
+    V[q, :] = hp
+    for i in range(q):
+        L[q, i] = lv[i]
+    L[q, q] = np.sqrt(d2)
+    inn[k] = 1
+    return q + 1
+
+
+@jit
+def drop(inn, act, ua, V, L, q, a, ci1, ci2, ca1, ca2):
     inn[act[a]] = 0
     for b in range(a + 1, q):
         act[b - 1] = act[b]
         ua[b - 1] = ua[b]
         V[b - 1, :] = V[b, :]
-    return q - 1
+    q -= 1
+    return q, refactor(act, q, a, V, L, ci1, ci2, ca1, ca2)
 
 
 @jit
-def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L, hp, z, r, rhs):
+def warm_start(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, inn, act, ua, V, L, hp, r, rhs, lv, prev):
+    """The previous active rows as equalities, negative multipliers dropped (as the C)."""
     nv = x.size
     q = 0
-    it = 0
+    nprev = prev[prev.size - 1]
+    for a in range(nprev):
+        k = prev[a]
+        hinv_n(k, Hinv, ci1, ci2, ca1, ca2, hp)
+        for i in range(q):
+            rhs[i] = n_dot(act[i], hp, ci1, ci2, ca1, ca2)
+        active_solve(q, L, rhs, lv, r)
+        nhn = n_dot(k, hp, ci1, ci2, ca1, ca2)
+        d2 = nhn
+        for i in range(q):
+            d2 -= lv[i] * lv[i]
+        if q < nv and d2 > 1e-10 * nhn:
+            q = add_active(inn, act, ua, V, L, q, k, 0.0, hp, lv, d2)
+    while True:
+        worst = -1
+        umin = 0.0
+        for a in range(q):
+            rhs[a] = n_rhs(act[a], lo, hi) - n_dot(act[a], x, ci1, ci2, ca1, ca2)
+        active_solve(q, L, rhs, lv, r)
+        for a in range(q):
+            if r[a] < umin:
+                umin = r[a]
+                worst = a
+        if worst < 0:
+            break
+        q, ok = drop(inn, act, ua, V, L, q, worst, ci1, ci2, ca1, ca2)
+        if not ok:
+            return q, False
+    for a in range(q):
+        ua[a] = r[a]
+        for i in range(nv):
+            x[i] += r[a] * V[a, i]
+    return q, True
+
+
+@jit
+def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L, hp, z, r, rhs,
+             lv, prev):
+    """Goldfarb-Idnani from the warm start; (status 0 solved / 1 max-iter / 2 infeasible, its)."""
+    nv = x.size
+    last = prev.size - 1
     inn[:] = 0
+    q, ok = warm_start(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, inn, act, ua, V, L, hp, r, rhs, lv,
+                       prev)
+    if not ok:
+        prev[last] = 0
+        return 2, 0
+    it = 0
     while True:
         p = -1
         smin = -tol
@@ -92,6 +158,9 @@ def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L
                 smin = hi[c] - g
                 p = 2 * c + 1
         if p < 0:
+            for a in range(q):
+                prev[a] = act[a]
+            prev[last] = q
             return 0, it
         up = 0.0
         hinv_n(p, Hinv, ci1, ci2, ca1, ca2, hp)
@@ -101,11 +170,11 @@ def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L
             kb = -1
             it += 1
             if it > maxit:
+                prev[last] = 0
                 return 1, it - 1
             for a in range(q):
                 rhs[a] = n_dot(act[a], hp, ci1, ci2, ca1, ca2)
-            if q > 0 and not active_solve(act, q, V, L, rhs, r, ci1, ci2, ca1, ca2):
-                return 2, it
+            active_solve(q, L, rhs, lv, r)
             for i in range(nv):
                 s = hp[i]
                 for a in range(q):
@@ -121,12 +190,16 @@ def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L
             if q < nv and zn > 1e-10 * nhn:
                 t2 = -sp / zn
             if kb < 0 and t2 == np.inf:
+                prev[last] = 0
                 return 2, it
             if t2 == np.inf:
                 for a in range(q):
                     ua[a] -= t1 * r[a]
                 up += t1
-                q = drop(inn, act, ua, V, q, kb)
+                q, ok = drop(inn, act, ua, V, L, q, kb, ci1, ci2, ca1, ca2)
+                if not ok:
+                    prev[last] = 0
+                    return 2, it
                 continue
             t = t1 if t1 < t2 else t2
             for i in range(nv):
@@ -135,19 +208,18 @@ def qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, inn, act, ua, V, L
                 ua[a] -= t * r[a]
             up += t
             if t2 <= t1:
-                act[q] = p
-                ua[q] = up
-                V[q, :] = hp
-                inn[p] = 1
-                q += 1
+                q = add_active(inn, act, ua, V, L, q, p, up, hp, lv, zn)
                 break
-            q = drop(inn, act, ua, V, q, kb)
+            q, ok = drop(inn, act, ua, V, L, q, kb, ci1, ci2, ca1, ca2)
+            if not ok:
+                prev[last] = 0
+                return 2, it
 
 
 @jit
 def step(y, rr, z, u, x, W, Nu, Hinv, lo0, hi0, shift_rows, ci1, ci2, ca1, ca2, u_scale,
          umin, umax, dumax, ns, no, nb, zy, zu, zr, tol, maxit, ws_int, ws_act, ua, V, L,
-         hp, zz, r, rhs, w, lo, hi, up_):
+         hp, zz, r, rhs, w, lo, hi, up_, lv, prev):
     nu = u.size
     nv = x.size
     bad = False
@@ -179,7 +251,7 @@ def step(y, rr, z, u, x, W, Nu, Hinv, lo0, hi0, shift_rows, ci1, ci2, ca1, ca2, 
     for i in range(nv):
         x[i] = w[i]
     st, its = qp_solve(x, lo, hi, Hinv, ci1, ci2, ca1, ca2, tol, maxit, ws_int, ws_act, ua,
-                       V, L, hp, zz, r, rhs)
+                       V, L, hp, zz, r, rhs, lv, prev)
     for j in range(nu):
         if not np.isfinite(x[j]):
             st = 2
@@ -224,12 +296,13 @@ def v2(F, M, i):
 
 @jit
 def packed(y, rr, z, u, x, F, I, M):
-    # float arrays 0..22, int arrays 23..27, scalars from M[84] (see pack())
-    S = M[84:]
+    """The step with its data packed by :func:`optnano.mpc.gi.pack`: float arrays 0..23, int
+    arrays 24..29, scalars from M[90]."""
+    S = M[90:]
     return step(y, rr, z, u, x, v2(F, M, 0), v2(F, M, 1), v2(F, M, 2), v1(F, M, 3),
-                v1(F, M, 4), v1(I, M, 23), v1(I, M, 24), v1(I, M, 25), v1(F, M, 5),
+                v1(F, M, 4), v1(I, M, 24), v1(I, M, 25), v1(I, M, 26), v1(F, M, 5),
                 v1(F, M, 6), v1(F, M, 7), v1(F, M, 8), v1(F, M, 9), v1(F, M, 10), S[0], S[1],
-                S[2], S[3], S[4], S[5], F[M[3 * 11]], S[6], v1(I, M, 26), v1(I, M, 27),
+                S[2], S[3], S[4], S[5], F[M[3 * 11]], S[6], v1(I, M, 27), v1(I, M, 28),
                 v1(F, M, 12), v2(F, M, 13), v2(F, M, 14), v1(F, M, 15), v1(F, M, 16),
                 v1(F, M, 17), v1(F, M, 18), v1(F, M, 19), v1(F, M, 20), v1(F, M, 21),
-                v1(F, M, 22))
+                v1(F, M, 22), v1(F, M, 23), v1(I, M, 29))

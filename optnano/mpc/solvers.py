@@ -182,7 +182,7 @@ class DaqpBackend:
 
 class GiBackend:
     """optnano's dual active-set solver (:mod:`optnano.mpc.gi`, compiled by numba) on the
-    condensed QP: exact, cold-started from the unconstrained minimum each solve."""
+    condensed QP: exact, warm-started from the previous solve's active set."""
 
     name = "gi"
     _STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE)
@@ -197,8 +197,9 @@ class GiBackend:
         self._qp = gi_qp()
         nv, nc = form.P.shape[0], form.A.shape[0]
         self._ws = (np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64),
-                    np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv, nv)), np.zeros(nv),
-                    np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1))
+                    np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv + 1, nv)),
+                    np.zeros(nv), np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1),
+                    np.zeros(nv + 1), np.zeros(nv + 2, dtype=np.int64))
         self.settings = {"tolerance": min(float(tolerance), 1e-9), "max_iter": int(max_iter)}
 
     def solve(self, q: np.ndarray, l: np.ndarray, u: np.ndarray) -> QpResult:
