@@ -157,6 +157,7 @@ def main():
     print(f"C commands vs Python commands, max |du|: "
           f"{np.max(np.abs(crun.u - run_python(MpcController(d0), model, R, None, T).u)):.3g} V")
 
+    saturated(designs, model)
     print("\nTracking in optnano.simulate (the same loop for both): MPC (daqp) vs per-axis "
           "lag-lead tuned by optnano")
     sections = lag_lead_sections()
@@ -165,6 +166,24 @@ def main():
               f"PM {mg['pm_deg']:.1f} deg, Ms {mg['ms_db']:.2f} dB, crossover "
               f"{mg['crossover_hz']:.1f} Hz")
     tracking(d0, sections)
+
+
+def saturated(designs, model, T=3000):
+    """Step times when the bounds bind: 90 um steps (the box: 90 um needs 10.6 V > 9.9 V) and
+    the slew bound during every transition."""
+    t = np.arange(T + N + 1) * TS
+    R = np.zeros((T + N + 1, 2))
+    R[t > 0.01, 0], R[t > 0.1, 1], R[t > 0.2, 0] = 90e-6, -90e-6, -30e-6
+    print(f"\nSaturated: 90 um steps, box and slew bounds active ({T} steps)\n")
+    print(f"{'controller':58s} {'median us':>10s} {'p99 us':>9s} {'max iters':>10s}")
+    for s in ("daqp", "gi", "osqp-condensed"):
+        ctrl = MpcController(designs[s])
+        run = run_python(ctrl, model, R, None, T)
+        print(f"{'optnano mpc step, ' + s:58s} {pct(run.step_s, 50):10.2f} {pct(run.step_s, 99):9.2f} "
+              f"{ctrl.stats.max_iterations:10d}")
+    crun = run_c(render_c(designs["daqp"], "bench_sat"), "bench_sat", model, R, None, T)
+    print(f"{'optnano mpc exported C step (cc -O2)':58s} {pct(crun.step_s, 50):10.2f} "
+          f"{pct(crun.step_s, 99):9.2f}")
 
 
 class Recorder:

@@ -7,9 +7,11 @@ import numpy as np
 __all__ = ["packed", "qp_solve"]
 
 jit = numba.njit(cache=True, nogil=True)
+#: small helpers inlined in numba's IR, so that their array arguments cost no reference counts
+inline = numba.njit(cache=True, nogil=True, inline="always")
 
 
-@jit
+@inline
 def n_dot(k, v, ci1, ci2, ca1, ca2):
     c = k >> 1
     d = ca1[c] * v[ci1[c]]
@@ -18,9 +20,19 @@ def n_dot(k, v, ci1, ci2, ca1, ca2):
     return -d if (k & 1) else d
 
 
-@jit
+@inline
 def n_rhs(k, lo, hi):
     return -hi[k >> 1] if (k & 1) else lo[k >> 1]
+
+
+@inline
+def n_dot_row(k, V, row, ci1, ci2, ca1, ca2):
+    """n_k' V[row] without taking a view of the row."""
+    c = k >> 1
+    d = ca1[c] * V[row, ci1[c]]
+    if ci2[c] >= 0:
+        d += ca2[c] * V[row, ci2[c]]
+    return -d if (k & 1) else d
 
 
 @jit
@@ -56,7 +68,7 @@ def refactor(act, q, start, V, L, ci1, ci2, ca1, ca2):
     """Rows start..q-1 of the Cholesky factor; False if not definite."""
     for a in range(start, q):
         for b in range(a + 1):
-            s = n_dot(act[a], V[b], ci1, ci2, ca1, ca2)
+            s = n_dot_row(act[a], V, b, ci1, ci2, ca1, ca2)
             for j in range(b):
                 s -= L[a, j] * L[b, j]
             if a == b:
