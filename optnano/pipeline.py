@@ -160,9 +160,14 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
             target = float(problem.fact("results.tracking_error_steady_m"))
         except ModelError:
             pass
+        d_max = 0.0  # the lumped disturbance the switching gain must cover (eq. 6b)
+        try:
+            d_max = float(problem.fact("model.disturbance_bound_v"))
+        except ModelError:
+            pass
         m = identified.plant
         smc = SmcSpec(m_hat=m.m, b_hat=m.b, k_hat=m.k, dm=bounds["m"], db=bounds["b"],
-                      dk=bounds["k"], x_max_m=amp, e_ss_target_m=target)
+                      dk=bounds["k"], x_max_m=amp, d_max_v=d_max, e_ss_target_m=target)
     result = tune(plants, structure=structure, constraints=cons, ts_s=spec.get("ts_s"),
                   objective=spec.get("objective", "max-crossover"), plant_names=names, smc=smc)
     doc = to_jsonable(result.to_dict())
@@ -220,6 +225,21 @@ def trajectory_step(problem: Problem, ts_s: float, staging: Path) -> StepResult:
         rows.append({"file": out, **traj.summary()})
     return StepResult("trajectory", {"ts_s": ts_s, "trajectories": rows}, files,
                       time.perf_counter() - t0)
+
+
+def simulate_step(problem: Problem, staging: Path, trajectory_files: list[str]) -> StepResult:
+    """Simulate every trajectory open loop, with the eq. (10) decoupling, and closed loop with
+    the tuned controller, on the stage the problem describes; the seeds' figures beside them."""
+    from optnano.simulate.experiments import run_experiments, seed_comparison
+
+    t0 = time.perf_counter()
+    runs, free = run_experiments(problem, staging / "gains.json", trajectory_files, staging)
+    structure = str(problem.tune.get("structure", "lag-lead"))
+    summary = {"runs": [r.to_dict() for r in runs],
+               "other_axis_free": [r.to_dict() for r in free],
+               "seed_comparison": seed_comparison(problem, runs, free, structure)}
+    files = [r.file for r in [*runs, *free] if r.file]
+    return StepResult("simulate", summary, files, time.perf_counter() - t0)
 
 
 def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
@@ -283,6 +303,9 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out = _prepare_out(out_dir)
     say = progress or (lambda _msg: None)
     staging = Path(tempfile.mkdtemp(prefix=".optnano-run-"))
+    from optnano.simulate import warm_up_in_background
+
+    warm_up_in_background()  # numba's start-up overlaps the identification and tuning
     try:
         steps: list[StepResult] = []
         say(f"[1/5] measure: {problem.name}")
@@ -299,6 +322,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         ts = float(problem.tune.get("ts_s") or 1e-4)
         say(f"[5/5] trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
+        say("simulate: open loop, open loop + eq. (10), closed loop")
+        steps.append(simulate_step(problem, staging, steps[-1].files))
         say("report: report.html and report.pdf")
         steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
@@ -357,6 +382,28 @@ def summary_text(result: RunResult) -> str:
     for row in tr.get("trajectories", []):
         lines.append(f"  trajectory {row['file']}: {row.get('kind')}, "
                      f"{_f(row.get('duration_s', np.nan), 's')}, {row.get('samples')} samples")
+    lines += _simulate_lines(d.get("simulate", {}))
     lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
         f for s in result.steps for f in s.files))
     return "\n".join(lines)
+
+
+def _simulate_lines(sim: dict[str, Any]) -> list[str]:
+    """summary.txt lines of the simulate step: one per run, then the seeds' figures beside ours."""
+    from optnano.simulate.experiments import comparison_text
+
+    lines = []
+    for r in [*sim.get("runs", []), *sim.get("other_axis_free", [])]:
+        m = r.get("metrics", {})
+        label = r["controller"] + (f" ({r['variant']})" if r.get("variant") else "")
+        if m.get("diverged"):
+            lines.append(f"  simulate  {r['trajectory']}, {label}: DIVERGED ({m.get('message')})")
+            continue
+        errs = ", ".join(f"{a} max {_f(v['max_error_m'], 'm')} (steady {_f(v['steady_error_m'], 'm')})"
+                         for a, v in m.get("axes", {}).items())
+        lines.append(f"  simulate  {r['trajectory']}, {label}: {errs}")
+    rows = sim.get("seed_comparison") or []
+    if rows:
+        lines.append("  the seeds' figures beside the simulated ones:")
+        lines += comparison_text(rows)
+    return lines

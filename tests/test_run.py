@@ -131,3 +131,26 @@ def test_run_draws_the_fit_and_the_loops(default_run):
     for name in ("fit.png", "loop.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_default_run_simulates_the_seed_experiments(default_run):
+    """steps.simulate.runs (contract): open loop, open loop + eq. (10), the tuned smc, per
+    trajectory; the seed's figures beside them; the closed loop beats the open loop."""
+    _, out, _ = default_run
+    sim = json.loads((out / "summary.json").read_text())["steps"]["simulate"]
+    runs = sim["runs"]
+    assert {r["controller"] for r in runs} == {"open-loop", "open-loop+compensation", "smc"}
+    for r in runs:
+        assert r["metrics"]["schema"] == "optnano.sim/1" and (out / r["file"]).is_file()
+    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs}
+    poly = "trajectory_01_poly7.csv"
+    ol, olc, cl = (by[(poly, c)] for c in ("open-loop", "open-loop+compensation", "smc"))
+    assert cl["x"]["max_error_m"] < ol["x"]["max_error_m"] / 20   # feedback against hysteresis
+    assert olc["y"]["max_error_m"] < ol["y"]["max_error_m"] / 3   # eq. (10) against coupling
+    # the open-loop coupling is the seed's 0.89 % of the 20 um motion, within 5 %
+    assert ol["y"]["max_error_m"] == pytest.approx(0.0089 * 20e-6, rel=0.05)
+    free = sim["other_axis_free"]
+    assert free and free[0]["metrics"]["axes"]["y"]["max_error_m"] > 10 * cl["y"]["max_error_m"]
+    rows = sim["seed_comparison"]
+    assert len(rows) >= 8 and {r["verdict"] for r in rows} <= {"reproduced", "not reproduced"}
+    assert "the seeds' figures beside the simulated ones" in (out / "summary.txt").read_text()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["simulate", "SCHEMA"]
+__all__ = ["simulate", "SCHEMA", "warm_up_in_background"]
 
 SCHEMA = "optnano.sim/1"
 
@@ -20,3 +20,37 @@ def simulate(plant: Any, controller: Any, trajectory: Any, **options: Any) -> An
     from optnano.simulate.api import simulate as _simulate
 
     return _simulate(plant, controller, trajectory, **options)
+
+
+def _warm_up() -> None:
+    """Load (or compile) every compiled kernel once, on tiny inputs."""
+    import numpy as np
+
+    from optnano.simulate import csvtext, hysteresis, kernel
+
+    hysteresis.bouc_wen_path(np.array([0.0, 1.0]), 0.3, 0.1, 0.05)
+    csvtext.table_csv(["a"], np.zeros((1, 1)))
+    kernel.ticks_per_second()
+    z2, zi = np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
+    csr = (np.array([0, 1], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1))
+    eff = np.zeros((1, kernel.E_COLS))
+    eff[0, kernel.E_GAIN], eff[0, kernel.E_SCALE] = 1.0, 1.0
+    eff[0, [kernel.E_DAC_LO, kernel.E_AMP_LO]] = -np.inf
+    eff[0, [kernel.E_DAC_HI, kernel.E_AMP_HI]] = np.inf
+    sens = np.zeros((1, kernel.S_COLS))
+    sens[0, kernel.S_ADC_LO], sens[0, kernel.S_ADC_HI] = -np.inf, np.inf
+    kernel.run_loop(csr, csr, csr, np.ones((1, 1)), z2, 1, 1, eff, sens, z2, z2,
+                    np.full(1, kernel.K_ZERO, dtype=np.int64), np.zeros((1, 1, 6)), zi,
+                    np.zeros((1, kernel.SMC_COLS)), np.zeros((1, 3)), np.eye(1), z2, z2, z2, 1.0,
+                    z2.copy(), z2.copy(), z2.copy(), zi.copy(), zi.copy())
+
+
+def warm_up_in_background() -> Any:
+    """Start loading the compiled kernels in a daemon thread (``optnano run`` does it at its
+    start, so that numba's one-time start-up overlaps the identification and tuning); returns
+    the thread."""
+    import threading
+
+    thread = threading.Thread(target=_warm_up, name="optnano-simulate-warm-up", daemon=True)
+    thread.start()
+    return thread

@@ -8,7 +8,6 @@ the sample instants (:mod:`optnano.linsys.mimo`).
 
 from __future__ import annotations
 
-import io
 import os
 import time
 from dataclasses import dataclass, field
@@ -52,13 +51,11 @@ class SimResult:
     info: dict[str, Any] = field(default_factory=dict)
 
     def csv_text(self) -> str:
-        """sim.csv: one header row, one row per sample."""
+        """sim.csv: one header row, one row per sample (12 significant digits)."""
+        from optnano.simulate.csvtext import table_csv
+
         names = list(self.columns)
-        table = np.column_stack([self.columns[n] for n in names])
-        buf = io.StringIO()
-        np.savetxt(buf, table, fmt=["%.15g"] + ["%.17g"] * (len(names) - 1), delimiter=",",
-                   header=",".join(names), comments="")
-        return buf.getvalue()
+        return table_csv(names, np.column_stack([self.columns[n] for n in names]))
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
         """Write sim.csv atomically."""

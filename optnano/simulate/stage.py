@@ -138,7 +138,9 @@ class Stage:
         eff[:, K.E_V_OP] = op + u0
         if hy.alpha > 0:
             lo, hi = hy.major_loop
-            kappa = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
+            if "kappa" not in self._cache:
+                self._cache["kappa"] = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
+            kappa = self._cache["kappa"]
             eff[:, K.E_ALPHA], eff[:, K.E_BETA], eff[:, K.E_GAMMA] = hy.alpha, hy.beta_per_v, hy.gamma_per_v
             eff[:, K.E_SCALE] = 1.0 / (1.0 - kappa)
             for i in range(eff.shape[0]):

@@ -1,0 +1,98 @@
+"""Fast CSV text of a numeric table: sim.csv and the run's sim_*.csv files (compiled, numba).
+
+``numpy.savetxt`` formats row by row in Python (about 0.3 s for 12,000 x 11 numbers here);
+``optnano run`` writes a dozen such files.  This writer formats every number with 12
+significant digits (relative rounding error below 5e-12, far under any measured quantity the
+files carry: nanometres on micrometre paths need 4 digits) with trailing zeros dropped, in a
+compiled loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from optnano.errors import InputError
+
+__all__ = ["table_csv", "DIGITS"]
+
+#: significant digits of every number written
+DIGITS = 12
+
+
+@njit(cache=True)
+def _format(table: np.ndarray, digits: int) -> np.ndarray:
+    n, m = table.shape
+    out = np.empty(n * m * (digits + 9) + n + 1, dtype=np.uint8)
+    pos = 0
+    top = 10 ** digits
+    low = 10 ** (digits - 1)
+    buf = np.empty(digits, dtype=np.uint8)
+    for i in range(n):
+        for j in range(m):
+            v = table[i, j]
+            if j:
+                out[pos] = 44  # ','
+                pos += 1
+            if v == 0.0:
+                out[pos] = 48
+                pos += 1
+                continue
+            if v < 0.0:
+                out[pos] = 45  # '-'
+                pos += 1
+                v = -v
+            e = int(math.floor(math.log10(v)))
+            q = int(round(v * 10.0 ** (digits - 1 - e))) if digits - 1 - e <= 300 else int(
+                round(v * 1e300 * 10.0 ** (digits - 1 - e - 300)))
+            if q >= top:
+                q = (q + 5) // 10
+                e += 1
+            elif q < low:
+                q = int(round(v * 10.0 ** (digits - e)))
+                e -= 1
+            nd = digits
+            while nd > 1 and q % 10 == 0:
+                q //= 10
+                nd -= 1
+            for d in range(nd - 1, -1, -1):
+                buf[d] = 48 + q % 10
+                q //= 10
+            out[pos] = buf[0]
+            pos += 1
+            if nd > 1:
+                out[pos] = 46  # '.'
+                pos += 1
+                for d in range(1, nd):
+                    out[pos] = buf[d]
+                    pos += 1
+            if e != 0:
+                out[pos] = 101  # 'e'
+                pos += 1
+                if e < 0:
+                    out[pos] = 45
+                    pos += 1
+                    e = -e
+                if e >= 100:
+                    out[pos] = 48 + e // 100
+                    pos += 1
+                if e >= 10:
+                    out[pos] = 48 + (e // 10) % 10
+                    pos += 1
+                out[pos] = 48 + e % 10
+                pos += 1
+        out[pos] = 10  # '\n'
+        pos += 1
+    return out[:pos]
+
+
+def table_csv(names: list[str], table: np.ndarray) -> str:
+    """CSV text: one header row of ``names``, then one row per row of ``table`` (finite)."""
+    data = np.ascontiguousarray(table, dtype=float)
+    if data.ndim != 2 or data.shape[1] != len(names):
+        raise InputError(f"a table of {len(names)} columns was expected (received {data.shape}).")
+    if not np.all(np.isfinite(data)):
+        raise InputError("a simulation table holds a non-finite value; nothing was written.")
+    return ",".join(names) + "\n" + _format(data, DIGITS).tobytes().decode("ascii")
