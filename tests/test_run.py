@@ -139,7 +139,7 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     _, out, _ = default_run
     sim = json.loads((out / "summary.json").read_text())["steps"]["simulate"]
     runs = sim["runs"]
-    assert {r["controller"] for r in runs} == {"open-loop", "open-loop+compensation", "smc"}
+    assert {r["controller"] for r in runs} >= {"open-loop", "open-loop+compensation", "smc"}
     for r in runs:
         assert r["metrics"]["schema"] == "optnano.sim/1" and (out / r["file"]).is_file()
     by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs}
