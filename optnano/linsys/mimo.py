@@ -163,7 +163,8 @@ class MimoSystem:
         Phi, _ = zoh_integral(self.A, self.B, ts_s)
         E0, G0 = zoh_integral(self.A, self.B, ts_s - frac)
         G1 = E0 @ zoh_integral(self.A, self.B, frac)[1] if frac > 0 else np.zeros_like(self.B)
-        return SampledMimo(Phi, G0, G1, self.C, self.D, float(ts_s), d, frac, self)
+        c = np.ascontiguousarray
+        return SampledMimo(c(Phi), c(G0), c(G1), c(self.C), c(self.D), float(ts_s), d, frac, self)
 
 
 def zoh_integral(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:

@@ -118,7 +118,9 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700)
             mag = 10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0)))
             x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
             y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
-            a.plot(fac * x[k], fac * y[k], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
+            # each run its own samples: runs of one trajectory may differ in length (a hold)
+            kr = np.unique(np.linspace(0, c["t"].size - 1, min(max_points, c["t"].size)).astype(int))
+            a.plot(fac * x[kr], fac * y[kr], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
                    label=f"{r.controller} × {mag:g}")
         a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
         a.legend(loc="center", frameon=False, fontsize=6.0)
