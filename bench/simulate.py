@@ -110,6 +110,24 @@ def baseline(stage, ref, noise: bool):
     return lambda: control.input_output_response(sysd, ref.t, U, X0)
 
 
+def kernel_only(stage, ctrl, ref):
+    """The numba loop alone, on the arrays simulate() would pass it."""
+    from optnano.simulate.controllers import pack_controllers
+
+    r = np.zeros((N, 2))
+    rv, ra = np.zeros((N, 2)), np.zeros((N, 2))
+    r[:, 0], rv[:, 0], ra[:, 0] = ref.pos[:, 0], ref.vel[:, 0], ref.acc[:, 0]
+    sp = stage.sampled(TS, 1.0)
+    noise_u, noise_y = stage.noise(N, 0)
+    kind, sos, nsec, smc, inv = pack_controllers([ctrl["x"], ctrl["y"]])
+    out = [np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros(2, np.int64),
+           np.zeros(N, np.int64)]
+    args = ((K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1)), sp.C, sp.D, sp.d, sp.feedthrough_lag)
+    rest = (stage.effects(), stage.sensing(), noise_u, noise_y, kind, sos, nsec, smc, inv,
+            np.eye(2), r, rv, ra, 1.0, *out)
+    return lambda: K.run_loop(*args[0], *args[1:], *rest)
+
+
 def first_call(cache_dir: str) -> float:
     code = ("import time, optnano; from bench_simulate_case import case; st, c, ref = case(); "
             "t = time.perf_counter(); optnano.simulate(st, c, ref); print(time.perf_counter() - t)")
@@ -123,6 +141,7 @@ def main() -> None:
     fn = lambda: simulate(stage, ctrl, ref)  # noqa: E731
     t_opt, t_opt_min = median_time(fn, 30)
     res = fn()
+    t_kernel, t_kernel_min = median_time(kernel_only(stage, ctrl, ref), 30)
     # equivalence: one axis, noise off, both ways
     quiet = dataclasses.replace(stage, settings=dataclasses.replace(
         stage.settings, sensor_noise_rms=0.0, amplifier=dataclasses.replace(
@@ -139,6 +158,7 @@ def main() -> None:
         warm_cache = first_call(cache)
     rows = [
         ("optnano.simulate, 2 axes, every effect (warm)", t_opt, t_opt_min, 1.0),
+        ("  of which the compiled loop alone (numba kernel)", t_kernel, t_kernel_min, t_kernel / t_opt),
         ("python-control nlsys dt=Ts + input_output_response, 1 axis", t_base, t_base_min, t_base / t_opt),
         ("first call, fresh process, empty numba cache", cold, cold, cold / t_opt),
         ("first call, fresh process, numba cache kept", warm_cache, warm_cache, warm_cache / t_opt),

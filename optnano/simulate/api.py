@@ -263,23 +263,34 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     return res
 
 
+def _dc_inverse(stage: Stage) -> np.ndarray | None:
+    """The inverse of the plant's static gain (None for a plant without one), cached."""
+    if "dc_inverse" not in stage._cache:
+        try:
+            inv = np.linalg.inv(stage.system.dc_gain())
+            stage._cache["dc_inverse"] = inv if np.all(np.isfinite(inv)) else None
+        except np.linalg.LinAlgError:
+            stage._cache["dc_inverse"] = None
+    return stage._cache["dc_inverse"]
+
+
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:
     """The plant input that holds ``position`` at rest (zero without a static inverse)."""
     if not np.any(position):
         return np.zeros(stage.system.n_inputs)
-    try:
-        return np.linalg.solve(stage.system.dc_gain(), position)
-    except np.linalg.LinAlgError:
+    inv = _dc_inverse(stage)
+    if inv is None:
         raise InputError("the trajectory starts away from 0 but the plant has no static "
-                         "inverse (an integrator); start the trajectory at 0.") from None
+                         "inverse (an integrator); start the trajectory at 0.")
+    return inv @ position
 
 
 def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
     """The static commands of the run about the operating point, per input (nu x 2)."""
-    try:
-        u = (W @ np.linalg.solve(stage.system.dc_gain(), r.T)).T
-    except np.linalg.LinAlgError:
+    inv = _dc_inverse(stage)
+    if inv is None:
         return np.zeros((stage.system.n_inputs, 2))
+    u = r @ (W @ inv).T
     return np.column_stack([u.min(axis=0), u.max(axis=0)])
 
 
