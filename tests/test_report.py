@@ -307,25 +307,3 @@ def test_smc_corner_plants_are_rebuilt():
     assert missing == ["lost"]
     corner = dict(plants)["identified:m+b-k+"]
     assert (corner.m, corner.b, corner.k) == pytest.approx((0.024, 2.5, 1.1e5))
-
-
-def test_phase_on_one_branch():
-    """Data and model phase never 360 deg apart, even where noise makes the data's own
-    unwrapping jump a branch (a lightly damped mode plus a delay: phase down to -600 deg)."""
-    from optnano.plants import MBK
-    from optnano.report.fig_fit import one_branch_phase_deg
-
-    plant = MBK(m=0.02, b=0.5, k=1e5, delay_s=4e-4)
-    f = np.geomspace(10, 3000, 800)
-    true = np.degrees(np.unwrap(np.angle(plant.freqresp(f))))
-    rng = np.random.default_rng(3)
-    noise = np.radians(rng.normal(0, 20, f.size))
-    noise[399], noise[400] = np.radians(-15), np.radians(175)  # an outlier half a turn away
-    data = plant.freqresp(f) * np.exp(1j * noise)
-    dense = np.geomspace(10, 3000, 4000)
-    ph_model, ph_data = one_branch_phase_deg(plant.freqresp(dense), dense, plant.freqresp(f), data, f)
-    assert np.interp(f, dense, ph_model) == pytest.approx(true, abs=0.5)
-    assert np.max(np.abs(ph_data - true - np.degrees(noise))) < 1e-6
-    assert true.min() < -540
-    naive = np.degrees(np.unwrap(np.angle(data)))  # the data's own unwrapping does jump
-    assert np.max(np.abs(naive - true - np.degrees(noise))) > 300

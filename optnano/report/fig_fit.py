@@ -9,27 +9,9 @@ import numpy as np
 from optnano.frf import FRF
 from optnano.plants import Plant
 from optnano.report.figbase import axes_grid, new_figure, style_axes, thin
+from optnano.report.plots import phases_on_one_branch
 
-__all__ = ["one_branch_phase_deg", "plot_fit_panels"]
-
-
-def one_branch_phase_deg(model_dense: np.ndarray, f_dense: np.ndarray, model_at_data: np.ndarray,
-                         data: np.ndarray, f_data: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Model and data phase (deg) on the same branch.
-
-    The model's phase is unwrapped along the dense grid, starting in (-180, 180]; each data
-    point is placed at the model's branch plus its own phase difference wrapped to
-    (-180, 180], so data and model are never 360 deg apart (and noise cannot make the data's
-    own unwrapping jump a branch).
-    """
-    ph_m = np.unwrap(np.angle(model_dense))
-    ph_m -= 2 * np.pi * np.round(ph_m[0] / (2 * np.pi))
-    branch = np.interp(f_data, f_dense, ph_m)  # the model's branch at the data frequencies
-    # the model's exact phase at the data, moved onto that branch
-    exact = np.angle(model_at_data)
-    exact += 2 * np.pi * np.round((branch - exact) / (2 * np.pi))
-    diff = np.angle(data / model_at_data)
-    return np.degrees(ph_m), np.degrees(exact + diff)
+__all__ = ["plot_fit_panels"]
 
 
 def plot_fit_panels(frf: FRF, plant: Plant, reference: Plant | None = None,
@@ -50,19 +32,23 @@ def plot_fit_panels(frf: FRF, plant: Plant, reference: Plant | None = None,
     max_points : int
         Data points drawn (evenly thinned; the residual uses every point).
     """
-    fig = new_figure(fig, 6.4)
+    fig = new_figure(fig, 6.0)
     rec = frf.to_receptance()
     f, H = rec.freq_hz, rec.H
     fd = np.geomspace(f[0], f[-1], 600)
     Hd, Hf = plant.freqresp(fd), plant.freqresp(f)
     ax = axes_grid(fig, 4, 1, sharex=True, hspace_in=0.12, top_in=0.12)[:, 0]
     a_mag, a_ph, a_coh, a_res = ax
-    k = thin(f.size, max_points)
+    rel = np.abs(Hf / H - 1.0)
+    worst = np.argsort(rel)[-3:]  # the outliers, drawn whatever the thinning
+    k = np.union1d(thin(f.size, max_points), worst)
     units = f"{plant.units.get('output', 'm')}/{plant.units.get('input', 'V')}"
-    a_mag.loglog(f[k], np.abs(H[k]), ".", ms=2.0, color="0.5", label="data")
+    a_mag.loglog(f[k], np.abs(H[k]), "-", lw=0.6, color="0.55", label="data")
     a_mag.loglog(fd, np.abs(Hd), "-", color="C0", label="fitted model")
-    ph_m, ph_d = one_branch_phase_deg(Hd, fd, Hf, H, f)
-    a_ph.semilogx(f[k], ph_d[k], ".", ms=2.0, color="0.5")
+    ph_d, ph_m = phases_on_one_branch(f, H, fd, Hd, Hf)  # the same branch for both
+    shift = 360.0 * np.round(ph_m[0] / 360.0)  # ... starting within +-180 deg
+    ph_d, ph_m = ph_d - shift, ph_m - shift
+    a_ph.semilogx(f[k], ph_d[k], "-", lw=0.6, color="0.55")
     a_ph.semilogx(fd, ph_m, "-", color="C0")
     if reference is not None:
         Hr = reference.freqresp(fd)
@@ -82,9 +68,7 @@ def plot_fit_panels(frf: FRF, plant: Plant, reference: Plant | None = None,
         a_coh.text(0.5, 0.5, "no coherence in the data", transform=a_coh.transAxes,
                    ha="center", va="center", color="0.4")
     a_coh.set_ylabel("coherence")
-    rel = np.abs(Hf / H - 1.0)
     a_res.loglog(f[k], np.maximum(rel[k], 1e-6), ".", ms=2.0, color="C3")
-    worst = np.argsort(rel)[-3:]  # the outliers, whatever the thinning
     a_res.loglog(f[worst], rel[worst], "o", ms=3.5, mfc="none", color="C3")
     a_res.set_ylabel("|model/data − 1|")
     a_res.set_xlabel("frequency [Hz]")

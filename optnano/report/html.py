@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import html
 import io
+import re
 from typing import Any
 
 from optnano.report.content import Code, FigureBlock, Para, Report, TableBlock
 from optnano.report.figbase import rc
 
-__all__ = ["render_html", "figure_svg"]
+__all__ = ["render_html", "figure_svg", "compact_svg"]
 
 _CSS = """
 :root { --ink:#1d232b; --muted:#5b6570; --rule:#d5dae0; --flag:#fff3c4; --accent:#1f5fa8; }
@@ -65,8 +66,22 @@ def figure_svg(block: FigureBlock) -> str:
         fig = block.draw(fig=None)
         buf = io.StringIO()
         fig.savefig(buf, format="svg")
-    text = buf.getvalue()
-    return text[text.index("<svg"):]
+    return compact_svg(buf.getvalue())
+
+
+_NUMBER = re.compile(r"(-?\d+\.\d{2})\d+")
+
+
+def compact_svg(text: str) -> str:
+    """matplotlib's SVG without its XML prolog, path coordinates rounded to 1/100 pt (a
+    third of the bytes; 1/7200 inch is far below what a screen or printer shows)."""
+    text = text[text.index("<svg"):]
+
+    def path(m: "re.Match[str]") -> str:
+        return ' d="' + _NUMBER.sub(r"\1", m.group(1)).replace("\n", " ") + '"'
+
+    text = re.sub(r' d="([^"]*)"', path, text)
+    return re.sub(r' (x|y)="(-?\d+\.\d{2})\d+"', r' \1="\2"', text)
 
 
 def _is_num(cell: str) -> bool:

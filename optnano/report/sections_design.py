@@ -130,11 +130,11 @@ def fit_section(run: RunFolder, frf: FRF | None, plant: Plant | None) -> Section
         from optnano.report.fig_fit import plot_fit_panels
 
         sec.blocks.append(FigureBlock(
-            "fit", "Data (grey) and the fitted model (blue), receptance"
+            "fit", "Data (grey line) and the fitted model (blue), receptance"
             + (", with the seed's eq. (8) estimate from the first resonance (dashed)" if ref else "")
             + ". Phase: model and data on one branch. Residual: |model/data − 1| at every point "
             "(circled: the three largest).",
-            partial(plot_fit_panels, frf, plant, ref), 7.0, 6.4))
+            partial(plot_fit_panels, frf, plant, ref), 7.0, 6.0))
     else:
         sec.blocks.append(Para("No frf.csv or model.json in the folder: no fit figure.", "warn"))
     if model:
