@@ -182,23 +182,24 @@ class DaqpBackend:
 
 class GiBackend:
     """optnano's dual active-set solver (:mod:`optnano.mpc.gi`, compiled by numba) on the
-    condensed QP: exact, cold-started from the unconstrained minimum each solve."""
+    condensed QP: exact, warm-started from the previous solve's active set."""
 
     name = "gi"
     _STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE)
 
     def __init__(self, form: QpForm, tolerance: float = 1e-6, max_iter: int = 1000) -> None:
-        from optnano.mpc.gi import _constraint_rows, gi_qp
+        from optnano.mpc.gi import constraint_rows, gi_qp
 
         if form.n_box != form.P.shape[0]:
             raise InputError("the gi solver needs the condensed formulation.")
         self._Hinv = np.ascontiguousarray(0.5 * (np.linalg.inv(form.P) + np.linalg.inv(form.P).T))
-        self._rows = _constraint_rows(form.A)
+        self._rows = constraint_rows(form.A)
         self._qp = gi_qp()
         nv, nc = form.P.shape[0], form.A.shape[0]
         self._ws = (np.zeros(2 * nc, dtype=np.int64), np.zeros(nv + 1, dtype=np.int64),
-                    np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv, nv)), np.zeros(nv),
-                    np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1))
+                    np.zeros(nv + 1), np.zeros((nv + 1, nv)), np.zeros((nv + 1, nv)),
+                    np.zeros(nv), np.zeros(nv), np.zeros(nv + 1), np.zeros(nv + 1),
+                    np.zeros(nv + 1), np.zeros(nv + 2, dtype=np.int64))
         self.settings = {"tolerance": min(float(tolerance), 1e-9), "max_iter": int(max_iter)}
 
     def solve(self, q: np.ndarray, l: np.ndarray, u: np.ndarray) -> QpResult:
