@@ -10,16 +10,16 @@ or, reading and writing in one call, ``export_gains("gains.json", "ctrl.h")``.
 from optnano.export.c_header import DEFAULT_NAME, c_double, render_c_header, validate_c_name
 from optnano.export.document import COEFFICIENTS_SCHEMA, coefficient_document, describe_lines
 from optnano.export.formats import (
-                                    CSV_COLUMNS,
-                                    ExportFormat,
-                                    ExportResult,
-                                    export_gains,
-                                    format_from_suffix,
-                                    render,
+    CSV_COLUMNS,
+    ExportFormat,
+    ExportResult,
+    dumps_toml,
+    export_gains,
+    format_from_suffix,
+    render,
 )
 from optnano.gains import GainsDocument, Margin, gains_from_dict, load_gains
 from optnano.linsys.sos import check_section_stable, section_poles, validate_sos
-from optnano.export.toml_writer import dumps_toml
 
 __all__ = [
     "DEFAULT_NAME", "COEFFICIENTS_SCHEMA", "CSV_COLUMNS", "ExportFormat", "ExportResult",

@@ -1,7 +1,8 @@
 """The export formats and the one function that writes any of them atomically.
 
 ``c`` is a C99 header (:mod:`optnano.export.c_header`); ``json`` and ``toml`` hold the same
-coefficient document (:func:`optnano.export.document.coefficient_document`); ``csv`` has one
+coefficient document (:func:`optnano.export.document.coefficient_document`; TOML written by
+tomli-w); ``csv`` has one
 row per section under a header row, after ``#`` comment lines with the sample time, units and
 margins.
 """
@@ -11,8 +12,12 @@ from __future__ import annotations
 import enum
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import tomli_w
 
 from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError
@@ -20,10 +25,9 @@ from optnano.export.c_header import DEFAULT_NAME, render_c_header, validate_c_na
 from optnano.export.document import coefficient_document, describe_lines
 from optnano.export.recheck import ExportCheck, check_gains
 from optnano.gains import GainsDocument, load_gains
-from optnano.export.toml_writer import dumps_toml
 
 __all__ = ["ExportFormat", "ExportResult", "CSV_COLUMNS", "render", "export_gains",
-           "format_from_suffix"]
+           "format_from_suffix", "dumps_toml"]
 
 #: the header row of the CSV coefficient file
 CSV_COLUMNS = ("section", "b0", "b1", "b2", "a0", "a1", "a2")
@@ -96,6 +100,36 @@ def _json_text(value: object, indent: str = "") -> str:
         items = [f"{inner}{_json_text(v, inner)}" for v in value]
         return "[\n" + ",\n".join(items) + f"\n{indent}]"
     return json.dumps(value, allow_nan=False)
+
+
+def _comment_text(text: str) -> str:
+    """TOML comments may hold tabs but no other control character."""
+    return "".join(ch if ch == "\t" or (ord(ch) >= 0x20 and ord(ch) != 0x7F) else " "
+                   for ch in text)
+
+
+def _no_none(value: object, path: str = "") -> None:
+    if value is None:
+        raise ValueError(f"TOML has no null value ({path or 'the document'}); drop None entries "
+                         "before writing.")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _no_none(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _no_none(v, f"{path}[{i}]")
+
+
+def dumps_toml(doc: Mapping[str, Any], header: list[str] | None = None) -> str:
+    """A JSON-like tree as a TOML document, by tomli-w, after ``# `` comment lines ``header``.
+
+    Floats are written so that they read back to the same double (``inf`` and ``nan``
+    included); ``None`` has no TOML form and is refused (``ValueError``).
+    """
+    _no_none(doc)
+    lines = [("# " + _comment_text(ln)).rstrip() for ln in header or []]
+    text = tomli_w.dumps(dict(doc), indent=4)
+    return ("\n".join(lines) + "\n\n" if lines else "") + text
 
 
 def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME,
