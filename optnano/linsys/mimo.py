@@ -30,6 +30,7 @@ from scipy.linalg import expm
 
 from optnano.errors import InputError, ModelError
 from optnano.jsonable import read_json
+from optnano.linsys.delay import check_delay_states
 from optnano.plants.base import DEFAULT_UNITS, Plant, StateSpaceData
 
 __all__ = ["MimoSystem", "SampledMimo", "mimo_from_document", "mimo_from_plant", "load_mimo",
@@ -212,7 +213,12 @@ class SampledMimo:
         return self.d if self.frac_s == 0.0 else self.d + 1
 
     def augmented(self) -> StateSpaceData:
-        """A plain discrete state space with the delay line as states [x, u[k-1] .. u[k-d-1]]."""
+        """A plain discrete state space with the delay line as states [x, u[k-1] .. u[k-d-1]].
+
+        Raises InputError for a delay longer than :data:`optnano.linsys.delay.MAX_DELAY_SAMPLES`
+        samples (one state per input and sample).
+        """
+        check_delay_states(self.d * self.ts_s + self.frac_s, self.ts_s, "the sampled plant")
         nx, nu = self.Phi.shape[0], self.G0.shape[1]
         ny, nd = self.C.shape[0], self.d + 1
         n = nx + nd * nu

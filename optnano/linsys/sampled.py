@@ -13,6 +13,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from optnano.errors import ModelError
+from optnano.linsys.delay import check_delay_states
 from optnano.plants.base import Plant, StateSpaceData
 
 __all__ = ["SampledPlant", "ModalSampled", "sample_plant", "MODAL_COND_MAX"]
@@ -102,6 +103,11 @@ def sample_plant(plant: Plant, ts_s: float, extra_delay_s: float = 0.0) -> Sampl
         Sample time, s.
     extra_delay_s : float
         Further delay, s (the computation delay).
+
+    Raises
+    ------
+    InputError
+        The total delay is longer than :data:`optnano.linsys.delay.MAX_DELAY_SAMPLES` samples.
     """
     ss = plant.state_space()
     A, B, C, D = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (ss.A, ss.B, ss.C, ss.D))
@@ -109,6 +115,7 @@ def sample_plant(plant: Plant, ts_s: float, extra_delay_s: float = 0.0) -> Sampl
         raise ModelError("the tuner needs a single-input single-output plant "
                          f"(received {C.shape[0]} outputs, {B.shape[1]} inputs).")
     tau = float(plant.delay_s) + float(extra_delay_s)
+    check_delay_states(tau, ts_s, "the sampled plant")
     d = int(np.floor(tau / ts_s + 1e-12))
     frac = max(tau - d * ts_s, 0.0)
     if frac < 1e-12 * ts_s:
