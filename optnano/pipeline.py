@@ -51,13 +51,15 @@ class RunResult:
     title: str
     out_dir: str
     steps: list[StepResult]
+    removed: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {"schema": "optnano.run/1", "problem": self.problem, "title": self.title,
                 "out_dir": self.out_dir,
                 "steps": {s.name: {**s.summary, "files": s.files, "time_s": s.time_s}
                           for s in self.steps},
-                "files": sorted({f for s in self.steps for f in s.files})}
+                "files": sorted({f for s in self.steps for f in s.files}),
+                "removed": list(self.removed)}
 
 
 def _f(v: float, unit: str = "") -> str:
@@ -273,12 +275,13 @@ def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
     for traj in trajectories:
         t, R = read_reference(staging / traj, design.axes)
         check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
-        res = simulate(problem, staging / "mpc.json", staging / traj)
+        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
+        res = simulate(problem, run_ctrl, staging / traj)
         out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
         res.to_csv(staging / out)
         files.append(out)
         runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
-                     "file": out})
+                     "file": out, "qp": run_ctrl.stats.to_dict()})
     summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
                "solver": design.solver.value, "name": section.name,
                "weights": doc["weights"], "bounds": doc["bounds"],
@@ -287,7 +290,8 @@ def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
                "runs": [{k: r[k] for k in ("trajectory", "file")} | {
                    "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
                    "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
-                   "controller_time_us": r["metrics"].get("controller_time_us")} for r in runs]}
+                   "controller_time_us": r["metrics"].get("controller_time_us"),
+                   "qp": r["qp"]} for r in runs]}
     return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
 
 
@@ -325,7 +329,7 @@ def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_di
     record = provenance_record(text, str(problem.path), command_line)
     (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    files = write_report(staging, summary=summary, command_line=command_line)
+    files = write_report(staging, summary=summary, command_line=command_line, problem=problem)
     return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
                                                   "provenance.json"], time.perf_counter() - t0)
 
@@ -344,6 +348,20 @@ def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
     return out
 
 
+def _earlier_run_files(out: Path) -> list[str]:
+    """The files an earlier run wrote into ``out``, from its ``summary.json`` (plain names only)."""
+    try:
+        doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(doc, dict) or doc.get("schema") != "optnano.run/1":
+        return []
+    files = doc.get("files", [])
+    if not isinstance(files, list):
+        return []
+    return [f for f in files if isinstance(f, str) and f == Path(f).name and not f.startswith(".")]
+
+
 def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
                  progress: Progress | None = None,
                  command_line: list[str] | None = None) -> RunResult:
@@ -356,7 +374,10 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out_dir : path-like
         Folder to receive ``frf.csv``, ``model.json``, ``gains.json``, the C header and
         coefficient files, the trajectory CSVs and ``summary.txt`` / ``summary.json``.
-        Created if missing; files of the same names are replaced, others are left alone.
+        Created if missing; files of the same names are replaced.  The files of an earlier run
+        (listed in the folder's ``summary.json``) that this run does not write are removed, so
+        no stale header or trajectory is left beside the new ones (:attr:`RunResult.removed`);
+        other files are left alone.
     progress : callable, optional
         Called with a line of text as each step starts.
     command_line : list of str, optional
@@ -395,16 +416,20 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         say("report: report.html and report.pdf")
         steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
-        result = RunResult(problem.name, problem.title, str(out), steps)
+        files = [f for s in steps for f in s.files]
+        stale = sorted(f for f in set(_earlier_run_files(out)) - set(files)
+                       if (out / f).is_file() and not (out / f).is_symlink())
+        result = RunResult(problem.name, problem.title, str(out), steps, stale)
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
-        files = [f for s in steps for f in s.files]
         out.mkdir(parents=True, exist_ok=True)
         for f in files:
             # same file system only for the staging folder's parent; copy then rename in place
             tmp = out / f".{f}.optnano-tmp"
             shutil.copyfile(staging / f, tmp)
             os.replace(tmp, out / f)
+        for f in stale:
+            (out / f).unlink(missing_ok=True)
         return result
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -422,9 +447,11 @@ def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
         errs = ", ".join(f"{a} {1e9 * v:.3g} nm" for a, v in (r.get("max_errors_m") or {}).items())
         contour = r.get("rms_contour_m")
         ctime = (r.get("controller_time_us") or {}).get("median")
+        qp = r.get("qp") or {}
         out.append(f"            {r['trajectory']}: max error {errs}"
                    + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
-                   + (f", step {ctime:.3g} us (median)" if ctime is not None else ""))
+                   + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
+                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
     return out
 
 
@@ -472,6 +499,8 @@ def summary_text(result: RunResult) -> str:
     lines += _mpc_lines(d.get("mpc"))
     lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
         f for s in result.steps for f in s.files))
+    if result.removed:
+        lines.append("  removed the earlier run's " + ", ".join(result.removed))
     return "\n".join(lines)
 
 

@@ -30,7 +30,7 @@ def _label(name: str) -> str:
 
 
 def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
-                      max_points: int = 300) -> Any:
+                      max_points: int = 250) -> Any:
     """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
     by its own peak (the report's table gives the peaks): x solid, y dashed."""
     fig = new_figure(fig, 4.4)
@@ -56,7 +56,7 @@ def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = 
     return fig
 
 
-def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
+def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 300) -> Any:
     """|r - y| against time on a log scale, one panel per trajectory, every controller (its
     colour; x solid, y dashed)."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
@@ -91,7 +91,7 @@ def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.hypot(cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"])
 
 
-def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
+def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
     """Each circle trajectory: the reference (dashed) and every controller's path with its
     deviation from the reference magnified by a power of ten (each controller its own, given
     in the legend), so that a 10 nm error on a 10 um circle shows its shape."""
@@ -137,7 +137,7 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
     trajs = list(dict.fromkeys(r.trajectory for r in runs))
     ctrls = list(dict.fromkeys(r.controller for r in runs))
     fig = new_figure(fig, 3.0)
-    a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.25, bottom_in=1.0)[0]
+    a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.45, bottom_in=0.8)[0]
     width = 0.8 / max(len(ctrls), 1)
     for j, ctrl in enumerate(ctrls):
         for key, a in (("rms_error_m", a_rms), ("max_error_m", a_max)):
@@ -156,5 +156,6 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
                           rotation=30, ha="right")
         a.set_title(title, fontsize=7.5)
         style_axes(a)
-    a_rms.legend(loc="upper left", frameon=False, fontsize=6.5)
+    handles, labels = a_rms.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=len(ctrls), frameon=False, fontsize=6.5)
     return fig
