@@ -28,7 +28,7 @@ from optnano.plants import MBK, Plant
 from optnano.problem import Problem
 
 __all__ = ["StepResult", "RunResult", "measure_step", "identify_step", "tune_step",
-           "export_step", "trajectory_step", "run_pipeline"]
+           "export_step", "trajectory_step", "mpc_step", "report_step", "run_pipeline"]
 
 Progress = Callable[[str], None]
 
@@ -51,13 +51,15 @@ class RunResult:
     title: str
     out_dir: str
     steps: list[StepResult]
+    removed: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {"schema": "optnano.run/1", "problem": self.problem, "title": self.title,
                 "out_dir": self.out_dir,
                 "steps": {s.name: {**s.summary, "files": s.files, "time_s": s.time_s}
                           for s in self.steps},
-                "files": sorted({f for s in self.steps for f in s.files})}
+                "files": sorted({f for s in self.steps for f in s.files}),
+                "removed": list(self.removed)}
 
 
 def _f(v: float, unit: str = "") -> str:
@@ -94,7 +96,9 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
     t0 = time.perf_counter()
     spec = dict(problem.identify or {})
     res = identify(frf, model=spec.get("model", "mbk"), fmin_hz=spec.get("fmin_hz"),
-                   fmax_hz=spec.get("fmax_hz"), method=spec.get("method", "fit"))
+                   fmax_hz=spec.get("fmax_hz"), method=spec.get("method", "fit"),
+                   allow_unstable=bool(spec.get("allow_unstable", False)),
+                   accept_poor_fit=bool(spec.get("accept_poor_fit", False)))
     (staging / "model.json").write_text(json.dumps(res.to_dict(), indent=2) + "\n")
     from optnano.report import plot_fit
 
@@ -158,9 +162,14 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
             target = float(problem.fact("results.tracking_error_steady_m"))
         except ModelError:
             pass
+        d_max = 0.0  # the lumped disturbance the switching gain must cover (eq. 6b)
+        try:
+            d_max = float(problem.fact("model.disturbance_bound_v"))
+        except ModelError:
+            pass
         m = identified.plant
         smc = SmcSpec(m_hat=m.m, b_hat=m.b, k_hat=m.k, dm=bounds["m"], db=bounds["b"],
-                      dk=bounds["k"], x_max_m=amp, e_ss_target_m=target)
+                      dk=bounds["k"], x_max_m=amp, d_max_v=d_max, e_ss_target_m=target)
     result = tune(plants, structure=structure, constraints=cons, ts_s=spec.get("ts_s"),
                   objective=spec.get("objective", "max-crossover"), plant_names=names, smc=smc)
     doc = to_jsonable(result.to_dict())
@@ -220,6 +229,111 @@ def trajectory_step(problem: Problem, ts_s: float, staging: Path) -> StepResult:
                       time.perf_counter() - t0)
 
 
+def simulate_step(problem: Problem, staging: Path, trajectory_files: list[str]) -> StepResult:
+    """Simulate every trajectory open loop, with the eq. (10) decoupling, and closed loop with
+    the tuned controller, on the stage the problem describes; the seeds' figures beside them."""
+    from optnano.simulate.experiments import run_experiments, seed_comparison
+
+    t0 = time.perf_counter()
+    runs, free = run_experiments(problem, staging / "gains.json", trajectory_files, staging)
+    structure = str(problem.tune.get("structure", "lag-lead"))
+    summary = {"runs": [r.to_dict() for r in runs],
+               "other_axis_free": [r.to_dict() for r in free],
+               "seed_comparison": seed_comparison(problem, runs, free, structure)}
+    files = [r.file for r in [*runs, *free] if r.file]
+    return StepResult("simulate", summary, files, time.perf_counter() - t0)
+
+
+def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
+             staging: Path) -> tuple[StepResult, list[dict[str, Any]]] | None:
+    """The problem's ``mpc:`` section: build the MPC of the coupled stage, export it to C and
+    simulate it on every trajectory (the stage the problem describes, every effect on).
+
+    Writes ``mpc.json``, ``NAME.h``/``NAME.c`` and ``sim_NN_KIND_mpc.csv``; returns the step
+    and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.  None when the
+    problem has no (enabled) ``mpc:`` section.
+    """
+    from optnano.linsys.mimo import mimo_from_plant
+    from optnano.mpc import MpcController, design_mpc, design_to_dict
+    from optnano.mpc.export_c import export_c
+    from optnano.mpc.model import check_coupled
+    from optnano.mpc.reference import check_reference, read_reference
+    from optnano.simulate import simulate
+
+    section = problem.section("mpc")
+    if section is None or not section.enabled:
+        return None
+    t0 = time.perf_counter()
+    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
+    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
+    ctrl = MpcController(design)
+    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
+    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
+    exported = export_c(design, section.name, staging)
+    files = ["mpc.json"] + [Path(f).name for f in exported.files]
+    runs = []
+    for traj in trajectories:
+        t, R = read_reference(staging / traj, design.axes)
+        check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
+        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
+        res = simulate(problem, run_ctrl, staging / traj)
+        out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
+        res.to_csv(staging / out)
+        files.append(out)
+        runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
+                     "file": out, "qp": run_ctrl.stats.to_dict()})
+    summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
+               "solver": design.solver.value, "name": section.name,
+               "weights": doc["weights"], "bounds": doc["bounds"],
+               "observer": {"disturbance": design.observer.disturbance.value,
+                            "spectral_radius": design.observer.spectral_radius},
+               "runs": [{k: r[k] for k in ("trajectory", "file")} | {
+                   "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
+                   "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
+                   "controller_time_us": r["metrics"].get("controller_time_us"),
+                   "qp": r["qp"]} for r in runs]}
+    return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
+
+
+def _add_mpc(problem: Problem, ts_s: float, steps: list[StepResult], staging: Path,
+             say: Progress) -> None:
+    """Run :func:`mpc_step` and put its runs into ``steps.simulate.runs`` (created if absent)."""
+    traj = next((s for s in steps if s.name == "trajectory"), None)
+    files = [f for f in (traj.files if traj else []) if f.endswith(".csv")]
+    say("mpc: the coupled stage's MPC, simulated on every trajectory")
+    got = mpc_step(problem, ts_s, files, staging)
+    if got is None:
+        return
+    step, runs = got
+    steps.append(step)
+    sim = next((s for s in steps if s.name == "simulate"), None)
+    if sim is None:
+        sim = StepResult("simulate", {"runs": []}, [], 0.0)
+        steps.append(sim)
+    sim.summary.setdefault("runs", []).extend(runs)
+
+
+def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
+                command_line: list[str] | None = None) -> StepResult:
+    """The last step: ``report.html`` and ``report.pdf`` from the staged documents.
+
+    Also stages ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
+    ``optnano report DIR`` rebuilds the same reports from the folder alone.
+    """
+    from optnano.report import write_report
+    from optnano.report.provenance import provenance_record
+
+    t0 = time.perf_counter()
+    text = Path(problem.path).read_text(encoding="utf-8")
+    (staging / "problem.yaml").write_text(text, encoding="utf-8")
+    record = provenance_record(text, str(problem.path), command_line)
+    (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
+    files = write_report(staging, summary=summary, command_line=command_line, problem=problem)
+    return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
+                                                  "provenance.json"], time.perf_counter() - t0)
+
+
 # -- the pipeline -------------------------------------------------------------------------------
 
 def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
@@ -234,8 +348,23 @@ def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
     return out
 
 
+def _earlier_run_files(out: Path) -> list[str]:
+    """The files an earlier run wrote into ``out``, from its ``summary.json`` (plain names only)."""
+    try:
+        doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(doc, dict) or doc.get("schema") != "optnano.run/1":
+        return []
+    files = doc.get("files", [])
+    if not isinstance(files, list):
+        return []
+    return [f for f in files if isinstance(f, str) and f == Path(f).name and not f.startswith(".")]
+
+
 def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
-                 progress: Progress | None = None) -> RunResult:
+                 progress: Progress | None = None,
+                 command_line: list[str] | None = None) -> RunResult:
     """Run a problem end to end and write its results into ``out_dir``.
 
     Parameters
@@ -245,9 +374,14 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out_dir : path-like
         Folder to receive ``frf.csv``, ``model.json``, ``gains.json``, the C header and
         coefficient files, the trajectory CSVs and ``summary.txt`` / ``summary.json``.
-        Created if missing; files of the same names are replaced, others are left alone.
+        Created if missing; files of the same names are replaced.  The files of an earlier run
+        (listed in the folder's ``summary.json``) that this run does not write are removed, so
+        no stale header or trajectory is left beside the new ones (:attr:`RunResult.removed`);
+        other files are left alone.
     progress : callable, optional
         Called with a line of text as each step starts.
+    command_line : list of str, optional
+        The command that started the run, for the reports' provenance (default ``sys.argv``).
 
     Raises
     ------
@@ -257,6 +391,9 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out = _prepare_out(out_dir)
     say = progress or (lambda _msg: None)
     staging = Path(tempfile.mkdtemp(prefix=".optnano-run-"))
+    from optnano.simulate import warm_up_in_background
+
+    warm_up_in_background()  # numba's start-up overlaps the identification and tuning
     try:
         steps: list[StepResult] = []
         say(f"[1/5] measure: {problem.name}")
@@ -273,20 +410,49 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         ts = float(problem.tune.get("ts_s") or 1e-4)
         say(f"[5/5] trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
+        say("simulate: open loop, open loop + eq. (10), closed loop")
+        steps.append(simulate_step(problem, staging, steps[-1].files))
+        _add_mpc(problem, ts, steps, staging, say)
+        say("report: report.html and report.pdf")
+        steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
-        result = RunResult(problem.name, problem.title, str(out), steps)
+        files = [f for s in steps for f in s.files]
+        stale = sorted(f for f in set(_earlier_run_files(out)) - set(files)
+                       if (out / f).is_file() and not (out / f).is_symlink())
+        result = RunResult(problem.name, problem.title, str(out), steps, stale)
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
-        files = [f for s in steps for f in s.files]
         out.mkdir(parents=True, exist_ok=True)
         for f in files:
             # same file system only for the staging folder's parent; copy then rename in place
             tmp = out / f".{f}.optnano-tmp"
             shutil.copyfile(staging / f, tmp)
             os.replace(tmp, out / f)
+        for f in stale:
+            (out / f).unlink(missing_ok=True)
         return result
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
+    """summary.txt lines of the mpc step (none without one)."""
+    if not m:
+        return []
+    b = m.get("bounds", {})
+    out = [f"  mpc       {m.get('name')}: axes {', '.join(m.get('axes', []))}, Ts {m.get('ts_s')} s, "
+           f"horizon {m.get('horizon')}, {m.get('solver')}, u in [{b.get('umin')}, {b.get('umax')}] V, "
+           f"|du| <= {b.get('dumax')} V/sample; simulated on the stage:"]
+    for r in m.get("runs", []):
+        errs = ", ".join(f"{a} {1e9 * v:.3g} nm" for a, v in (r.get("max_errors_m") or {}).items())
+        contour = r.get("rms_contour_m")
+        ctime = (r.get("controller_time_us") or {}).get("median")
+        qp = r.get("qp") or {}
+        out.append(f"            {r['trajectory']}: max error {errs}"
+                   + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
+                   + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
+                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
+    return out
 
 
 def summary_text(result: RunResult) -> str:
@@ -329,6 +495,31 @@ def summary_text(result: RunResult) -> str:
     for row in tr.get("trajectories", []):
         lines.append(f"  trajectory {row['file']}: {row.get('kind')}, "
                      f"{_f(row.get('duration_s', np.nan), 's')}, {row.get('samples')} samples")
+    lines += _simulate_lines(d.get("simulate", {}))
+    lines += _mpc_lines(d.get("mpc"))
     lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
         f for s in result.steps for f in s.files))
+    if result.removed:
+        lines.append("  removed the earlier run's " + ", ".join(result.removed))
     return "\n".join(lines)
+
+
+def _simulate_lines(sim: dict[str, Any]) -> list[str]:
+    """summary.txt lines of the simulate step: one per run, then the seeds' figures beside ours."""
+    from optnano.simulate.experiments import comparison_text
+
+    lines = []
+    for r in [*sim.get("runs", []), *sim.get("other_axis_free", [])]:
+        m = r.get("metrics", {})
+        label = r["controller"] + (f" ({r['variant']})" if r.get("variant") else "")
+        if m.get("diverged"):
+            lines.append(f"  simulate  {r['trajectory']}, {label}: DIVERGED ({m.get('message')})")
+            continue
+        errs = ", ".join(f"{a} max {_f(v['max_error_m'], 'm')} (steady {_f(v['steady_error_m'], 'm')})"
+                         for a, v in m.get("axes", {}).items())
+        lines.append(f"  simulate  {r['trajectory']}, {label}: {errs}")
+    rows = sim.get("seed_comparison") or []
+    if rows:
+        lines.append("  the seeds' figures beside the simulated ones:")
+        lines += comparison_text(rows)
+    return lines

@@ -19,10 +19,38 @@ def default_run(tmp_path_factory):
     import io
 
     out = tmp_path_factory.mktemp("run") / "result"
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
+    # an earlier run of another problem in the same folder, and a file of the user's
+    out.mkdir()
+    earlier = ["xy_x.h", "trajectory_09_circle.csv", "model.json", "summary.json"]
+    for name in earlier + ["notes.txt"]:
+        (out / name).write_text("earlier\n")
+    (out / "summary.json").write_text(json.dumps({"schema": "optnano.run/1", "files": earlier}))
+    buf, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
         code = main(["run", "--out", str(out)])
+    default_run_stderr.append(err.getvalue())
     return code, out, buf.getvalue()
+
+
+default_run_stderr: list[str] = []
+
+
+def test_default_run_clears_the_earlier_runs_files_and_says_so(default_run):
+    code, out, text = default_run
+    assert code == 0
+    names = {p.name for p in out.iterdir()}
+    assert "xy_x.h" not in names and "trajectory_09_circle.csv" not in names
+    assert (out / "notes.txt").read_text() == "earlier\n"  # not the run's: left alone
+    assert (out / "model.json").read_text() != "earlier\n"  # replaced by the new run
+    err = default_run_stderr[0]
+    assert "removed 2 file(s) of the earlier run" in err and "xy_x.h" in err
+    assert json.loads((out / "summary.json").read_text())["removed"] == [
+        "trajectory_09_circle.csv", "xy_x.h"]
+    # progress on stderr, each step as it starts, in order; results on stdout
+    steps = [ln for ln in err.splitlines() if ln.startswith("[")]
+    assert [s.split(":")[0] for s in steps] == ["[1/5] measure", "[2/5] identify", "[3/5] tune",
+                                                "[4/5] export", "[5/5] trajectories at 0.0001 s"]
+    assert "[1/5]" not in text and "optnano run: piezo-2dof" in text
 
 
 def test_default_run_writes_every_output(default_run):
@@ -33,6 +61,7 @@ def test_default_run_writes_every_output(default_run):
               "trajectory_01_poly7.csv"):
         assert f in names
     assert not [n for n in names if n.startswith(".")]  # no temporary files left
+    assert "notes.txt" in names
     assert "optnano run: piezo-2dof" in text and "identify" in text and "tune" in text
 
 
@@ -131,3 +160,26 @@ def test_run_draws_the_fit_and_the_loops(default_run):
     for name in ("fit.png", "loop.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+
+
+def test_default_run_simulates_the_seed_experiments(default_run):
+    """steps.simulate.runs (contract): open loop, open loop + eq. (10), the tuned smc, per
+    trajectory; the seed's figures beside them; the closed loop beats the open loop."""
+    _, out, _ = default_run
+    sim = json.loads((out / "summary.json").read_text())["steps"]["simulate"]
+    runs = sim["runs"]
+    assert {r["controller"] for r in runs} >= {"open-loop", "open-loop+compensation", "smc"}
+    for r in runs:
+        assert r["metrics"]["schema"] == "optnano.sim/1" and (out / r["file"]).is_file()
+    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs}
+    poly = "trajectory_01_poly7.csv"
+    ol, olc, cl = (by[(poly, c)] for c in ("open-loop", "open-loop+compensation", "smc"))
+    assert cl["x"]["max_error_m"] < ol["x"]["max_error_m"] / 20   # feedback against hysteresis
+    assert olc["y"]["max_error_m"] < ol["y"]["max_error_m"] / 3   # eq. (10) against coupling
+    # the open-loop coupling is the seed's 0.89 % of the 20 um motion, within 5 %
+    assert ol["y"]["max_error_m"] == pytest.approx(0.0089 * 20e-6, rel=0.05)
+    free = sim["other_axis_free"]
+    assert free and free[0]["metrics"]["axes"]["y"]["max_error_m"] > 10 * cl["y"]["max_error_m"]
+    rows = sim["seed_comparison"]
+    assert len(rows) >= 8 and {r["verdict"] for r in rows} <= {"reproduced", "not reproduced"}
+    assert "the seeds' figures beside the simulated ones" in (out / "summary.txt").read_text()

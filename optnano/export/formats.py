@@ -1,7 +1,8 @@
 """The export formats and the one function that writes any of them atomically.
 
 ``c`` is a C99 header (:mod:`optnano.export.c_header`); ``json`` and ``toml`` hold the same
-coefficient document (:func:`optnano.export.document.coefficient_document`); ``csv`` has one
+coefficient document (:func:`optnano.export.document.coefficient_document`; TOML written by
+tomli-w); ``csv`` has one
 row per section under a header row, after ``#`` comment lines with the sample time, units and
 margins.
 """
@@ -11,18 +12,22 @@ from __future__ import annotations
 import enum
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import tomli_w
 
 from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError
 from optnano.export.c_header import DEFAULT_NAME, render_c_header, validate_c_name
 from optnano.export.document import coefficient_document, describe_lines
+from optnano.export.recheck import ExportCheck, check_gains
 from optnano.gains import GainsDocument, load_gains
-from optnano.export.toml_writer import dumps_toml
 
 __all__ = ["ExportFormat", "ExportResult", "CSV_COLUMNS", "render", "export_gains",
-           "format_from_suffix"]
+           "format_from_suffix", "dumps_toml"]
 
 #: the header row of the CSV coefficient file
 CSV_COLUMNS = ("section", "b0", "b1", "b2", "a0", "a1", "a2")
@@ -72,8 +77,8 @@ def format_from_suffix(path: str | os.PathLike[str]) -> ExportFormat:
     return _SUFFIXES[suffix]
 
 
-def _csv(gains: GainsDocument, name: str) -> str:
-    lines = [f"# {ln}" for ln in describe_lines(gains, name)]
+def _csv(gains: GainsDocument, name: str, check: ExportCheck | None = None) -> str:
+    lines = [f"# {ln}" for ln in describe_lines(gains, name, check)]
     lines += [f"# ts_s = {gains.ts_s!r}", f"# fs_hz = {gains.fs_hz!r}",
               f"# error_unit = {gains.units['error']}",
               f"# command_unit = {gains.units['command']}",
@@ -97,7 +102,38 @@ def _json_text(value: object, indent: str = "") -> str:
     return json.dumps(value, allow_nan=False)
 
 
-def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) -> str:
+def _comment_text(text: str) -> str:
+    """TOML comments may hold tabs but no other control character."""
+    return "".join(ch if ch == "\t" or (ord(ch) >= 0x20 and ord(ch) != 0x7F) else " "
+                   for ch in text)
+
+
+def _no_none(value: object, path: str = "") -> None:
+    if value is None:
+        raise ValueError(f"TOML has no null value ({path or 'the document'}); drop None entries "
+                         "before writing.")
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _no_none(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _no_none(v, f"{path}[{i}]")
+
+
+def dumps_toml(doc: Mapping[str, Any], header: list[str] | None = None) -> str:
+    """A JSON-like tree as a TOML document, by tomli-w, after ``# `` comment lines ``header``.
+
+    Floats are written so that they read back to the same double (``inf`` and ``nan``
+    included); ``None`` has no TOML form and is refused (``ValueError``).
+    """
+    _no_none(doc)
+    lines = [("# " + _comment_text(ln)).rstrip() for ln in header or []]
+    text = tomli_w.dumps(dict(doc), indent=4)
+    return ("\n".join(lines) + "\n\n" if lines else "") + text
+
+
+def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME,
+           check: ExportCheck | None = None) -> str:
     """The text of one export of the gains document.
 
     Parameters
@@ -108,6 +144,9 @@ def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) ->
         The format.
     name : str
         The controller's name: the C identifiers' prefix, and ``name`` in the other formats.
+    check : ExportCheck, optional
+        What export re-verified (stated in the C header, CSV and TOML comments, and under
+        ``checked`` in JSON/TOML).
 
     Raises
     ------
@@ -116,14 +155,20 @@ def render(gains: GainsDocument, fmt: ExportFormat, name: str = DEFAULT_NAME) ->
     """
     validate_c_name(name)
     if fmt is ExportFormat.C:
-        return render_c_header(gains, name)
+        return render_c_header(gains, name, check)
     if fmt is ExportFormat.CSV:
-        return _csv(gains, name)
+        return _csv(gains, name, check)
     doc = coefficient_document(gains, name)
+    if check is not None:
+        doc["checked"] = {"sections": check.sections,
+                          "sections_match": check.sections_match is not False,
+                          "margins_reverified": [m.plant for m in check.margins],
+                          "margins_not_checked": list(check.missing),
+                          "warnings": list(check.warnings)}
     if fmt is ExportFormat.JSON:
         return _json_text(doc) + "\n"
     if fmt is ExportFormat.TOML:
-        return dumps_toml(doc, header=describe_lines(gains, name))
+        return dumps_toml(doc, header=describe_lines(gains, name, check))
     raise InputError(f"unknown export format {fmt!r}.")  # pragma: no cover - enum is closed
 
 
@@ -140,6 +185,8 @@ class ExportResult:
     n_sections : int
     ts_s : float
         Sample time, s.
+    check : ExportCheck or None
+        What was re-verified before writing.
     """
 
     path: Path
@@ -147,11 +194,24 @@ class ExportResult:
     name: str
     n_sections: int
     ts_s: float
+    check: ExportCheck | None = None
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """What the user must know about the exported controller (empty: nothing)."""
+        return self.check.warnings if self.check is not None else ()
 
     def to_dict(self) -> dict[str, object]:
         """A plain summary (for ``--json``)."""
-        return {"out": str(self.path), "format": self.format.value, "name": self.name,
-                "n_sections": self.n_sections, "ts_s": self.ts_s}
+        out: dict[str, object] = {"out": str(self.path), "format": self.format.value,
+                                  "name": self.name, "n_sections": self.n_sections,
+                                  "ts_s": self.ts_s}
+        if self.check is not None:
+            out["checked"] = {"sections": self.check.sections,
+                              "margins_reverified": [m.plant for m in self.check.margins],
+                              "margins_not_checked": list(self.check.missing),
+                              "warnings": list(self.check.warnings)}
+        return out
 
 
 def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str],
@@ -183,6 +243,7 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
     if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
         raise InputError(f"{out_path}: is the gains document itself; choose another output path.")
     gains = load_gains(src, need_discrete=True)
-    atomic_write(out_path, render(gains, fmt, name))
+    check = check_gains(gains)
+    atomic_write(out_path, render(gains, fmt, name, check))
     return ExportResult(path=out_path, format=fmt, name=name, n_sections=gains.n_sections,
-                        ts_s=gains.ts_s)
+                        ts_s=gains.ts_s, check=check)
