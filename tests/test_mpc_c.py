@@ -53,7 +53,9 @@ def test_c_equals_python_in_closed_loop(disturbance):
     assert np.max(np.abs(c.y - py.y)) < 1e-14  # m
     assert np.any(np.isclose(np.abs(py.u), 1.5)) and np.any(np.isclose(np.abs(np.diff(py.u, axis=0)), 0.05))
     assert np.all(np.abs(c.u) <= 1.5)
-    gi = run_python(MpcController(design, SolverName.GI), design.model, R, d, T)
+    gi_ctrl = MpcController(design, SolverName.GI)
+    run_python(gi_ctrl, design.model, R, d, T)
+    gi = run_python(gi_ctrl, design.model, R, d, T)  # reset() forgets the warm start, as the C
     assert np.max(np.abs(gi.u - c.u)) < 1e-12  # the same algorithm, compiled by numba
     assert np.array_equal(gi.status, np.zeros(T, dtype=int))
 

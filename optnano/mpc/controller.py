@@ -201,6 +201,9 @@ class MpcController:
         self._z[:] = 0.0
         self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
         self._z[self._sl["u"]] = u
+        if self._gi is not None:  # the compiled step's warm start: none after a reset (as the C)
+            _, _, I, M = self._gi
+            I[M[3 * 29] + M[3 * 29 + 1] - 1] = 0
         self.stats = MpcStats()
         self.last_status = QpStatus.SOLVED
 
@@ -252,7 +255,8 @@ class MpcController:
         z[sl["u"]] = u
         return u
 
-    def plan(self, xi: np.ndarray, u_prev: np.ndarray, r_preview: np.ndarray) -> tuple[np.ndarray, QpStatus]:
+    def plan(self, xi: np.ndarray, u_prev: np.ndarray,
+             r_preview: np.ndarray) -> tuple[np.ndarray, QpStatus]:
         """Solve the QP for a given prediction state, without the observer: the planned
         commands u_k ... u_(k+N-1) (N x nu, V) and the status.
 
@@ -271,7 +275,8 @@ class MpcController:
         res = self.backend.solve(q, np.clip(lo, -INF, INF), np.clip(hi, -INF, INF))
         first = self.form.first.start
         v = res.z[first:first + self.horizon * self.nu]
-        return (np.tile(self.form.u_scale, self.horizon) * v).reshape(self.horizon, self.nu), res.status
+        U = (np.tile(self.form.u_scale, self.horizon) * v).reshape(self.horizon, self.nu)
+        return U, res.status
 
     def estimate(self) -> dict[str, np.ndarray]:
         """The observer's predicted plant state and disturbance for the next sample."""
