@@ -1,17 +1,38 @@
 """Atomic file output: a temporary file in the target's folder, then a rename.
 
 A write that fails leaves no new file behind and an existing file exactly as it was.
+
+The target is where the path leads: a symbolic link is written through (the file it points
+to is replaced, the link stays a link; a dangling link creates its target).  A character
+device or a FIFO (``/dev/null``, ``/dev/stdout``, a pipe) cannot be replaced by a rename: it is
+written directly (no atomicity there, nor any need: it keeps no earlier content).  Block
+devices and sockets are refused.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 from optnano.errors import InputError
 
 __all__ = ["atomic_write", "check_writable"]
+
+
+def _target(p: Path) -> Path:
+    """The file a write to ``p`` lands in: ``p``, or the end of its chain of symbolic links."""
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
+def _special(t: Path) -> int | None:
+    """The ``st_mode`` of ``t`` if it exists and is not a regular file or a folder."""
+    try:
+        mode = os.stat(t).st_mode
+    except OSError:
+        return None
+    return None if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else mode
 
 
 def check_writable(path: str | os.PathLike[str]) -> Path:
@@ -30,10 +51,20 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
     Raises
     ------
     InputError
-        If the folder does not exist, is not writable, or ``path`` is a folder.
+        If the folder does not exist, is not writable, or ``path`` is a folder, a block
+        device or a socket.
     """
     p = Path(path)
-    folder = p.parent if str(p.parent) else Path(".")
+    mode = _special(p)
+    if mode is not None:
+        if not (stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+            kind = "a block device" if stat.S_ISBLK(mode) else "a socket or special file"
+            raise InputError(f"{p}: is {kind}; expected a file path for the output.")
+        if not os.access(p, os.W_OK):
+            raise InputError(f"{p}: the device or pipe is not writable.")
+        return p
+    t = _target(p)
+    folder = t.parent if str(t.parent) else Path(".")
     if p.is_dir():
         raise InputError(f"{p}: is a folder; expected a file path for the output.")
     if not folder.is_dir():
@@ -58,7 +89,7 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> Path:
     Returns
     -------
     Path
-        The destination.
+        The destination as given (a link stays a link; its target holds ``data``).
 
     Raises
     ------
@@ -67,9 +98,17 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> Path:
     """
     p = check_writable(path)
     payload = data.encode("utf-8") if isinstance(data, str) else data
-    folder = p.parent if str(p.parent) else Path(".")
+    if _special(p) is not None:  # a character device or a FIFO: written as it is
+        try:
+            with open(p, "wb") as fh:
+                fh.write(payload)
+        except OSError as exc:
+            raise InputError(f"{p}: cannot write there ({exc.strerror}).") from exc
+        return p
+    t = _target(p)
+    folder = t.parent if str(t.parent) else Path(".")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=f".{t.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
         raise InputError(f"{p}: cannot write there ({exc.strerror}).") from exc
     try:
@@ -77,14 +116,14 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> Path:
             fh.write(payload)
             fh.flush()
             os.fsync(fh.fileno())
-        if p.exists():
+        if t.exists():
             try:
-                os.chmod(tmp, p.stat().st_mode & 0o7777)
+                os.chmod(tmp, t.stat().st_mode & 0o7777)
             except OSError:
                 pass
         else:
             os.chmod(tmp, 0o644)
-        os.replace(tmp, p)
+        os.replace(tmp, t)
     except OSError as exc:
         try:
             os.unlink(tmp)

@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from optnano.atomic import atomic_write
 from optnano.errors import InputError, ModelError
 from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
@@ -398,11 +399,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
         out.mkdir(parents=True, exist_ok=True)
-        for f in files:
-            # same file system only for the staging folder's parent; copy then rename in place
-            tmp = out / f".{f}.optnano-tmp"
-            shutil.copyfile(staging / f, tmp)
-            os.replace(tmp, out / f)
+        for f in files:  # each file atomically in place (through a link to its target)
+            atomic_write(out / f, (staging / f).read_bytes())
         for f in stale:
             (out / f).unlink(missing_ok=True)
         return result
