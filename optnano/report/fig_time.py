@@ -30,7 +30,7 @@ def _label(name: str) -> str:
 
 
 def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
-                      max_points: int = 300) -> Any:
+                      max_points: int = 250) -> Any:
     """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
     by its own peak (the report's table gives the peaks): x solid, y dashed."""
     fig = new_figure(fig, 4.4)
@@ -56,7 +56,7 @@ def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = 
     return fig
 
 
-def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
+def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 300) -> Any:
     """|r - y| against time on a log scale, one panel per trajectory, every controller (its
     colour; x solid, y dashed)."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
@@ -91,7 +91,7 @@ def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.hypot(cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"])
 
 
-def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700) -> Any:
+def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
     """Each circle trajectory: the reference (dashed) and every controller's path with its
     deviation from the reference magnified by a power of ten (each controller its own, given
     in the legend), so that a 10 nm error on a 10 um circle shows its shape."""
@@ -118,7 +118,9 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 700)
             mag = 10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0)))
             x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
             y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
-            a.plot(fac * x[k], fac * y[k], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
+            # each run its own samples: runs of one trajectory may differ in length (a hold)
+            kr = np.unique(np.linspace(0, c["t"].size - 1, min(max_points, c["t"].size)).astype(int))
+            a.plot(fac * x[kr], fac * y[kr], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
                    label=f"{r.controller} × {mag:g}")
         a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
         a.legend(loc="center", frameon=False, fontsize=6.0)

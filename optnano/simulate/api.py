@@ -8,7 +8,6 @@ the sample instants (:mod:`optnano.linsys.mimo`).
 
 from __future__ import annotations
 
-import io
 import os
 import time
 from dataclasses import dataclass, field
@@ -52,13 +51,11 @@ class SimResult:
     info: dict[str, Any] = field(default_factory=dict)
 
     def csv_text(self) -> str:
-        """sim.csv: one header row, one row per sample."""
+        """sim.csv: one header row, one row per sample (12 significant digits)."""
+        from optnano.simulate.csvtext import table_csv
+
         names = list(self.columns)
-        table = np.column_stack([self.columns[n] for n in names])
-        buf = io.StringIO()
-        np.savetxt(buf, table, fmt=["%.15g"] + ["%.17g"] * (len(names) - 1), delimiter=",",
-                   header=",".join(names), comments="")
-        return buf.getvalue()
+        return table_csv(names, np.column_stack([self.columns[n] for n in names]))
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
         """Write sim.csv atomically."""
@@ -266,23 +263,34 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     return res
 
 
+def _dc_inverse(stage: Stage) -> np.ndarray | None:
+    """The inverse of the plant's static gain (None for a plant without one), cached."""
+    if "dc_inverse" not in stage._cache:
+        try:
+            inv = np.linalg.inv(stage.system.dc_gain())
+            stage._cache["dc_inverse"] = inv if np.all(np.isfinite(inv)) else None
+        except np.linalg.LinAlgError:
+            stage._cache["dc_inverse"] = None
+    return stage._cache["dc_inverse"]
+
+
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:
     """The plant input that holds ``position`` at rest (zero without a static inverse)."""
     if not np.any(position):
         return np.zeros(stage.system.n_inputs)
-    try:
-        return np.linalg.solve(stage.system.dc_gain(), position)
-    except np.linalg.LinAlgError:
+    inv = _dc_inverse(stage)
+    if inv is None:
         raise InputError("the trajectory starts away from 0 but the plant has no static "
-                         "inverse (an integrator); start the trajectory at 0.") from None
+                         "inverse (an integrator); start the trajectory at 0.")
+    return inv @ position
 
 
 def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
     """The static commands of the run about the operating point, per input (nu x 2)."""
-    try:
-        u = (W @ np.linalg.solve(stage.system.dc_gain(), r.T)).T
-    except np.linalg.LinAlgError:
+    inv = _dc_inverse(stage)
+    if inv is None:
         return np.zeros((stage.system.n_inputs, 2))
+    u = r @ (W @ inv).T
     return np.column_stack([u.min(axis=0), u.max(axis=0)])
 
 
