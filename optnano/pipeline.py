@@ -25,6 +25,7 @@ from optnano.errors import InputError, ModelError
 from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
 from optnano.jsonable import to_jsonable
+from optnano.linsys.margin_text import margins_text
 from optnano.plants import MBK, Plant
 from optnano.problem import Problem
 
@@ -481,11 +482,8 @@ def summary_text(result: RunResult) -> str:
             row = "           "
         row += (" " if row.endswith(":") or not row.strip() else ", ") + it
     lines.append(row)
-    for mg in t.get("margins") or []:
-        lines.append(f"            {mg.get('plant')}: GM {_f(mg.get('gm_db', np.nan), 'dB')}, "
-                     f"PM {_f(mg.get('pm_deg', np.nan), 'deg')}, Ms {_f(mg.get('ms_db', np.nan), 'dB')}, "
-                     f"crossover {_f(mg.get('crossover_hz', np.nan), 'Hz')}"
-                     + ("" if mg.get("stable", True) else ", UNSTABLE"))
+    for mg in t.get("margins") or []:  # distances from the critical point, crossing, side
+        lines.append(f"            {mg.get('plant')}: {margins_text(mg)}")
     e = d.get("export", {})
     lines.append(f"  export    {e.get('name')}: " + ", ".join(
         next(s.files for s in result.steps if s.name == "export")))

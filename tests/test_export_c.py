@@ -230,7 +230,8 @@ def test_header_documents_and_round_trips_coefficients(cli, tmp_path):
     assert "#define ctrl_N_SECTIONS 3" in text
     assert "Sample time: 0.0002 s (5000 Hz)" in text
     assert "in m;" in text and "in V." in text
-    assert "model.json: GM 13.1 dB, PM 40.2 deg, Ms 5.3 dB, crossover 118 Hz" in text
+    assert ("model.json: GM 13.1 dB (|L| below 1), PM 40.2 deg (phase above -180 deg), Ms 5.3 dB, "
+            "crossover 118 Hz" in text)
     # every coefficient printed reads back to the same double
     block = text.split("static const double c[ctrl_N_SECTIONS][5] = {", 1)[1].split("};", 1)[0]
     rows = [[float(v) for v in r.split(",")] for r in re.findall(r"\{([^{}]*)\}", block)]

@@ -112,9 +112,10 @@ def test_csv_has_header_rows_and_metadata(cli, gains_file, tmp_path):
     joined = "\n".join(comments)
     assert "# ts_s = 0.0001" in joined and "# fs_hz = 10000.0" in joined
     assert "# error_unit = m" in joined and "# command_unit = A" in joined
-    assert ("y0.json: GM 13.4 dB, PM 41 deg, Ms 5.1 dB, crossover 95.5 Hz, closed loop stable"
-            in joined)
-    assert "y5mm.json: GM inf dB, PM 37.9 deg" in joined
+    # margins as distances from the critical point with their side (signed values in JSON)
+    assert ("y0.json: GM 13.4 dB (|L| below 1), PM 41 deg (phase above -180 deg), Ms 5.1 dB, "
+            "crossover 95.5 Hz, stable" in joined)
+    assert "y5mm.json: GM inf (no phase crossover), PM 37.9 deg" in joined
     assert "GM >= 12.9 dB, PM >= 37.2 deg, Ms <= 6 dB" in joined
     # the comments all come first, so numpy reads the table after them
     data = np.loadtxt(io.StringIO(text), delimiter=",", skiprows=len(comments) + 1, ndmin=2)

@@ -55,7 +55,7 @@ def test_an_unedited_document_is_reverified(cli, gains_files, tmp_path):
     r, header = _export(cli, path, tmp_path / "c.h")
     assert "Checked at export: the sections equal the continuous controller" in header
     assert "Margins re-verified at export on the plant models" in header
-    assert f"GM {m.gm_db:.6g} dB" in header and "NOT re-checked" not in header
+    assert f"model.json: GM {m.gm_db:.3g} dB" in header and "NOT re-checked" not in header
     assert "WARNING" not in header and "WARNING" not in r.err
     # independent reference for the re-verified margin: python-control on the sampled loop
     P = control.c2d(control.tf([1.0], [PLANT.m, PLANT.b, PLANT.k]), TS, "zoh")

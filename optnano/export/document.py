@@ -14,6 +14,7 @@ from typing import Any
 from optnano import __version__
 from optnano.export.recheck import ExportCheck
 from optnano.gains import GainsDocument
+from optnano.linsys.margin_text import margins_text
 
 __all__ = ["COEFFICIENTS_SCHEMA", "FORM", "INFINITY_STANDIN", "coefficient_document",
            "describe_lines"]
@@ -141,17 +142,20 @@ def _margin_lines(gains: GainsDocument, check: ExportCheck | None) -> list[str]:
     missing = [m.plant for m in gains.margins if m.plant not in verified]
     lines = []
     if verified:
-        lines.append("Margins re-verified at export on the plant models, per plant:")
+        lines.append("Margins re-verified at export on the plant models, per plant (distance "
+                     "from the critical point, crossing, side):")
         for name, lm in verified.items():
-            parts = [f"GM {_num(lm.gm_db)} dB", f"PM {_num(lm.pm_deg)} deg",
-                     f"Ms {_num(lm.ms_db)} dB", f"crossover {_num(lm.crossover_hz)} Hz",
-                     "closed loop stable" if lm.stable else "closed loop UNSTABLE"]
-            lines.append(f"  {name}: " + ", ".join(parts) + ".")
+            lines.append(f"  {name}: {margins_text(lm)}.")
     if missing:
         lines.append("Margins as recorded in the gains document, NOT re-checked at export (no "
                      "plant model found for them; if the file was edited they may not hold):")
-        for m in gains.margins:
+        raw = gains.raw.get("margins", []) if isinstance(gains.raw.get("margins"), list) else []
+        for i, m in enumerate(gains.margins):
             if m.plant not in missing:
+                continue
+            entry = raw[i] if i < len(raw) and isinstance(raw[i], dict) else {}
+            if entry:
+                lines.append(f"  {m.plant}: {margins_text({**entry, **m.values})}.")
                 continue
             parts = [f"{_MARGIN_LABELS[k][0]} {_num(v)} {_MARGIN_LABELS[k][1]}"
                      for k, v in m.values.items()]
