@@ -25,6 +25,8 @@ def _lookup(problem: Problem, dotted: str) -> Any:
     roots: dict[str, Any] = {"facts": problem.facts, "plant": problem.plant_spec, "frf": problem.frf,
                              "identify": problem.identify, "tune": problem.tune,
                              "trajectories": problem.trajectories, "export": problem.export}
+    roots.update(getattr(problem, "raw_sections", None) or {})  # every section, checked values
+    roots.setdefault("trajectories", problem.trajectories)
     node: Any = roots
     for part, idx in re.findall(r"([^.\[\]]+)|\[(\d+)\]", dotted):
         try:
