@@ -33,7 +33,10 @@ def xy_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("report") / "xy"
     run_pipeline(load_problem("xy_stage"), out, command_line=["optnano", "run", "xy_stage"])
     first = {n: (out / n).stat().st_size for n in ("report.html", "report.pdf")}
-    add_simulations(out)
+    summary = json.loads((out / "summary.json").read_text())
+    runs = (summary["steps"].get("simulate") or {}).get("runs")
+    if not runs:  # an optnano without a simulate step: simulations in the contract's format
+        add_simulations(out)
     return out, first
 
 

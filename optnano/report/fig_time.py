@@ -60,28 +60,29 @@ def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 300
     """|r - y| against time on a log scale, one panel per trajectory, every controller (its
     colour; x solid, y dashed)."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
-    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    ctrls = list(dict.fromkeys(r.label for r in runs))
     fig = new_figure(fig, 0.55 + 1.25 * max(len(trajs), 1))
     ax = axes_grid(fig, max(len(trajs), 1), 1, hspace_in=0.4, top_in=0.2)[:, 0]
     for j, tr in enumerate(trajs):
-        lo = np.inf
-        for r in runs:
-            if r.trajectory != tr or r.columns is None:
-                continue
-            i = ctrls.index(r.controller)
+        mine = [r for r in runs if r.trajectory == tr and r.columns is not None]
+        top = max([float(np.max(np.abs(r.columns[f"e_{a}"]))) for r in mine for a in ("x", "y")
+                   if r.columns is not None and f"e_{a}" in r.columns] + [1e-300])
+        floor = top * 1e-5  # five decades below the panel's largest error
+        for r in mine:
+            assert r.columns is not None
+            i = ctrls.index(r.label)
             for axis, ls in (("x", "-"), ("y", "--")):
                 if f"e_{axis}" not in r.columns:
                     continue
                 e = np.abs(r.columns[f"e_{axis}"])
                 tt, ee = minmax_thin(r.columns["t"], e, max_points)
-                floor = max(float(np.max(e)) * 1e-4, 1e-13)
-                lo = min(lo, floor)
                 ax[j].semilogy(tt, np.maximum(ee, floor), color=f"C{i % 10}", ls=ls, lw=0.7,
-                               label=r.controller if axis == "x" else None)
+                               label=r.label if axis == "x" else None)
+        ax[j].set_ylim(floor, top * 2)
         ax[j].set_title(_label(tr), fontsize=7.5, loc="left")
         ax[j].set_ylabel("|e| [m]")
         style_axes(ax[j])
-    ax[0].legend(loc="upper right", frameon=False, ncol=len(ctrls))
+    ax[0].legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), frameon=False, ncol=len(ctrls))
     ax[-1].set_xlabel("time [s]")
     return fig
 
@@ -102,7 +103,7 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400)
     n = max(len(by), 1)
     fig = new_figure(fig, 2.9)
     ax = axes_grid(fig, 1, n, wspace_in=0.55, top_in=0.35, left_in=0.55)[0]
-    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    ctrls = list(dict.fromkeys(r.label for r in runs))
     for a, (tr, rs) in zip(ax, by.items()):
         c0 = rs[0].columns
         assert c0 is not None
@@ -120,8 +121,8 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400)
             y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
             # each run its own samples: runs of one trajectory may differ in length (a hold)
             kr = np.unique(np.linspace(0, c["t"].size - 1, min(max_points, c["t"].size)).astype(int))
-            a.plot(fac * x[kr], fac * y[kr], color=f"C{ctrls.index(r.controller) % 10}", lw=0.8,
-                   label=f"{r.controller} × {mag:g}")
+            a.plot(fac * x[kr], fac * y[kr], color=f"C{ctrls.index(r.label) % 10}", lw=0.8,
+                   label=f"{r.label} × {mag:g}")
         a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
         a.legend(loc="center", frameon=False, fontsize=6.0)
         a.set_aspect("equal", adjustable="datalim")
@@ -135,7 +136,7 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
     """RMS and maximum tracking error (worst axis) of every simulation, by trajectory and
     controller, on a log scale: open loop against closed loop against MPC."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs))
-    ctrls = list(dict.fromkeys(r.controller for r in runs))
+    ctrls = list(dict.fromkeys(r.label for r in runs))
     fig = new_figure(fig, 3.0)
     a_rms, a_max = axes_grid(fig, 1, 2, wspace_in=0.7, top_in=0.45, bottom_in=0.8)[0]
     width = 0.8 / max(len(ctrls), 1)
@@ -144,7 +145,7 @@ def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
             vals = []
             for tr in trajs:
                 v = [max(float(m.get(key) or 0.0) for m in (r.metrics.get("axes") or {}).values())
-                     for r in runs if r.trajectory == tr and r.controller == ctrl
+                     for r in runs if r.trajectory == tr and r.label == ctrl
                      and r.metrics.get("axes")]
                 vals.append(v[0] if v else np.nan)
             x = np.arange(len(trajs)) + (j - (len(ctrls) - 1) / 2) * width

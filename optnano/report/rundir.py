@@ -42,6 +42,8 @@ class SimRun:
         The ``sim_*.csv`` it wrote, when known.
     columns : dict or None
         That CSV's columns (name -> array; ``t`` in s, positions in m).
+    variant : str
+        How the run differs from the plain one (``other axis free`` ...), or ``""``.
     """
 
     trajectory: str
@@ -49,6 +51,12 @@ class SimRun:
     metrics: dict[str, Any]
     file: str | None = None
     columns: Table | None = None
+    variant: str = ""
+
+    @property
+    def label(self) -> str:
+        """The controller, with the variant when there is one (``smc (other axis free)``)."""
+        return f"{self.controller} ({self.variant})" if self.variant else self.controller
 
     @property
     def axes(self) -> list[str]:
@@ -121,18 +129,21 @@ def _optional_json(path: Path, what: str) -> dict[str, Any] | None:
 
 def _sim_runs(folder: Path, summary: dict[str, Any]) -> list[SimRun]:
     steps = summary.get("steps") or {}
-    raw = (steps.get("simulate") or {}).get("runs") if isinstance(steps, dict) else None
+    sim = (steps.get("simulate") or {}) if isinstance(steps, dict) else {}
     runs: list[SimRun] = []
-    for i, r in enumerate(raw or []):
-        if not isinstance(r, dict) or not isinstance(r.get("metrics", {}), dict):
-            raise ModelError(f"{folder / 'summary.json'}: steps.simulate.runs[{i}] must be an "
-                             "object with trajectory, controller and metrics.")
-        file = r.get("file") or r.get("sim")
-        run = SimRun(str(r.get("trajectory", "")), str(r.get("controller", "")),
-                     dict(r.get("metrics") or {}), str(file) if file else None)
-        if run.file and (folder / run.file).is_file():
-            run.columns = read_columns(folder / run.file)
-        runs.append(run)
+    for key in ("runs", "other_axis_free"):
+        for i, r in enumerate(sim.get(key) or []):
+            if not isinstance(r, dict) or not isinstance(r.get("metrics", {}), dict):
+                raise ModelError(f"{folder / 'summary.json'}: steps.simulate.{key}[{i}] must be "
+                                 "an object with trajectory, controller and metrics.")
+            file = r.get("file") or r.get("sim")
+            variant = r.get("variant") or ("other axis free" if key == "other_axis_free" else "")
+            run = SimRun(str(r.get("trajectory", "")), str(r.get("controller", "")),
+                         dict(r.get("metrics") or {}), str(file) if file else None,
+                         variant=str(variant))
+            if run.file and (folder / run.file).is_file():
+                run.columns = read_columns(folder / run.file)
+            runs.append(run)
     return runs
 
 

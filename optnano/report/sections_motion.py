@@ -52,7 +52,7 @@ def sim_rows(runs: list[SimRun]) -> list[list[str]]:
         axes = r.metrics.get("axes") or {}
         contour = r.metrics.get("contour") or {}
         for i, (axis, m) in enumerate(axes.items()):
-            rows.append([r.trajectory if i == 0 else "", r.controller if i == 0 else "", axis,
+            rows.append([r.trajectory if i == 0 else "", r.label if i == 0 else "", axis,
                          fmt(m.get("rms_error_m")), fmt(m.get("max_error_m")),
                          fmt(m.get("steady_error_m")), fmt(m.get("max_abs_command")),
                          str(m.get("saturated_samples", "—")),
@@ -83,12 +83,14 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
                                   "saturated samples", "contour max [m]"], sim_rows(runs),
                                  "Every simulation of the run (summary.json steps.simulate.runs).",
                                  key="sims"))
-    if len({r.controller for r in runs}) > 1 or len(runs) > 1:
+    plain = [r for r in runs if not r.variant]
+    if len(plain) > 1:
         sec.blocks.append(FigureBlock(
             "compare", "Open loop against closed loop against MPC: RMS and maximum tracking "
             "error of the worst axis, per trajectory and controller (log scale).",
-            partial(ft.plot_comparison, runs), 7.0, 3.0))
-    with_csv = [r for r in runs if r.columns is not None]
+            partial(ft.plot_comparison, plain), 7.0, 3.0))
+    # the figures: the plain runs (variants such as "other axis free" are in the table)
+    with_csv = [r for r in runs if r.columns is not None and not r.variant]
     if with_csv:
         n_traj = len({r.trajectory for r in with_csv})
         sec.blocks.append(FigureBlock(

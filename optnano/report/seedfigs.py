@@ -123,7 +123,8 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
                    "trajectories", lambda r: _traj_peak(r, "*poly*")),
         SeedFigure("Fig. 7", "open-loop tracking with coupling compensation",
                    "error < 2.0 µm; coupling 225 → 65 nm", "tracking",
-                   lambda r: _nm(_sim(r, "open-loop*", "*poly*", "max_error_m"), "max error")),
+                   lambda r: _nm(_sim(r, "open-loop+compensation", "*poly*", "max_error_m"),
+                                 "max error")),
         SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
                    "error < 50 nm; coupling < 225 nm", "tracking",
                    lambda r: _closed(r, "smc", "*poly*", "max_error_m", "max error")),
@@ -181,4 +182,15 @@ def seed_section(run: RunFolder, seed: str | None, figure_numbers: Mapping[str, 
                                  "(only their text is available); each is listed with its "
                                  "published numbers beside the figure and number of this run.",
                                  key="seedtable"))
+    verdicts = run.step("simulate").get("seed_comparison") or []
+    if verdicts:
+        vrows = [[str(v.get("experiment", "")), str(v.get("seed_says", "")), fmt(v.get("seed_m")),
+                  fmt(v.get("simulated_m")), str(v.get("verdict", "")), str(v.get("note", ""))]
+                 for v in verdicts if isinstance(v, Mapping)]
+        sec.blocks.append(TableBlock(
+            ["experiment", "seed gives", "seed [m]", "simulated [m]", "verdict", "why"], vrows,
+            "The simulate step's comparison with the seed's published errors (summary.json "
+            "steps.simulate.seed_comparison): 'below' is an upper bound, 'about' a measured value "
+            "(within a factor 1.5).",
+            [r[4] != "reproduced" for r in vrows], "not reproduced", key="seedverdicts"))
     return sec
