@@ -20,10 +20,12 @@ from typing import Any, Callable
 
 import numpy as np
 
+from optnano.atomic import atomic_write
 from optnano.errors import InputError, ModelError
 from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
 from optnano.jsonable import to_jsonable
+from optnano.linsys.margin_text import margins_text
 from optnano.plants import MBK, Plant
 from optnano.problem import Problem
 
@@ -423,11 +425,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
         out.mkdir(parents=True, exist_ok=True)
-        for f in files:
-            # same file system only for the staging folder's parent; copy then rename in place
-            tmp = out / f".{f}.optnano-tmp"
-            shutil.copyfile(staging / f, tmp)
-            os.replace(tmp, out / f)
+        for f in files:  # each file atomically in place (through a link to its target)
+            atomic_write(out / f, (staging / f).read_bytes())
         for f in stale:
             (out / f).unlink(missing_ok=True)
         return result
@@ -483,11 +482,8 @@ def summary_text(result: RunResult) -> str:
             row = "           "
         row += (" " if row.endswith(":") or not row.strip() else ", ") + it
     lines.append(row)
-    for mg in t.get("margins") or []:
-        lines.append(f"            {mg.get('plant')}: GM {_f(mg.get('gm_db', np.nan), 'dB')}, "
-                     f"PM {_f(mg.get('pm_deg', np.nan), 'deg')}, Ms {_f(mg.get('ms_db', np.nan), 'dB')}, "
-                     f"crossover {_f(mg.get('crossover_hz', np.nan), 'Hz')}"
-                     + ("" if mg.get("stable", True) else ", UNSTABLE"))
+    for mg in t.get("margins") or []:  # distances from the critical point, crossing, side
+        lines.append(f"            {mg.get('plant')}: {margins_text(mg)}")
     e = d.get("export", {})
     lines.append(f"  export    {e.get('name')}: " + ", ".join(
         next(s.files for s in result.steps if s.name == "export")))
