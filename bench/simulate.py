@@ -59,7 +59,7 @@ def baseline(stage, ref, noise: bool):
     s = dataclasses.replace(stage, system=stage.system.channel("x", "x"), _cache={})
     sp = s.sampled(TS, 1.0)
     eff = s.effects(np.array([[ref.pos[:, 0].min() * SMC["k_hat"], ref.pos[:, 0].max() * SMC["k_hat"]]]))[0]
-    sens = s.sensing()[0]
+    sens = s.sensing()[0][:3]  # A/D low, high, step (the run starts at 0: no offset)
     p = _smc_parameters(SMC, TS, PREWARP_HZ, "bench")
     Phi, G0, C = sp.Phi, sp.G0[:, 0], sp.C[0]
     nx = Phi.shape[0]
