@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from optnano.simulate.controllers import AxisController, ControllerKind, _smc_parameters
+from optnano.simulate.controllers import AxisController, ControllerKind, smc_parameters
 from optnano.simulate.reference import reference_from_trajectory
 from optnano.simulate.resolve import resolve_stage
 from optnano.trajectory import oscillation
@@ -23,7 +23,7 @@ PREWARP_HZ = 77.85898972268501
 def case():
     """(stage with every effect, {axis: smc law}, 1.1 s of the 20 um oscillation on x)."""
     stage = resolve_stage("piezo_2dof")
-    p = _smc_parameters(SMC, TS, PREWARP_HZ, "bench")
+    p = smc_parameters(SMC, TS, PREWARP_HZ, "bench")
     ctrl = AxisController(ControllerKind.SMC, "smc", ts_s=TS, compute_delay_samples=1.0, smc=p)
     path = oscillation(20e-6, 0.1, order=7, dwell_s=0.05, cycles=2)
     ref = reference_from_trajectory(sample(path, TS, TrajectoryKind.POLY))

@@ -34,7 +34,7 @@ import numpy as np
 
 from optnano.simulate import kernel as K
 from optnano.simulate.api import simulate
-from optnano.simulate.controllers import _smc_parameters
+from optnano.simulate.controllers import smc_parameters
 from optnano.simulate.hysteresis import bouc_wen_step
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -56,11 +56,11 @@ def baseline(stage, ref, noise: bool):
     """One axis (x) of the stage as a python-control nlsys with dt = ts."""
     import control
 
-    s = dataclasses.replace(stage, system=stage.system.channel("x", "x"), _cache={})
+    s = dataclasses.replace(stage, system=stage.system.channel("x", "x"), memo={})
     sp = s.sampled(TS, 1.0)
     eff = s.effects(np.array([[ref.pos[:, 0].min() * SMC["k_hat"], ref.pos[:, 0].max() * SMC["k_hat"]]]))[0]
     sens = s.sensing()[0][:3]  # A/D low, high, step (the run starts at 0: no offset)
-    p = _smc_parameters(SMC, TS, PREWARP_HZ, "bench")
+    p = smc_parameters(SMC, TS, PREWARP_HZ, "bench")
     Phi, G0, C = sp.Phi, sp.G0[:, 0], sp.C[0]
     nx = Phi.shape[0]
     st = s.settings
@@ -145,9 +145,9 @@ def main() -> None:
     # equivalence: one axis, noise off, both ways
     quiet = dataclasses.replace(stage, settings=dataclasses.replace(
         stage.settings, sensor_noise_rms=0.0, amplifier=dataclasses.replace(
-            stage.settings.amplifier, noise_rms=0.0)), _cache={})
+            stage.settings.amplifier, noise_rms=0.0)), memo={})
     one = dataclasses.replace(quiet, system=quiet.system.channel("x", "x"),
-                              compensation=np.eye(1), _cache={})
+                              compensation=np.eye(1), memo={})
     ours = simulate(one, ctrl["x"], dataclasses.replace(ref, axes=("x",))).columns["y_x"]
     theirs = baseline(one, ref, noise=False)()
     diff = float(np.max(np.abs(ours - theirs.outputs.ravel())))

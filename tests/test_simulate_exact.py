@@ -19,7 +19,7 @@ from optnano.plants import MBK
 from optnano.plants.coupled import Coupled2DOF
 from optnano.plants.mbk import mbk_from_resonance
 from optnano.simulate.api import simulate
-from optnano.simulate.controllers import AxisController, ControllerKind, _smc_parameters
+from optnano.simulate.controllers import AxisController, ControllerKind, smc_parameters
 from optnano.simulate.hysteresis import (bouc_wen_path, calibrate_alpha, identify_bouc_wen,
                                          loop_width_fraction)
 from optnano.simulate.reference import Reference
@@ -178,7 +178,7 @@ def test_hysteresis_is_identifiable_from_a_quasi_static_loop_of_the_stage():
     stage = resolve_stage("piezo_2dof")
     s = stage.settings
     only = dataclasses.replace(s.ideal(), hysteresis=s.hysteresis)
-    stage = dataclasses.replace(stage, settings=only, _cache={})
+    stage = dataclasses.replace(stage, settings=only, memo={})
     n, f = 80000, 0.25  # 8 s: two cycles at 0.25 Hz, quasi-static against the 350 Hz mode
     w = 2 * np.pi * f
     t = np.arange(n) * TS
@@ -202,7 +202,7 @@ SMC_GAINS = {"lambda": 1.35, "kp": 6.5e5, "kv": 198.0, "wf": 1016.0, "m_hat": AX
 
 def _smc(gains: dict = SMC_GAINS, prewarp_hz: float = 78.0) -> AxisController:
     return AxisController(ControllerKind.SMC, "smc", ts_s=TS, compute_delay_samples=1.0,
-                          smc=_smc_parameters(gains, TS, prewarp_hz, "test"))
+                          smc=smc_parameters(gains, TS, prewarp_hz, "test"))
 
 
 def _plain_smc_loop(plant: MBK, gains: dict, r, rv, ra, prewarp_hz: float) -> np.ndarray:

@@ -236,9 +236,9 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     if check_poles and isinstance(ctrls, list):
         key = ("poles", ts, delay, W.tobytes(), tuple(
             (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
-        if key not in stage._cache:
-            stage._cache[key] = closed_loop_radius(sampled, ctrls, W)
-        rho, f_hz = stage._cache[key]
+        if key not in stage.memo:
+            stage.memo[key] = closed_loop_radius(sampled, ctrls, W)
+        rho, f_hz = stage.memo[key]
         if rho > 1.0 + 1e-9:
             raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
                                 f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
@@ -265,13 +265,13 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
 
 def _dc_inverse(stage: Stage) -> np.ndarray | None:
     """The inverse of the plant's static gain (None for a plant without one), cached."""
-    if "dc_inverse" not in stage._cache:
+    if "dc_inverse" not in stage.memo:
         try:
             inv = np.linalg.inv(stage.system.dc_gain())
-            stage._cache["dc_inverse"] = inv if np.all(np.isfinite(inv)) else None
+            stage.memo["dc_inverse"] = inv if np.all(np.isfinite(inv)) else None
         except np.linalg.LinAlgError:
-            stage._cache["dc_inverse"] = None
-    return stage._cache["dc_inverse"]
+            stage.memo["dc_inverse"] = None
+    return stage.memo["dc_inverse"]
 
 
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:

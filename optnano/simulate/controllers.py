@@ -31,6 +31,7 @@ from optnano.simulate import kernel as K
 
 __all__ = ["ControllerKind", "AxisController", "StepController", "gains_controller",
            "open_loop_controller", "zero_controller", "pack_controllers", "sos_state_space",
+           "smc_parameters",
            "OPEN_LOOP"]
 
 OPEN_LOOP = "open-loop"
@@ -104,7 +105,21 @@ def _tustin_constant(ts_s: float, prewarp_hz: Any) -> float:
     return 2.0 / ts_s
 
 
-def _smc_parameters(params: dict[str, Any], ts_s: float, prewarp_hz: Any, where: str) -> np.ndarray:
+def smc_parameters(params: dict[str, Any], ts_s: float, prewarp_hz: Any, where: str) -> np.ndarray:
+    """The kernel's sliding-mode parameter row from an smc document's named gains.
+
+    Parameters
+    ----------
+    params : dict
+        ``lambda`` (1/s), ``kp`` (1/s^2), ``kv`` (1/s), ``wf`` (rad/s), ``m_hat``, ``b_hat``,
+        ``k_hat`` (V s^2/m, V s/m, V/m), ``k_s`` (V) and ``phi`` (boundary layer, m/s).
+    ts_s : float
+        Sample time, s.
+    prewarp_hz : float or None
+        The document's Tustin prewarping frequency, Hz (None: plain bilinear, c = 2 / ts).
+    where : str
+        The document, for messages.
+    """
     names = ("lambda", "kp", "kv", "wf", "m_hat", "b_hat", "k_hat", "k_s", "phi")
     vals = {}
     for n in names:
@@ -155,7 +170,7 @@ def gains_controller(doc_or_path: Any, smc_law: bool = True) -> AxisController:
         if method != "tustin":
             raise ModelError(f"{where}: the sliding-mode law runs by the bilinear rule; the "
                              f"document's discretisation is {method!r}.")
-        p = _smc_parameters(dict(g.parameters), float(disc.ts_s), prewarp_hz, where)
+        p = smc_parameters(dict(g.parameters), float(disc.ts_s), prewarp_hz, where)
         return AxisController(ControllerKind.SMC, smc=p, sos=sos, **common)  # type: ignore[arg-type]
     return AxisController(ControllerKind.SOS, sos=sos, **common)  # type: ignore[arg-type]
 

@@ -56,6 +56,9 @@ class Stage:
         Axis -> (m, b, k) of the estimated model the open-loop inverse (eq. 9) uses.
     name : str
         What the stage is, for summaries.
+    memo : dict
+        Results derived from the stage (sampled plants, packed effects, stability), kept per
+        key; a changed stage is a new Stage (``dataclasses.replace(..., memo={})``).
     """
 
     system: MimoSystem
@@ -63,7 +66,7 @@ class Stage:
     compensation: np.ndarray | None = None
     inverse_models: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     name: str = ""
-    _cache: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+    memo: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.compensation is None:
@@ -78,7 +81,7 @@ class Stage:
 
     def ideal(self) -> "Stage":
         """The same plant with every non-ideal effect off (operating point kept)."""
-        return replace(self, settings=self.settings.ideal(), _cache={})
+        return replace(self, settings=self.settings.ideal(), memo={})
 
     # -- the linear part, creep included -------------------------------------------------
     def augmented_system(self) -> MimoSystem:
@@ -103,9 +106,9 @@ class Stage:
     def sampled(self, ts_s: float, compute_delay_samples: float) -> SampledMimo:
         """The augmented plant sampled at ``ts_s`` (cached per sample time and delay)."""
         key = ("sampled", float(ts_s), float(compute_delay_samples))
-        if key not in self._cache:
-            self._cache[key] = self.augmented_system().sample(ts_s, compute_delay_samples)
-        return self._cache[key]
+        if key not in self.memo:
+            self.memo[key] = self.augmented_system().sample(ts_s, compute_delay_samples)
+        return self.memo[key]
 
     # -- the packed effects ----------------------------------------------------------------
     def effects(self, command_range: np.ndarray | None = None,
@@ -123,8 +126,8 @@ class Stage:
         u0 = (np.zeros(self.system.n_inputs) if start_command is None
               else np.asarray(start_command, dtype=float).ravel())
         key = ("effects", None if rng is None else rng.tobytes(), u0.tobytes())
-        if key in self._cache:
-            return self._cache[key]
+        if key in self.memo:
+            return self.memo[key]
         st = self.settings
         hy = st.hysteresis
         eff = np.zeros((self.system.n_inputs, K.E_COLS))
@@ -138,9 +141,9 @@ class Stage:
         eff[:, K.E_V_OP] = op + u0
         if hy.alpha > 0:
             lo, hi = hy.major_loop
-            if "kappa" not in self._cache:
-                self._cache["kappa"] = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
-            kappa = self._cache["kappa"]
+            if "kappa" not in self.memo:
+                self.memo["kappa"] = secant_slope(hy.alpha, hy.beta_per_v, hy.gamma_per_v, lo, hi)
+            kappa = self.memo["kappa"]
             eff[:, K.E_ALPHA], eff[:, K.E_BETA], eff[:, K.E_GAMMA] = hy.alpha, hy.beta_per_v, hy.gamma_per_v
             eff[:, K.E_SCALE] = 1.0 / (1.0 - kappa)
             for i in range(eff.shape[0]):
@@ -150,7 +153,7 @@ class Stage:
                                        np.linspace(op + a, op + b, 400), np.linspace(op + b, op + a, 400),
                                        np.linspace(op + a, start, 200)])
                 eff[i, K.E_H_OP] = bouc_wen_path(path, hy.alpha, hy.beta_per_v, hy.gamma_per_v)[-1]
-        self._cache[key] = eff
+        self.memo[key] = eff
         return eff
 
     def sensing(self, start_position: np.ndarray | None = None) -> np.ndarray:
