@@ -127,5 +127,5 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(metrics)
     else:
-        sys.stderr.write(_summary_text(metrics, args.out))
+        sys.stdout.write(_summary_text(metrics, args.out))  # results on stdout, progress on stderr
     return 0
