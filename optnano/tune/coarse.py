@@ -34,7 +34,7 @@ __all__ = ["CoarseResult", "global_starts", "forbidden_levels", "free_levels",
            "COARSE_PER_DECADE", "COARSE_CLUSTER", "COARSE_CLUSTER_MANY"]
 
 #: the coarse grid: points per decade and per lightly damped mode (fewer with many plants)
-COARSE_PER_DECADE, COARSE_CLUSTER, COARSE_CLUSTER_MANY = 16, 9, 5
+COARSE_PER_DECADE, COARSE_CLUSTER, COARSE_CLUSTER_MANY = 16, 5, 5
 #: with this many plants or more the first grid is screened on the first plant alone, and the
 #: best fraction of its shapes (at least a minimum number) evaluated on every plant
 _SCREEN_PLANTS, _SCREEN_FRACTION, _SCREEN_MIN = 4, 0.3, 200
@@ -75,65 +75,110 @@ def _wrap(x: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - x, 2 * np.pi)
 
 
-def forbidden_levels(a: np.ndarray, psi: np.ndarray, gm_nat: float, pm_rad: float,
-                     ms_inv: float | None, nyquist_real: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Forbidden gain levels t = -log k of each shape: (lo, hi) arrays of shape (S, M).
+@dataclass
+class _Segments:
+    """The grid segments of S shapes x P plants whose phase comes near -180 deg (|psi| < 90 deg
+    at an end): the only ones where a margin can bind.  Flat arrays, one entry per segment."""
+
+    row: np.ndarray
+    plant: np.ndarray
+    a0: np.ndarray
+    da: np.ndarray
+    p0: np.ndarray
+    dp: np.ndarray
+
+    @classmethod
+    def of(cls, a: np.ndarray, phase: np.ndarray) -> "_Segments":
+        """From log |L0| and psi = arg L0 + pi (any branch), both (S, P, N)."""
+        c = np.cos(phase)
+        near = (c[..., :-1] > 0.0) | (c[..., 1:] > 0.0)  # |psi| < 90 deg at an end
+        srow, splant, sidx = np.nonzero(near)
+        p0 = _wrap(phase[srow, splant, sidx])
+        dp = _wrap(phase[srow, splant, sidx + 1] - phase[srow, splant, sidx])
+        a0 = a[srow, splant, sidx]
+        return cls(srow, splant, a0, a[srow, splant, sidx + 1] - a0, p0, dp)
+
+    def phase_crossings(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mask of segments where psi changes sign, their interpolated log |L0|)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u0 = -self.p0 / self.dp
+        cross = (np.abs(self.dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(self.p0) < 0.5 * np.pi)
+        return cross, self.a0 + np.where(cross, u0, 0.0) * self.da
+
+
+def forbidden_levels(a: np.ndarray, phase: np.ndarray, gm_nat: float, pm_rad: float,
+                     ms_inv: float | None, nyquist_real: bool,
+                     seg: _Segments | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Forbidden gain levels t = -log k of each shape: (lo, hi) arrays of shape (S, K).
 
     Parameters
     ----------
-    a, psi : numpy.ndarray
-        (S, P, N): log |L0| and the phase distance of L0 from -180 deg (rad, wrapped) of S shapes
-        on P plants at N increasing frequencies.
+    a, phase : numpy.ndarray
+        (S, P, N): log |L0| and psi = arg L0 + pi (the phase distance of L0 from -180 deg, any
+        branch) of S shapes on P plants at N increasing frequencies.
     gm_nat, pm_rad : float
         Gain margin (natural log) and phase margin (rad).
     ms_inv : float or None
         1 / Ms (the radius around -1 that |1 + L| must stay out of), or None.
     nyquist_real : bool
         The last point is the Nyquist frequency of a digital loop (L real there).
+
+    Returns
+    -------
+    (lo, hi) : numpy.ndarray
+        Open intervals per row (padded with (inf, inf)).
     """
-    a0, a1 = a[..., :-1], a[..., 1:]
-    p0 = psi[..., :-1]
-    dp = _wrap(psi[..., 1:] - p0)
-    da = a1 - a0
+    S = a.shape[0]
+    seg = _Segments.of(a, phase) if seg is None else seg
     # PM: the part u of each segment where |p0 + u dp| < PM, mapped to levels a0 + u da
+    flat = np.abs(seg.dp) < 1e-12
     with np.errstate(divide="ignore", invalid="ignore"):
-        u1 = (-pm_rad - p0) / dp
-        u2 = (pm_rad - p0) / dp
-    flat = np.abs(dp) < 1e-12
-    ulo = np.where(flat, np.where(np.abs(p0) < pm_rad, 0.0, 1.0), np.clip(np.minimum(u1, u2), 0.0, 1.0))
-    uhi = np.where(flat, np.where(np.abs(p0) < pm_rad, 1.0, 0.0), np.clip(np.maximum(u1, u2), 0.0, 1.0))
+        u1 = (-pm_rad - seg.p0) / seg.dp
+        u2 = (pm_rad - seg.p0) / seg.dp
+    inside = np.abs(seg.p0) < pm_rad
+    ulo = np.where(flat, np.where(inside, 0.0, 1.0), np.clip(np.minimum(u1, u2), 0.0, 1.0))
+    uhi = np.where(flat, np.where(inside, 1.0, 0.0), np.clip(np.maximum(u1, u2), 0.0, 1.0))
     has = uhi > ulo
-    la, lb = a0 + ulo * da, a0 + uhi * da
-    pm_lo = np.where(has, np.minimum(la, lb), np.inf)
-    pm_hi = np.where(has, np.maximum(la, lb), np.inf)
-    # GM: phase crossings (psi changes sign near 0) at the interpolated level
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u0 = -p0 / dp
-    cross = (~flat) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(p0) < 0.5 * np.pi)
-    apc = a0 + np.where(cross, u0, 0.0) * da
-    gm_lo = np.where(cross, apc - gm_nat, np.inf)
-    gm_hi = np.where(cross, apc + gm_nat, np.inf)
-    parts_lo, parts_hi = [pm_lo, gm_lo], [pm_hi, gm_hi]
+    la, lb = seg.a0[has] + ulo[has] * seg.da[has], seg.a0[has] + uhi[has] * seg.da[has]
+    rows, los, his = [seg.row[has]], [np.minimum(la, lb)], [np.maximum(la, lb)]
+    # GM: phase crossings at the interpolated level
+    cross, apc = seg.phase_crossings()
+    rows.append(seg.row[cross])
+    los.append(apc[cross] - gm_nat)
+    his.append(apc[cross] + gm_nat)
     if nyquist_real:
-        end = np.abs(psi[..., -1:]) < 0.5 * np.pi
-        parts_lo.append(np.where(end, a[..., -1:] - gm_nat, np.inf))
-        parts_hi.append(np.where(end, a[..., -1:] + gm_nat, np.inf))
+        end = np.cos(phase[..., -1]) > 0.0  # L real and negative at the Nyquist frequency
+        r_, p_ = np.nonzero(end)
+        rows.append(r_)
+        los.append(a[r_, p_, -1] - gm_nat)
+        his.append(a[r_, p_, -1] + gm_nat)
     if ms_inv is not None:
         # |1 + m e^{j(pi + psi)}| < r with m = |L| = exp(a - t): m^2 - 2 m cos psi + 1 - r^2 < 0
-        c = np.cos(psi)
-        disc = c * c - 1.0 + ms_inv ** 2
-        ok = disc > 0
-        sq = np.sqrt(np.where(ok, disc, 0.0))
-        m_lo, m_hi = c - sq, c + sq
-        ok &= m_hi > 0
+        c = np.cos(phase)
+        r_, p_, i_ = np.nonzero(c * c - 1.0 + ms_inv ** 2 > 0)
+        cc = c[r_, p_, i_]
+        sq = np.sqrt(cc * cc - 1.0 + ms_inv ** 2)
+        m_lo, m_hi = cc - sq, cc + sq
+        ok = m_hi > 0
+        av = a[r_, p_, i_][ok]
+        rows.append(r_[ok])
+        los.append(av - np.log(m_hi[ok]))
         with np.errstate(divide="ignore"):
-            lo_ = a - np.log(np.where(ok, m_hi, 1.0))
-            hi_ = a - np.log(np.where(ok & (m_lo > 0), m_lo, 0.0))
-        parts_lo.append(np.where(ok, lo_, np.inf))
-        parts_hi.append(np.where(ok, hi_, np.inf))
-    S = a.shape[0]
-    return (np.concatenate([p.reshape(S, -1) for p in parts_lo], axis=1),
-            np.concatenate([p.reshape(S, -1) for p in parts_hi], axis=1))
+            his.append(av - np.log(np.where(m_lo[ok] > 0, m_lo[ok], 0.0)))
+    return _compact(S, np.concatenate(rows), np.concatenate(los), np.concatenate(his))
+
+
+def _compact(S: int, row: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-row interval lists as (S, K) arrays padded with inf (K the longest list)."""
+    order = np.argsort(row, kind="stable")
+    row, lo, hi = row[order], lo[order], hi[order]
+    counts = np.bincount(row, minlength=S)
+    K = max(int(counts.max()) if counts.size else 0, 1)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pos = np.arange(row.size) - start[row]
+    out_lo, out_hi = np.full((S, K), np.inf), np.full((S, K), np.inf)
+    out_lo[row, pos], out_hi[row, pos] = lo, hi
+    return out_lo, out_hi
 
 
 def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np.ndarray:
@@ -155,8 +200,8 @@ def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np
     return np.sort(ends, axis=1)[:, :n]
 
 
-def nyquist_stable_levels(a: np.ndarray, psi: np.ndarray, t: np.ndarray, n_int: np.ndarray,
-                          n_unstable: np.ndarray) -> np.ndarray:
+def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int: np.ndarray,
+                          n_unstable: np.ndarray, seg: _Segments | None = None) -> np.ndarray:
     """Closed-loop stability of k L0 at the levels t = -log k (the Nyquist count on the grid).
 
     The count of :func:`optnano.linsys.margins.nyquist_stable`, in closed form for many levels:
@@ -166,8 +211,8 @@ def nyquist_stable_levels(a: np.ndarray, psi: np.ndarray, t: np.ndarray, n_int: 
 
     Parameters
     ----------
-    a, psi : numpy.ndarray
-        (S, P, N): log |L0| and the phase distance from -180 deg.
+    a, phase : numpy.ndarray
+        (S, P, N): log |L0| and psi = arg L0 + pi (any branch).
     t : numpy.ndarray
         (S, K) levels.
     n_int, n_unstable : numpy.ndarray
@@ -177,23 +222,24 @@ def nyquist_stable_levels(a: np.ndarray, psi: np.ndarray, t: np.ndarray, n_int: 
     -------
     numpy.ndarray of bool, (S, K): stable on every plant.
     """
-    p0 = psi[..., :-1]
-    dp = _wrap(psi[..., 1:] - p0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u0 = -p0 / dp
-    cross = (np.abs(dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(p0) < 0.5 * np.pi)
-    apc = np.where(cross, a[..., :-1] + np.where(cross, u0, 0.0) * (a[..., 1:] - a[..., :-1]), -np.inf)
-    s = np.sign(dp) * cross  # +1: L crosses the negative real axis counter-clockwise
-    tt = t[:, :, None, None]  # (S, K, 1, 1)
-    n_ccw = np.sum(s[:, None] * (apc[:, None] > tt), axis=3)  # (S, K, P)
-    arg_l = np.angle(-np.exp(1j * psi))  # arg L0
+    S, P = a.shape[:2]
+    K = t.shape[1]
+    seg = _Segments.of(a, phase) if seg is None else seg
+    cross, apc = seg.phase_crossings()
+    r, p, ac = seg.row[cross], seg.plant[cross], apc[cross]
+    sgn = np.sign(seg.dp[cross])  # +1: L crosses the negative real axis counter-clockwise
+    n_ccw = np.zeros((S, K, P))
+    for k in range(K):
+        np.add.at(n_ccw[:, k, :], (r, p), sgn * (ac > t[r, k]))
+
     def principal(i: int) -> np.ndarray:
         m = np.exp(a[:, None, :, i] - t[:, :, None])
-        return np.angle(1.0 + m * np.exp(1j * arg_l[:, None, :, i]))
+        return np.angle(1.0 - m * np.exp(1j * phase[:, None, :, i]))  # 1 + L, L = -|L0| e^{j psi}
+
     phi0, phi1 = principal(0), principal(-1)
     delta = (phi1 - phi0) + 2 * np.pi * n_ccw
-    k = np.round((2 * phi0 + n_int[None, None] * np.pi) / (2 * np.pi))
-    arc = 2 * phi0 - 2 * np.pi * k
+    kk = np.round((2 * phi0 + n_int[None, None] * np.pi) / (2 * np.pi))
+    arc = 2 * phi0 - 2 * np.pi * kk
     winding = (2 * delta + arc) / (2 * np.pi)
     ok = (np.abs(winding - np.round(winding)) < 0.1) & (np.round(winding) == n_unstable[None, None])
     return np.all(ok, axis=2)
@@ -224,18 +270,20 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     cols = [shapes[:, j:j + 1] for j in range(shapes.shape[1])]
     lm, ph = st.logpolar(w_ctrl[None, :], cols, [np.log(c) for c in cols])
     a = lm[:, None, :] + aP[None]
-    psi = _wrap(ph[:, None, :] + phP[None] + np.pi)
+    phase = ph[:, None, :] + phP[None] + np.pi
     G = cons.gm_db * np.log(10.0) / 20.0
     ms_inv = None if cons.ms_db is None else 10.0 ** (-cons.ms_db / 20.0)
-    lo, hi = forbidden_levels(a, psi, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital)
+    seg = _Segments.of(a, phase)
+    lo, hi = forbidden_levels(a, phase, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital,
+                              seg)
     # a crossover inside the grid on every plant: t above each plant's lowest log |L0|
     t_min = np.max(np.min(a, axis=2), axis=1)
     cand = free_levels(lo, hi, t_min, _COMPONENTS) + _INSIDE
     # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
     t_max = np.minimum(np.min(a[:, :, 0], axis=1), t_cap)
     ok = np.isfinite(cand) & (cand < t_max[:, None])
-    ok &= nyquist_stable_levels(a, psi, np.where(ok, cand, 0.0), problem.n_int_ctrl
-                                + np.array(problem.n_int_plant), np.array(problem.n_unstable))
+    ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
+                                + np.array(problem.n_int_plant), np.array(problem.n_unstable), seg)
     first = np.argmax(ok, axis=1)
     t = np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
     wc = np.where(np.isfinite(t), _crossover(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)

@@ -26,8 +26,9 @@ __all__ = ["Structure", "StructureContext", "ControllerStructure", "ParamVector"
 #: evaluation) a sequence of CasADi expressions
 ParamVector = Union[Sequence[Any], np.ndarray]
 
-#: corner frequencies per decade of the global stage's first coarse grid
-COARSE_CORNERS_PER_DECADE = 2.0
+#: corner frequencies per decade of the global stage's first coarse grid, and at most how many
+#: (the lag-lead's grid has (n (n + 1) / 2)^2 shapes)
+COARSE_CORNERS_PER_DECADE, MAX_CORNER_VALUES = 2.0, 13
 #: corner frequencies of the starting points, relative to the candidate crossover
 RATIOS = (0.1, 0.3, 1.0, 3.0, 10.0)
 
@@ -182,22 +183,37 @@ class ControllerStructure(ABC):
         return np.exp(lm) * (np.cos(ph) + 1j * np.sin(ph))
 
 
-def corner_values(ctx: StructureContext, per_decade: float = 4.0) -> np.ndarray:
+def corner_values(ctx: StructureContext, per_decade: float = 4.0,
+                  max_values: int = MAX_CORNER_VALUES) -> np.ndarray:
     """Candidate corner frequencies (rad/s) of the global stage's coarse grid.
 
     Log-spaced at ``per_decade`` over the corner bounds (:func:`freq_bounds`: from twice the
-    grid's lowest frequency to three times its highest), with every lightly damped plant mode
-    and the frequencies a factor 2 either side of it (a lag below a resonance, a lead or
-    roll-off above it).
+    grid's lowest frequency to the top corner), with every lightly damped plant mode and the
+    frequencies a factor 2 either side of it (a lag below a resonance, a lead or roll-off above
+    it).  Values closer than 15 % merge; if more than ``max_values`` remain (a plant with many
+    modes), the modes' neighbours go first, then the closest values merge until they fit.
     """
     lo, hi = np.exp(freq_bounds(ctx))
     n = max(int(np.ceil(np.log10(hi / lo) * per_decade)) + 1, 3)
-    vals = list(np.geomspace(lo, hi * 0.999, n))
-    for r in ctx.resonances_rad_s:
-        vals += [r / 2.0, r, 2.0 * r]
-    v = np.unique(np.clip(np.array(vals), lo, hi * 0.999))
-    keep = np.concatenate([[True], np.diff(np.log(v)) > 0.15])  # merge near-duplicates
-    return v[keep]
+    base = list(np.geomspace(lo, hi * 0.999, n))
+    modes = list(ctx.resonances_rad_s)
+
+    def merged(vals: list[float], gap: float) -> np.ndarray:
+        v = np.unique(np.clip(np.array(vals), lo, hi * 0.999))
+        out = [v[0]]
+        for x in v[1:]:
+            if np.log(x / out[-1]) > gap:
+                out.append(x)
+        return np.array(out)
+
+    v = merged(base + [f * r for r in modes for f in (0.5, 1.0, 2.0)], 0.15)
+    if v.size > max_values:
+        v = merged(base + modes, 0.15)
+    gap = 0.15
+    while v.size > max_values:
+        gap *= 1.3
+        v = merged(base + modes, gap)
+    return v
 
 
 #: the highest corner, relative to the top of the design grid: a continuous loop's grid already
