@@ -134,6 +134,10 @@ def smc_parameters(params: dict[str, Any], ts_s: float, prewarp_hz: Any, where: 
     p[K.M_M], p[K.M_B], p[K.M_K] = vals["m_hat"], vals["b_hat"], vals["k_hat"]
     ks, phi = vals["k_s"], vals["phi"]
     p[K.M_KS], p[K.M_PHI] = (ks, phi) if phi > 0 else (0.0, 1.0)
+    c, wf, lam = p[K.M_C], p[K.M_WF], p[K.M_LAM]
+    p[K.M_CWF], p[K.M_ICWF] = c - wf, 1.0 / (c + wf)
+    p[K.M_CLAM], p[K.M_ICLAM] = c - lam, 1.0 / (c + lam)
+    p[K.M_IPHI] = 1.0 / p[K.M_PHI]
     return p
 
 
@@ -196,7 +200,7 @@ def pack_controllers(ctrls: Sequence[AxisController]) -> tuple[np.ndarray, ...]:
     sos = np.zeros((na, nsec_max, 6))
     nsec = np.zeros(na, dtype=np.int64)
     smc = np.zeros((na, K.SMC_COLS))
-    smc[:, K.M_PHI] = 1.0
+    smc[:, K.M_PHI] = smc[:, K.M_IPHI] = 1.0
     inv = np.zeros((na, 3))
     codes = {ControllerKind.SOS: K.K_SOS, ControllerKind.SMC: K.K_SMC,
              ControllerKind.INVERSE: K.K_INVERSE, ControllerKind.ZERO: K.K_ZERO}

@@ -44,7 +44,9 @@ S_COLS = 4
 K_SOS, K_SMC, K_INVERSE, K_ZERO = 0, 1, 2, 3
 # sliding-mode parameters (columns of ``smc``)
 M_C, M_WF, M_LAM, M_KP, M_KV, M_M, M_B, M_K, M_KS, M_PHI = range(10)
-SMC_COLS = 10
+# derived (smc_parameters fills them): c - wf, 1 / (c + wf), c - lambda, 1 / (c + lambda), 1 / phi
+M_CWF, M_ICWF, M_CLAM, M_ICLAM, M_IPHI = range(10, 15)
+SMC_COLS = 15
 
 
 @intrinsic
@@ -89,7 +91,7 @@ def _quantise(v: float, lo: float, hi: float, lsb: float) -> float:
     elif v > hi:
         v = hi
     if lsb > 0.0:
-        v = lo + lsb * math.floor((v - lo) / lsb + 0.5)
+        v = lo + lsb * math.floor((v - lo) * (1.0 / lsb) + 0.5)
         if v > hi:
             v -= lsb
     return v
@@ -152,12 +154,6 @@ def stage_actuate(cmd: np.ndarray, noise: np.ndarray, k: int, eff: np.ndarray, h
 
 
 @njit(cache=True, inline="always")
-def _tustin1(x_prev: float, u: float, u_prev: float, p: float, q: float, c: float) -> float:
-    """x_k of dx/dt = -p x + q u by the bilinear rule with s = c (z - 1) / (z + 1)."""
-    return ((c - p) * x_prev + q * (u + u_prev)) / (c + p)
-
-
-@njit(cache=True, inline="always")
 def _controllers(ym: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray, k: int, kind: np.ndarray,
                  sos: np.ndarray, nsec: np.ndarray, zst: np.ndarray, smc: np.ndarray,
                  sst: np.ndarray, inv: np.ndarray, W: np.ndarray, raw: np.ndarray,
@@ -192,16 +188,18 @@ def _smc_step(y: float, r: float, rv: float, ra: float, pp: np.ndarray, sst: np.
     """The piezo seed's sliding-mode law (eqs. 4-7), one sample of axis ``a``; ``sst[a]`` =
     (z, y_prev, alpha, drive_prev) holds the velocity filter and the dynamic compensator
     (bilinear rule)."""
-    c, wf, lam = pp[a, M_C], pp[a, M_WF], pp[a, M_LAM]
-    z = _tustin1(sst[a, 0], y, sst[a, 1], wf, wf, c)  # velocity filter D(s) = wf s / (s + wf)
+    wf, lam = pp[a, M_WF], pp[a, M_LAM]
+    # velocity filter D(s) = wf s / (s + wf), bilinear: z_k = ((c - wf) z + wf (y + y_prev)) / (c + wf)
+    z = (pp[a, M_CWF] * sst[a, 0] + wf * (y + sst[a, 1])) * pp[a, M_ICWF]
     vel = wf * (y - z)
     e = r - y
     edot = rv - vel
     drive = pp[a, M_KP] * e + pp[a, M_KV] * edot
-    alpha = _tustin1(sst[a, 2], drive, sst[a, 3], lam, 1.0, c)  # d(alpha)/dt = -lambda alpha + drive
+    # d(alpha)/dt = -lambda alpha + drive, bilinear
+    alpha = (pp[a, M_CLAM] * sst[a, 2] + (drive + sst[a, 3])) * pp[a, M_ICLAM]
     alpha_dot = -lam * alpha + drive
     s = edot + alpha
-    sat = s / pp[a, M_PHI]
+    sat = s * pp[a, M_IPHI]
     if sat > 1.0:
         sat = 1.0
     elif sat < -1.0:
