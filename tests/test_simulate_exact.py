@@ -262,3 +262,44 @@ def test_smc_steady_error_obeys_eq7(dk, dm, x_d):
     predicted = g["lambda"] * g["phi"] * mismatch / (g["k_s"] * g["kp"])
     assert abs(e_final) <= bound * (1 + 1e-9)
     assert e_final == pytest.approx(predicted, rel=1e-3, abs=1e-15)
+
+
+class _PythonSos:
+    """A StepController (the MPC's slot): the same sections, written in Python, one sample per
+    step(y, r_preview); it records the previews it was given."""
+
+    horizon = 3
+
+    def __init__(self, sos: np.ndarray) -> None:
+        self.sos, self.previews = sos, []
+        self.ts_s = TS
+
+    def reset(self) -> None:
+        self.z = np.zeros((self.sos.shape[0], 2))
+
+    def step(self, y: np.ndarray, r_preview: np.ndarray) -> np.ndarray:
+        self.previews.append(r_preview.copy())
+        k = len(self.previews) - 1
+        x = self.r[k] - y[0]
+        for i, (b0, b1, b2, _, a1, a2) in enumerate(self.sos):
+            out = b0 * x + self.z[i, 0]
+            self.z[i, 0] = b1 * x - a1 * out + self.z[i, 1]
+            self.z[i, 1] = b2 * x - a2 * out
+            x = out
+        return np.array([x])
+
+
+def test_python_slot_runs_the_same_loop_as_the_compiled_one():
+    sos = _lag_lead_sos(AXIS)
+    r = _smooth_steps(800)
+    ctrl = _PythonSos(sos)
+    ctrl.r = r
+    slot = simulate(AXIS, ctrl, _reference(r))
+    compiled = simulate(AXIS, _gains(sos), _reference(r))
+    # the same arithmetic up to the order of the state update sums (rounding only)
+    np.testing.assert_allclose(slot.columns["y_x"], compiled.columns["y_x"], rtol=1e-11, atol=1e-21)
+    # previews: r_(k+1) .. r_(k+N), the last point repeated past the end
+    assert ctrl.previews[0].shape == (3, 1)
+    np.testing.assert_array_equal(ctrl.previews[5][:, 0], r[6:9])
+    np.testing.assert_array_equal(ctrl.previews[-1][:, 0], [r[-1]] * 3)
+    assert slot.metrics["controller_time_us"]["median"] > 0
