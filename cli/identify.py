@@ -149,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
     except PoorFitError as exc:
         hint = "--allow-unstable" if "right-half-plane" in str(exc) else "--accept-poor-fit"
         raise PoorFitError(f"{exc} {hint} keeps it.", exc.figures) from None
+    for warning in res.fit.get("warnings", []):
+        sys.stderr.write(f"optnano identify: WARNING: {warning}\n")
     doc = res.to_dict()
     if args.plot:
         from optnano.identify import load_data

@@ -55,6 +55,8 @@ def test_tf_fit_of_a_stable_plant_is_stable():
     assert stable.fit["unstable_poles"] == 0 and stable.fit["status"] == "converged"
     assert stable.fit["nrmse"] <= 1.1 * free.fit["nrmse"]
     assert stable.fit["quality"]["passed"]
+    # where the free fit went unstable, the stable one sits at the edge, and says so
+    assert "ask for an unstable pole" in stable.fit["warnings"][0]
 
 
 def test_stable_tf_recovers_a_known_plant():
@@ -63,6 +65,7 @@ def test_stable_tf_recovers_a_known_plant():
     truth = Modal(modes=[Mode(80.0, 0.02, 1.0), Mode(900.0, 0.03, -0.3)])
     H = truth.freqresp(F) * (1 + 0.01 * (rng.normal(size=F.size) + 1j * rng.normal(size=F.size)))
     res = identify(FRF(freq_hz=F, H=H), model="tf:2/4")
+    assert "warnings" not in res.fit
     got = np.sort_complex(_poles(res.plant))
     want = np.sort_complex(np.linalg.eigvals(truth.state_space().A))
     np.testing.assert_allclose(got, want, rtol=1e-2)

@@ -151,6 +151,25 @@ def _gate(fit: dict[str, Any], spec: ModelSpec, frf: FRF, weight: np.ndarray, fi
                            f"the data: {'; '.join(quality.reasons)}.", quality.to_dict())
 
 
+def _boundary_warnings(spec: ModelSpec, plant: Plant, frf: FRF) -> list[str]:
+    """A stable tf fit with a pole far below the band (|p| < 1e-3 of its lowest frequency, rad/s)
+    or at the edge of the left half-plane: the constrained optimum where the data asked for an
+    unstable pole (a noise feature, or too high an order)."""
+    if spec.kind is not ModelKind.TF or not spec.stable:
+        return []
+    A = plant.state_space().A
+    poles = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    w_min = float(frf.w_rad_s[0])
+    edge = [p for p in poles if abs(p) < 1e-3 * w_min or -p.real < 1e-9 * max(abs(p), 1.0)]
+    if not edge:
+        return []
+    where = ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in edge)
+    return [f"{frf.source}: the stable {spec} fit has pole(s) at {where} rad/s, at the edge of the "
+            f"left half-plane or far below the band ({w_min:.4g} rad/s up): the data ask for an "
+            "unstable pole there (a noise feature, or too high an order); a lower order, or the "
+            "unconstrained fit, shows it."]
+
+
 def _unstable_poles(plant: Plant) -> list[complex]:
     """The poles of ``plant`` with a positive real part (rad/s)."""
     A = plant.state_space().A
@@ -352,6 +371,9 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
             res = None
     _gate(fit, spec, frf, weight, fitted, res.plant if res is not None else None,
           meth is Method.FIT, allow_unstable, accept_poor_fit)
+    warnings = _boundary_warnings(spec, fitted, frf)
+    if warnings:
+        fit["warnings"] = warnings
     if meth is Method.RESONANCE:
         assert res is not None
         plant: Plant = res.plant
