@@ -26,11 +26,14 @@ def _warm_up() -> None:
     """Load (or compile) every compiled kernel once, on tiny inputs."""
     import numpy as np
 
-    from optnano.simulate import csvtext, hysteresis, kernel
+    from optnano.simulate import csvtext, hysteresis, kernel, metrics
 
     hysteresis.bouc_wen_path(np.array([0.0, 1.0]), 0.3, 0.1, 0.05)
     csvtext.table_csv(["a"], np.zeros((1, 1)))
     kernel.ticks_per_second()
+    z1 = np.zeros((2, 1))
+    steady, moving = metrics.reference_masks(z1, z1, 1.0, 0.0)
+    metrics.axis_metrics(np.zeros(2), np.zeros(2), 0, steady, moving)
     z2, zi = np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
     csr = (np.array([0, 1], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1))
     eff = np.zeros((1, kernel.E_COLS))
@@ -51,6 +54,18 @@ def warm_up_in_background() -> Any:
     the thread."""
     import threading
 
-    thread = threading.Thread(target=_warm_up, name="optnano-simulate-warm-up", daemon=True)
+    def quiet() -> None:
+        # only a head start: a failure here shows again, with its message, in the first call
+        try:
+            from numba.core.errors import NumbaError
+
+            try:
+                _warm_up()
+            except (NumbaError, OSError, RuntimeError, ValueError, TypeError):
+                pass
+        except ImportError:
+            pass
+
+    thread = threading.Thread(target=quiet, name="optnano-simulate-warm-up", daemon=True)
     thread.start()
     return thread

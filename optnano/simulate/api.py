@@ -23,7 +23,7 @@ from optnano.simulate.controllers import (OPEN_LOOP, AxisController, ControllerK
                                           gains_controller, open_loop_controller, pack_controllers,
                                           zero_controller)
 from optnano.simulate.loopcheck import closed_loop_radius
-from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, steady_mask,
+from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, reference_masks,
                                       timing_metrics)
 from optnano.simulate.reference import Reference, read_reference, reference_from_trajectory
 from optnano.simulate.resolve import resolve_stage
@@ -360,8 +360,7 @@ def _result(stage: Stage, ref: Reference, r: np.ndarray, rv: np.ndarray, ra: np.
     noisy = st.sensor_noise_rms > 0 or st.adc.lsb > 0
     cols: dict[str, np.ndarray] = {"t": ref.t}
     axes_m: dict[str, Any] = {}
-    steady = steady_mask(rv, ra, ref.ts_s, settle_s)
-    moving = np.any((rv != 0) | (ra != 0), axis=1)
+    steady, moving = reference_masks(rv, ra, ref.ts_s, settle_s)
     for j, a in enumerate(stage.axes):
         e = r[:, j] - y[:, j]
         cols[f"r_{a}"], cols[f"y_{a}"], cols[f"u_{a}"], cols[f"e_{a}"] = r[:, j], y[:, j], u[:, j], e

@@ -13,12 +13,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import math
+
 import numpy as np
+from numba import njit
 
 from optnano.errors import InputError
 
 __all__ = ["EllipseFit", "fit_ellipse", "axis_metrics", "contour_metrics", "timing_metrics",
-           "steady_mask"]
+           "steady_mask", "reference_masks"]
 
 
 @dataclass(frozen=True)
@@ -128,28 +131,80 @@ def fit_ellipse(x_m: np.ndarray, y_m: np.ndarray, reference_center_m: Any = None
                       float(np.max(np.abs(dist))), dev, int(x.size))
 
 
+@njit(cache=True)
+def _masks(vel: np.ndarray, acc: np.ndarray, n_settle: int) -> tuple[np.ndarray, np.ndarray]:
+    """(steady, moving) per sample: at rest for more than ``n_settle`` samples; moving."""
+    n = vel.shape[0]
+    steady = np.zeros(n, dtype=np.bool_)
+    moving = np.zeros(n, dtype=np.bool_)
+    run = 0
+    for k in range(n):
+        rest = True
+        for j in range(vel.shape[1]):
+            if vel[k, j] != 0.0 or acc[k, j] != 0.0:
+                rest = False
+        moving[k] = not rest
+        run = run + 1 if rest else 0
+        steady[k] = run > n_settle
+    return steady, moving
+
+
 def steady_mask(vel: np.ndarray, acc: np.ndarray, ts_s: float, settle_s: float) -> np.ndarray:
     """Samples at which the reference has been at rest for at least ``settle_s`` (every axis)."""
-    rest = np.all((vel == 0.0) & (acc == 0.0), axis=1)
-    n_settle = max(int(round(settle_s / ts_s)), 0)
-    # length of the run of rest samples ending at each sample
-    idx = np.arange(rest.size)
-    last_moving = np.maximum.accumulate(np.where(rest, -1, idx))
-    return rest & (idx - last_moving > n_settle)
+    return _masks(np.ascontiguousarray(vel, float), np.ascontiguousarray(acc, float),
+                  max(int(round(settle_s / ts_s)), 0))[0]
+
+
+@njit(cache=True)
+def _axis_stats(e: np.ndarray, u: np.ndarray, steady: np.ndarray, moving: np.ndarray,
+                tail_from: int) -> np.ndarray:
+    """(rms e, max |e|, max |e| steady (or from ``tail_from`` without a steady sample), number
+    of those samples, max |e| moving, max |u|) in one pass."""
+    n = e.size
+    ss = 0.0
+    emax = st = dyn = umax = 0.0
+    nst = 0
+    any_steady = False
+    for k in range(n):
+        if steady[k]:
+            any_steady = True
+            break
+    for k in range(n):
+        a = abs(e[k])
+        ss += e[k] * e[k]
+        emax = max(emax, a)
+        umax = max(umax, abs(u[k]))
+        if (steady[k] if any_steady else k >= tail_from):
+            st = max(st, a)
+            nst += 1
+        if moving[k]:
+            dyn = max(dyn, a)
+    out = np.empty(6)
+    out[0], out[1], out[2], out[3], out[4], out[5] = math.sqrt(ss / n), emax, st, nst, dyn, umax
+    return out
+
+
+def reference_masks(vel: np.ndarray, acc: np.ndarray, ts_s: float,
+                    settle_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(steady, moving): reference at rest for more than ``settle_s``; reference moving."""
+    return _masks(np.ascontiguousarray(vel, float), np.ascontiguousarray(acc, float),
+                  max(int(round(settle_s / ts_s)), 0))
 
 
 def axis_metrics(e: np.ndarray, u: np.ndarray, saturated: int, steady: np.ndarray,
                  moving: np.ndarray) -> dict[str, Any]:
     """The contract's per-axis summary plus the dynamic (moving) error and the steady window."""
-    tail = steady if np.any(steady) else np.arange(e.size) >= int(0.9 * e.size)
+    any_steady = bool(np.any(steady))
+    v = _axis_stats(np.ascontiguousarray(e, float), np.ascontiguousarray(u, float), steady, moving,
+                    int(0.9 * e.size))
     return {
-        "rms_error_m": float(np.sqrt(np.mean(e ** 2))),
-        "max_error_m": float(np.max(np.abs(e))),
-        "steady_error_m": float(np.max(np.abs(e[tail]))),
-        "steady_samples": int(np.sum(tail)),
-        "steady_window": "reference at rest and settled" if np.any(steady) else "last 10 % of the run",
-        "dynamic_error_m": float(np.max(np.abs(e[moving]))) if np.any(moving) else 0.0,
-        "max_abs_command": float(np.max(np.abs(u))),
+        "rms_error_m": float(v[0]),
+        "max_error_m": float(v[1]),
+        "steady_error_m": float(v[2]),
+        "steady_samples": int(v[3]),
+        "steady_window": "reference at rest and settled" if any_steady else "last 10 % of the run",
+        "dynamic_error_m": float(v[4]),
+        "max_abs_command": float(v[5]),
         "saturated_samples": int(saturated),
     }
 
