@@ -65,3 +65,19 @@ def test_loaded_document_exports_the_same_controller(tmp_path):
     path = tmp_path / "m.json"
     path.write_text(json.dumps(optnano.mpc.design_to_dict(design)))
     assert render_c(optnano.mpc.load_design(path), "a") == render_c(design, "a")
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.5, 2.0])
+def test_every_compute_delay_c_equals_python_and_is_offset_free(delay):
+    design = design_mpc(load_coupled_plant("piezo_2dof"), MpcSettings(
+        horizon=15, compute_delay=delay, dumax=0.2, umin=-2.0, umax=2.0))
+    assert design.model.n_buffer == {0.0: 0, 0.5: 1, 2.0: 2}[delay]
+    T = 1200
+    t = np.arange(T + 16) * design.ts_s
+    R = np.stack([5e-6 * np.cos(2 * np.pi * 50 * t), 5e-6 * np.sin(2 * np.pi * 50 * t)], 1)
+    R[t > 0.08] = (4e-6, -3e-6)
+    d = np.array([0.2, -0.1])
+    py = run_python(MpcController(design), design.model, R, d, T)
+    c = run_c(render_c(design, "dl"), "dl", design.model, R, d, T)
+    assert np.max(np.abs(c.u - py.u)) < 1e-9
+    assert np.max(np.abs(py.y[-50:] - R[T - 50:T])) < 1e-12  # m, the constant disturbance rejected
