@@ -15,9 +15,17 @@ from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError, SolveError
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
                           Tuner, check, load_gains, save_gains, tune)
+from optnano.linsys.margin_text import margins_text
 from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.structures import make_structure
-from optnano_cli.common import Formatter, add_common_options, emit_json, progress
+from optnano_cli.common import (
+    Formatter,
+    add_common_options,
+    emit_json,
+    positive_float,
+    positive_int,
+    progress,
+)
 
 __all__ = ["register", "run"]
 
@@ -60,23 +68,26 @@ def register(sub: Any) -> None:
                    "with --check, exit 3 if the loop misses it)")
     p.add_argument("--ms", type=float, default=None, metavar="DB",
                    help="peak sensitivity upper bound, dB (none by default)")
-    p.add_argument("--ts", type=float, default=None, metavar="SECONDS",
+    p.add_argument("--ts", type=positive_float, default=None, metavar="SECONDS",
                    help="sample time: the loop includes the ZOH and the computation delay, and "
                    "the gains file carries the discrete controller")
     p.add_argument("--compute-delay", type=float, default=1.0, metavar="SAMPLES",
                    help="computation delay in samples (with --ts)")
-    p.add_argument("--discretise", default="tustin", choices=[m.value for m in DiscreteMethod],
-                   help="discretisation (tustin is prewarped at the crossover)")
+    p.add_argument("--discretise", default=None, choices=[m.value for m in DiscreteMethod],
+                   help="discretisation with --ts (default tustin, prewarped at the crossover); "
+                   "refused without --ts")
     p.add_argument("--objective", default="max-crossover", choices=[o.value for o in Objective],
                    help="what to optimise (worst case over the plants)")
     p.add_argument("--bandwidth", type=float, default=None, metavar="HZ",
                    help="required bandwidth for min-noise (loop gain >= 1 below it), Hz")
     p.add_argument("--notches", type=int, default=1, metavar="N", help="notches of lag-lead+notch")
-    p.add_argument("--starts", type=int, default=6, metavar="N", help="multi-start: starting points")
+    p.add_argument("--starts", type=positive_int, default=6, metavar="N",
+                   help="multi-start: starting points")
     p.add_argument("--pareto", metavar="CSV", default=None,
                    help="sweep bandwidth against amplifier noise (min-noise) and write the "
                    "trade-off curve to this CSV file instead of a gains file")
-    p.add_argument("--pareto-points", type=int, default=8, metavar="N", help="points of the sweep")
+    p.add_argument("--pareto-points", type=positive_int, default=8, metavar="N",
+                   help="points of the sweep")
     p.add_argument("--check", metavar="GAINS", default=None,
                    help="evaluate the controller of this gains document on the --plant models "
                    "(margins at every crossing, crossover, Ms, stability) instead of tuning")
@@ -118,11 +129,12 @@ def _summary_margins(margins: list[Any]) -> list[dict[str, Any]]:
 
 
 def _print_margins(margins: list[Any]) -> None:
+    """Margins as distances from the critical point, at which crossing, on which side (the
+    signed values are in --json and the gains document)."""
     for m in margins:
-        sys.stderr.write(
-            f"  {m.plant}: GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, {m.ms_text()}, "
-            f"crossover {m.crossover_hz:.4g} Hz, {'stable' if m.stable else 'UNSTABLE'} "
-            f"({len(m.gain_crossings_hz)} gain / {len(m.phase_crossings_hz)} phase crossings)\n")
+        sys.stdout.write(
+            f"  {m.plant}: {margins_text(m)} ({len(m.gain_crossings_hz)} gain / "
+            f"{len(m.phase_crossings_hz)} phase crossings)\n")
 
 
 def _check_misses(margins: list[Any], gm: float | None, pm: float | None,
@@ -137,12 +149,15 @@ def _check_misses(margins: list[Any], gm: float | None, pm: float | None,
                                             ("PM >= %g deg" % pm if pm is not None else "", pm),
                                             ("Ms <= %g dB" % ms if ms is not None else "", ms))
                              if v is not None)
-            out.append(f"{m.plant} misses {need} (GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, "
-                       f"{m.ms_text()})")
+            out.append(f"{m.plant} misses {need} ({margins_text(m)})")
     return out
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.discretise is not None and args.ts is None:
+        raise InputError(f"--discretise {args.discretise} needs --ts SECONDS (the sample time "
+                         "of the digital controller); without --ts the loop is analogue.")
+    args.discretise = args.discretise or DiscreteMethod.TUSTIN.value
     plants, names = _plants(args)
     if args.check:
         doc = load_gains(args.check)
@@ -153,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
             emit_json({"gains": args.check, "margins": _summary_margins(margins),
                        "meets": not misses})
         else:
-            sys.stderr.write(f"optnano tune --check {args.check}:\n")
+            sys.stdout.write(f"optnano tune --check {args.check}:\n")
             _print_margins(margins)
         if misses:
             raise SolveError(f"{args.check}: " + "; ".join(misses) + ".")
@@ -175,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
         if args.json:
             emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
         else:
-            sys.stderr.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
+            sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
                              f"trade-off points feasible, written to {args.pareto}\n")
         return 0
     if not args.out:
@@ -190,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json({"gains": str(out), **result.to_dict()})
     else:
-        sys.stderr.write(f"optnano tune: {result.objective.value} = {result.objective_value:.6g} "
+        sys.stdout.write(f"optnano tune: {result.objective.value} = {result.objective_value:.6g} "
                          f"({result.to_dict()['objective']['units']}), status {result.status.value}, "
                          f"{result.time_s:.2f} s; wrote {out}\n")
         _print_margins(result.margins)

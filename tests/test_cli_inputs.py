@@ -21,9 +21,18 @@ from optnano.problem import load_problem
     (["identify", "x.csv", "--fmin", "nan"], "--fmin: expected a finite number > 0"),
     (["identify", "x.csv", "--zeta", "-0.1"], "--zeta: expected a finite number > 0"),
     (["frf", "synth", "--problem", "piezo_2dof", "--points", "0", "-o", "a.csv"], "--points"),
+    (["tune", "--plant", "p.json", "--starts", "0", "-o", "a.csv"], "--starts: expected a whole"),
+    (["tune", "--plant", "p.json", "--discretise", "zoh", "-o", "a.csv"],
+     "--discretise zoh needs --ts"),
+    (["tune", "--plant", "p.json", "--ts=-1e-4", "-o", "a.csv"], "--ts: expected a finite"),
+    (["tune", "--plant", "p.json", "--pareto", "a.csv", "--pareto-points", "0"], "--pareto-points"),
     (["frf", "synth", "--problem", "piezo_2dof", "--fmin", "-5", "-o", "a.csv"], "--fmin"),
 ])
 def test_senseless_options_are_exit_2(cli, tmp_path, args, expect):
+    from optnano.plants import MBK
+    from optnano.plants.document import save_model
+
+    save_model(MBK(m=0.0243, b=5.36, k=1.18e5), tmp_path / "p.json")
     r = cli(*args, cwd=tmp_path)
     assert r.code == 2 and expect in r.err, r
     assert not (tmp_path / "a.csv").exists()

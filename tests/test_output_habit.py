@@ -50,3 +50,11 @@ def test_identify_and_simulate_results_on_stdout_progress_on_stderr(cli, files):
             "--trajectory", files / "tr.csv", "-o", files / "s.csv")
     assert r.code == 0, r
     assert "max error" in r.out and "max error" not in r.err and "running the loop" in r.err
+
+
+def test_tune_check_report_on_stdout_in_words(cli, files):
+    r = cli("tune", "--check", files / "g.json", "--plant", files / "p.json")
+    assert r.code == 0 and r.err == "", r
+    assert r.out.startswith(f"optnano tune --check {files / 'g.json'}:")
+    assert "(|L| below 1)" in r.out or "GM inf" in r.out
+    assert "deg at" in r.out and "(phase above -180 deg)" in r.out and "stable" in r.out

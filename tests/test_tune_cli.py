@@ -75,6 +75,8 @@ def test_check_unstable_loop_reports_no_ms(cli, tmp_path):
                        "gain": 170.0}}))
     r = cli("tune", "--check", tmp_path / "eq6.json", "--plant", tmp_path / "eq5.json")
     assert r.code == 3, r
-    assert "Ms n/a (closed loop unstable)" in r.err and "Ms 0.00" not in r.err and "UNSTABLE" in r.err
+    # the report on stdout, the reason for exit 3 on stderr
+    assert "Ms n/a (closed loop unstable)" in r.out and "Ms 0.00" not in r.out and "UNSTABLE" in r.out
+    assert "unstable" in r.err
     r = cli("tune", "--check", tmp_path / "eq6.json", "--plant", tmp_path / "eq5.json", "--json")
     assert json.loads(r.out)["margins"][0]["ms_db"] is None

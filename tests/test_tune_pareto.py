@@ -66,7 +66,7 @@ def test_cli_pareto_writes_the_curve_and_no_gains(cli, tmp_path):
     r = cli("tune", "--plant", plant, "--gm", "10", "--pm", "45", "--ts", str(TS),
             "--pareto", out, "--pareto-points", "3")
     assert r.code == 0, r
-    assert "3 of 3 trade-off points feasible" in r.err
+    assert "3 of 3 trade-off points feasible" in r.out
     with out.open() as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == COLUMNS and len(rows) == 3

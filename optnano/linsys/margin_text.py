@@ -58,6 +58,8 @@ def margins_text(m: Mapping[str, Any] | Any) -> str:
     ms = d.get("ms_db")
     if ms is not None and math.isfinite(ms):
         parts.append(f"Ms {ms:.3g} dB")
+    elif d.get("stable") is False:
+        parts.append("Ms n/a (closed loop unstable)")
     cross = d.get("crossover_hz")
     if cross is not None and math.isfinite(cross):
         parts.append(f"crossover {_fmt_hz(cross)}")
