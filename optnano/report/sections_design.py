@@ -165,9 +165,6 @@ def _margin_rows(gains: Mapping[str, Any]) -> tuple[list[list[str]], list[bool]]
 def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tuple[str, np.ndarray, np.ndarray]],
                  missing: Sequence[str], noise_units: str) -> Section:
     """The tuned loop on every plant: margins table, Bode, Nyquist, S and T, T_dx, steps."""
-    from optnano.report import fig_loop as fl
-    from optnano.linsys.verify import noise_figures
-
     sec = Section("loop", "The tuned loop on every plant")
     gains = run.gains
     if not gains:
@@ -196,50 +193,64 @@ def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tu
     if not curves:
         return sec
     nyq = 0.5 / float(ts) if ts else None
-    ms_bound = cons.get("ms_db")
-    sec.blocks.append(FigureBlock(
-        "bode", "Bode plot of the loop gain L on every plant. Circles: gain crossovers with "
-        "their phase margins; squares: phase crossovers with their gain margins (labelled for "
-        + ("every plant" if len(fl.annotated(curves)) == len(curves) else
-           "the nominal plant and the worst-case ones") + ").",
-        partial(fl.plot_bode, curves, nyq), 7.0, 4.8))
+    sec.blocks.extend(_loop_figures(curves, steps, nyq, cons.get("ms_db"), noise_units))
+    sec.blocks.append(_noise_table(curves, noise_units))
+    return sec
 
-    def nyq_s(fig: Any, c: Sequence[LoopCurve] = curves) -> Any:
+
+def _side_by_side(height_in: float, left: Any, right: Any) -> Any:
+    """A drawing function: two half-width plot functions side by side."""
+    def draw(fig: Any = None) -> Any:
         from optnano.report.figbase import new_figure
 
-        fig = new_figure(fig, 3.6)
-        left, right = fig.subfigures(1, 2)
-        fl.plot_nyquist(c, ms_bound, fig=left)
-        fl.plot_sensitivity(c, ms_bound, fig=right)
+        fig = new_figure(fig, height_in)
+        a, b = fig.subfigures(1, 2)
+        left(fig=a)
+        right(fig=b)
         return fig
 
-    sec.blocks.append(FigureBlock(
-        "nyquist", "Left: Nyquist plot of L near −1 with the circle of radius 1/Ms of the worst "
-        "plant (solid)" + (" and of the bound (dashed)" if ms_bound else "") + ". Right: sensitivity "
-        "S = 1/(1+L) (solid) and complementary sensitivity T = L/(1+L) (dashed).", nyq_s, 7.0, 3.6))
+    return draw
 
-    def noise_step(fig: Any, c: Sequence[LoopCurve] = curves) -> Any:
-        from optnano.report.figbase import new_figure
 
-        fig = new_figure(fig, 3.6)
-        left, right = fig.subfigures(1, 2)
-        fl.plot_noise(c, noise_units, fig=left)
-        fl.plot_steps(steps, fig=right)
-        return fig
+def _loop_figures(curves: Sequence[LoopCurve], steps: Sequence[tuple[str, np.ndarray, np.ndarray]],
+                  nyq: float | None, ms_bound: float | None, noise_units: str) -> list[FigureBlock]:
+    """Bode of L; Nyquist beside S and T; T_dx beside the step responses."""
+    from optnano.report import fig_loop as fl
 
-    sec.blocks.append(FigureBlock(
-        "noise", "Left: amplifier noise to position, open loop |P| (dashed) and closed loop "
-        "|T_dx| = |P/(1+L)| (solid), the XY seed's eq. (7). Right: closed-loop step response "
-        "(reference to position) on every plant, at the controller's samples.", noise_step, 7.0, 3.6))
-    nrows = []
+    who = ("every plant" if len(fl.annotated(curves)) == len(curves)
+           else "the nominal plant and the worst-case ones")
+    return [
+        FigureBlock("bode", "Bode plot of the loop gain L on every plant. Circles: gain crossovers "
+                    "with their phase margins; squares: phase crossovers with their gain margins "
+                    f"(labelled for {who}; margins beyond 40 dB or 150° only in the table).",
+                    partial(fl.plot_bode, curves, nyq), 7.0, 4.8),
+        FigureBlock("nyquist", "Left: Nyquist plot of L near −1 with the circle of radius 1/Ms of "
+                    "the worst plant (solid)" + (" and of the bound (dashed)" if ms_bound else "")
+                    + ". Right: sensitivity S = 1/(1+L) (solid) and complementary sensitivity "
+                    "T = L/(1+L) (dashed).",
+                    _side_by_side(3.6, partial(fl.plot_nyquist, curves, ms_bound),
+                                  partial(fl.plot_sensitivity, curves, ms_bound)), 7.0, 3.6),
+        FigureBlock("noise", "Left: amplifier noise to position, open loop |P| (dashed) and closed "
+                    "loop |T_dx| = |P/(1+L)| (solid), the XY seed's eq. (7). Right: closed-loop "
+                    "step response (reference to position) on every plant, at the controller's "
+                    "samples.",
+                    _side_by_side(3.6, partial(fl.plot_noise, curves, noise_units),
+                                  partial(fl.plot_steps, steps)), 7.0, 3.6),
+    ]
+
+
+def _noise_table(curves: Sequence[LoopCurve], noise_units: str) -> TableBlock:
+    """RMS and area ratio of T_dx on every plant (the tuner's noise figures)."""
+    from optnano.linsys.verify import noise_figures
+
+    rows = []
     for c in curves:
         rms, area = noise_figures(c.L, c.P, c.f_hz)
-        nrows.append([c.name, fmt(rms), fmt(area), fmt(1.0 / area if area else None)])
-    sec.blocks.append(TableBlock(["plant", f"∫|T_dx|² df, RMS [{noise_units}·√Hz]",
-                                  "area |T_dx| / area |P|", "improvement (1/ratio)"], nrows,
-                                 "Noise figures of T_dx on the plotted grid (the XY seed reports "
-                                 "an area ratio of about 1/4 on hardware).", key="noise"))
-    return sec
+        rows.append([c.name, fmt(rms), fmt(area), fmt(1.0 / area if area else None)])
+    return TableBlock(["plant", f"∫|T_dx|² df, RMS [{noise_units}·√Hz]", "area |T_dx| / area |P|",
+                       "improvement (1/ratio)"], rows,
+                      "Noise figures of T_dx on the plotted grid (the XY seed reports an area "
+                      "ratio of about 1/4 on hardware).", key="noise")
 
 
 def _sha(path: Any) -> str:

@@ -56,12 +56,20 @@ def _worst(run: RunFolder, key: str) -> float | None:
     return min(vals) if vals else None
 
 
-def _sim(run: RunFolder, ctrl: str, traj: str, key: str, contour: bool = False) -> float | None:
+def _sim(run: RunFolder, ctrl: str, traj: str, key: str, contour: bool = False,
+         axis: str | None = None, variant: bool = False) -> float | None:
+    """The worst ``key`` over the simulations of controller ``ctrl`` on trajectories matching
+    ``traj`` (globs): on ``axis`` (default every axis) or of the contour; the plain runs, or
+    with ``variant`` the variants (``other axis free``)."""
     vals = []
     for r in run.sims:
         if not fnmatch.fnmatch(r.controller, ctrl) or not fnmatch.fnmatch(r.trajectory, traj):
             continue
-        groups = [r.metrics.get("contour") or {}] if contour else list((r.metrics.get("axes") or {}).values())
+        if bool(r.variant) != variant:
+            continue
+        axes = r.metrics.get("axes") or {}
+        groups = ([r.metrics.get("contour") or {}] if contour else
+                  [axes.get(axis) or {}] if axis else list(axes.values()))
         vals += [float(m[key]) for m in groups if isinstance(m.get(key), (int, float))]
     return max(vals) if vals else None
 
@@ -71,19 +79,25 @@ def _nm(v: float | None, what: str) -> str:
 
 
 def _closed(run: RunFolder, ctrl: str, traj: str, key: str, what: str,
-            contour: bool = False) -> str:
+            contour: bool = False, axis: str | None = None, variant: bool = False) -> str:
     """The seed's controller's number on the run's simulations; else the closest stand-in the
     run has (the tuned structure, then the MPC), named."""
-    v = _sim(run, ctrl, traj, key, contour)
+    v = _sim(run, ctrl, traj, key, contour, axis, variant)
     if v is not None:
         return _nm(v, what)
     structure = str((run.gains or {}).get("structure", ""))
     for other in dict.fromkeys([structure, "mpc"]):
         if other and other != ctrl:
-            v = _sim(run, other, traj, key, contour)
+            v = _sim(run, other, traj, key, contour, axis, variant)
             if v is not None:
                 return f"{other} (not {ctrl}): " + _nm(v, what)
     return _nm(None, what)
+
+
+def _open_compensated(run: RunFolder) -> str:
+    ctrl = "open-loop+compensation"
+    return (_nm(_sim(run, ctrl, "*poly*", "max_error_m", axis="x"), "X max error") + "; "
+            + _nm(_sim(run, ctrl, "*poly*", "max_error_m", axis="y"), "Y coupling"))
 
 
 def _modes(run: RunFolder) -> str:
@@ -118,25 +132,28 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
                    "fit", lambda r: "fit and eq. (8) side by side in the parameter table"),
         SeedFigure("Fig. 5(b)", "cross-axis coupling and hysteresis (X driven)",
                    "coupling 0.91 % and 0.89 %", "tracking",
-                   lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m"), "open-loop max error")),
+                   lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m", axis="y"),
+                                 "open-loop Y coupling")),
         SeedFigure("Fig. 6", "jerk-free 1-DOF desired trajectory", "20 µm, 4th-7th order polynomials",
                    "trajectories", lambda r: _traj_peak(r, "*poly*")),
         SeedFigure("Fig. 7", "open-loop tracking with coupling compensation",
                    "error < 2.0 µm; coupling 225 → 65 nm", "tracking",
-                   lambda r: _nm(_sim(r, "open-loop+compensation", "*poly*", "max_error_m"),
-                                 "max error")),
+                   _open_compensated),
         SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
                    "error < 50 nm; coupling < 225 nm", "tracking",
-                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "max error")),
+                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "X max error (Y free)",
+                                   axis="x", variant=True)),
         SeedFigure("Fig. 9", "closed-loop 1-DOF tracking with coupling compensation",
                    "coupling error 10 nm", "tracking",
-                   lambda r: _closed(r, "smc", "*poly*", "steady_error_m", "steady error")),
+                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "Y coupling", axis="y")),
         SeedFigure("Fig. 10", "closed-loop circles of 10 µm and 1 µm radius",
                    "error < 20 nm dynamic", "circles",
-                   lambda r: _closed(r, "smc", "*circle*", "max_error_m", "contour max", True)),
+                   lambda r: _closed(r, "smc", "*circle*", "max_error_m",
+                                     "contour max, worst circle", True)),
         SeedFigure("Fig. 11", "closed-loop 250 nm circle, errors in X and Y",
                    "< 20 nm dynamic, 8 nm steady state", "tracking",
-                   lambda r: _closed(r, "smc", "*circle*", "rms_error_m", "RMS error")),
+                   lambda r: _closed(r, "smc", "*circle*", "rms_error_m",
+                                     "RMS error, worst circle")),
     ],
     "001": [
         SeedFigure("Fig. 4", "X frequency response, measured and analytical, y = 0 and 5 mm",
