@@ -310,3 +310,21 @@ def test_smc_corner_plants_are_rebuilt():
     assert missing == ["lost"]
     corner = dict(plants)["identified:m+b-k+"]
     assert (corner.m, corner.b, corner.k) == pytest.approx((0.024, 2.5, 1.1e5))
+
+
+def test_mpc_document_is_shown(cli, tmp_path, xy_run):
+    """A run folder with an MPC document: its horizon, bounds and solver are in the report."""
+    out, _ = xy_run
+    folder = tmp_path / "with_mpc"
+    shutil.copytree(out, folder)
+    (folder / "mpc.json").write_text(json.dumps({
+        "schema": "optnano.mpc/1", "ts": 2e-4, "horizon": 17, "axes": ["x", "y"],
+        "units": {"input": "A", "output": "m"}, "weights": {"q": [1e12, 1e12], "r": [0, 0]},
+        "bounds": {"umin": [-3, -3], "umax": [3, 3], "dumax": [0.25, 0.25]},
+        "solver": {"name": "osqp", "tolerance": 1e-7, "max_iter": 400},
+        "observer": {"disturbance": "input"}}))
+    assert cli("report", folder).code == 0
+    rows = {r[0]: r[1] for r in _tables((folder / "report.html").read_text())["tab-mpc"][1:]}
+    assert rows["horizon [samples]"] == "17" and rows["sample time [s]"] == "0.0002"
+    assert rows["input bounds [A]"].startswith("-3, -3 to 3, 3; slew 0.25")
+    assert rows["solver"].startswith("osqp (tolerance 1e-07, at most 400")

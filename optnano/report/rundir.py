@@ -74,6 +74,7 @@ class RunFolder:
     summary: dict[str, Any]
     model: dict[str, Any] | None = None
     gains: dict[str, Any] | None = None
+    mpc: dict[str, Any] | None = None
     frf_path: Path | None = None
     problem_path: Path | None = None
     provenance: dict[str, Any] | None = None
@@ -170,6 +171,7 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
     run = RunFolder(path, summary,
                     model=_optional_json(path / "model.json", "a model document (model.json)"),
                     gains=_optional_json(path / "gains.json", "a gains document (gains.json)"),
+                    mpc=_optional_json(path / "mpc.json", "an MPC document (mpc.json)"),
                     provenance=_optional_json(path / "provenance.json",
                                               "a provenance record (provenance.json)"))
     if (path / "frf.csv").is_file():
@@ -179,6 +181,7 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
     for name in sorted(p.name for p in path.glob("trajectory_*.csv")):
         run.trajectories[name] = read_columns(path / name)
     run.sims = _sim_runs(path, summary)
-    export = run.step("export")
-    run.exports = [f for f in export.get("files", []) if (path / f).is_file()]
+    exported = [*run.step("export").get("files", []),
+                *[f for f in run.step("mpc").get("files", []) if f.endswith((".h", ".c"))]]
+    run.exports = [f for f in dict.fromkeys(exported) if (path / f).is_file()]
     return run

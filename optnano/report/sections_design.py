@@ -253,6 +253,29 @@ def _noise_table(curves: Sequence[LoopCurve], noise_units: str) -> TableBlock:
                       "ratio of about 1/4 on hardware).", key="noise")
 
 
+def _mpc_table(doc: Mapping[str, Any]) -> TableBlock:
+    """The MPC document's settings: horizon, weights, bounds, solver, observer."""
+    def vec(v: Any) -> str:
+        return ", ".join(fmt(x) for x in v) if isinstance(v, list) else fmt(v)
+
+    w, b = doc.get("weights") or {}, doc.get("bounds") or {}
+    solver, obs = doc.get("solver") or {}, doc.get("observer") or {}
+    units = doc.get("units") or {}
+    rows = [["sample time [s]", fmt(doc.get("ts"))], ["horizon [samples]", fmt(doc.get("horizon"))],
+            ["axes", ", ".join(doc.get("axes") or [])],
+            ["weights q (error), r (input), rd (increment)",
+             f"q {vec(w.get('q'))}; r {vec(w.get('r'))}; rd {vec(w.get('rd'))}"],
+            [f"input bounds [{units.get('input', '')}]",
+             f"{vec(b.get('umin'))} to {vec(b.get('umax'))}; slew {vec(b.get('dumax'))} per sample"],
+            ["solver", f"{solver.get('name')} (tolerance {fmt(solver.get('tolerance'))}, "
+                       f"at most {solver.get('max_iter')} iterations)"],
+            ["observer", ", ".join(f"{k} {fmt(v) if not isinstance(v, (list, dict)) else '…'}"
+                                   for k, v in obs.items() if not isinstance(v, (list, dict)))
+             or "—"]]
+    return TableBlock(["MPC (mpc.json)", "value"], rows, "The model-predictive controller the run "
+                      "designed for the coupled stage.", key="mpc")
+
+
 def _sha(path: Any) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
@@ -290,6 +313,8 @@ def controller_section(run: RunFolder) -> Section:
                                         if disc.get("prewarp_hz") else "")
                                      + "; second-order sections, overall gain folded in.",
                                      key="sos"))
+    if run.mpc:
+        sec.blocks.append(_mpc_table(run.mpc))
     files = [run.path / f for f in run.exports]
     if files:
         sec.blocks.append(TableBlock(["file", "bytes", "sha256 (first 16)"],
