@@ -7,8 +7,9 @@ two- and three-mode stages and non-collocated stages with a right-half-plane zer
 margins on a dense grid, closed-loop poles).  It also stores the crossover the restricted tuner
 (z1 <= z2 <= p1 <= p2) gave before this search covered the full family.
 
-For every case this runs ``optnano.tune`` (median time of ``--repeat`` runs in one process; the
-first pays the CasADi builds), re-checks its discrete controller independently (the sections
+For every case this runs ``optnano.tune`` (median wall and CPU time of ``--repeat`` runs in one
+process; the first run pays the CasADi builds; on a machine shared with other work the CPU time
+is the better measure of the tuner's own cost), re-checks its discrete controller independently (the sections
 by ``scipy.signal.sosfreqz`` on the python-control plant, every crossing on a 200,000-point
 grid, poles of the closed loop's characteristic polynomial), and prints the crossover beside
 the reference's and the old one, their ratio, and the distribution (worst, median) per split.
@@ -67,15 +68,16 @@ def independent_check(case: dict[str, Any], sos: np.ndarray) -> dict[str, Any]:
 def run_case(case: dict[str, Any], repeat: int) -> dict[str, Any]:
     plant = plant_from_dict(case["model"])
     cons = Constraints(case["gm_db"], case["pm_deg"])
-    times, r = [], None
+    times, cpu, r = [], [], None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = tune([plant], "lag-lead", cons, ts_s=case["ts_s"])
         times.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
     assert r is not None and r.discrete is not None
     chk = independent_check(case, r.discrete.sos)
     return {"hz": float(r.objective_value), "time_s": statistics.median(times),
-            "first_s": times[0], "check": chk, "at_bounds": r.info.get("at_bounds", [])}
+            "first_s": times[0], "cpu_s": statistics.median(cpu), "check": chk, "at_bounds": r.info.get("at_bounds", [])}
 
 
 def main() -> int:
@@ -88,7 +90,7 @@ def main() -> int:
     print(f"reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
           f"maxiter {data['maxiter']}")
     head = (f"{'case':>18s} {'split':>8s} {'ref Hz':>8s} {'old Hz':>8s} {'new Hz':>8s} "
-            f"{'new/ref':>8s} {'old/ref':>8s} {'time s':>7s} {'1st s':>6s} {'indep. check':>28s}")
+            f"{'new/ref':>8s} {'old/ref':>8s} {'time s':>7s} {'cpu s':>6s} {'1st s':>6s} {'indep. check':>28s}")
     print(head)
     ratios: dict[str, list[float]] = {}
     for c in cases:
@@ -102,7 +104,7 @@ def main() -> int:
         note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
                 + ("" if chk["ok"] else " FAIL"))
         print(f"{c['name']:>18s} {c['split']:>8s} {rh:8.2f} {old:8.2f} {res['hz']:8.2f} "
-              f"{ratio:8.3f} {old / rh:8.3f} {res['time_s']:7.2f} {res['first_s']:6.2f} {note:>28s}"
+              f"{ratio:8.3f} {old / rh:8.3f} {res['time_s']:7.2f} {res['cpu_s']:6.2f} {res['first_s']:6.2f} {note:>28s}"
               + (f"  on bounds: {', '.join(b['parameter'] + ' ' + b['bound'] for b in res['at_bounds'])}"
                  if res["at_bounds"] else ""))
     print()

@@ -10,10 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from optnano.errors import ModelError
-from optnano.linsys.delay import check_delay_states
+from optnano.linsys.mimo import mimo_from_plant
 from optnano.plants.base import Plant, StateSpaceData
 
 __all__ = ["SampledPlant", "ModalSampled", "sample_plant", "MODAL_COND_MAX"]
@@ -80,20 +79,13 @@ class SampledPlant:
         return (np.einsum("on,wni->woi", C, X) + D[None])[:, 0, 0]
 
 
-def _zoh_integral(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(exp(A h), int_0^h exp(A eta) d eta B) from one augmented matrix exponential."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A * h, B * h
-    E = expm(M)
-    return E[:n, :n], E[:n, n:]
-
-
 def sample_plant(plant: Plant, ts_s: float, extra_delay_s: float = 0.0) -> SampledPlant:
     """Exact ZOH discretisation of ``plant`` with its delay plus ``extra_delay_s``.
 
     The total delay tau = d ts + tau' (0 <= tau' < ts) becomes d + 1 input-delay states; the
-    fractional part splits the held input between two samples (Gamma_1, Gamma_0).
+    fractional part splits the held input between two samples (Gamma_1, Gamma_0).  The
+    sampling is :meth:`optnano.linsys.mimo.MimoSystem.sample` (one implementation for the
+    tuner, the simulator and the MPC); this adds the SISO eigenbasis form for fast responses.
 
     Parameters
     ----------
@@ -108,51 +100,17 @@ def sample_plant(plant: Plant, ts_s: float, extra_delay_s: float = 0.0) -> Sampl
     ------
     InputError
         The total delay is longer than :data:`optnano.linsys.delay.MAX_DELAY_SAMPLES` samples.
+    ModelError
+        The plant is not single-input single-output.
     """
-    ss = plant.state_space()
-    A, B, C, D = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (ss.A, ss.B, ss.C, ss.D))
-    if B.shape[1] != 1 or C.shape[0] != 1:
+    sysm = mimo_from_plant(plant)
+    if sysm.n_inputs != 1 or sysm.n_outputs != 1:
         raise ModelError("the tuner needs a single-input single-output plant "
-                         f"(received {C.shape[0]} outputs, {B.shape[1]} inputs).")
-    tau = float(plant.delay_s) + float(extra_delay_s)
-    check_delay_states(tau, ts_s, "the sampled plant")
-    d = int(np.floor(tau / ts_s + 1e-12))
-    frac = max(tau - d * ts_s, 0.0)
-    if frac < 1e-12 * ts_s:
-        frac = 0.0
-    nx = A.shape[0]
-    Phi, _ = _zoh_integral(A, B, ts_s)
-    _, G0 = _zoh_integral(A, B, ts_s - frac)
-    if frac > 0:
-        _, Gf = _zoh_integral(A, B, frac)
-        G1 = _zoh_integral(A, B, ts_s - frac)[0] @ Gf
-    else:
-        G1 = np.zeros_like(B)
-    nd = d + 1  # delay states: u[k-1], ..., u[k-d-1]
-    n = nx + nd
-    Ad = np.zeros((n, n))
-    Bd = np.zeros((n, 1))
-    Cd = np.zeros((1, n))
-    Dd = np.zeros((1, 1))
-    Ad[:nx, :nx] = Phi
-    # x[k+1] = Phi x + Gamma_0 u[k-d] + Gamma_1 u[k-d-1]
-    if d == 0:
-        Bd[:nx] = G0
-    else:
-        Ad[:nx, nx + d - 1: nx + d] = G0
-    Ad[:nx, nx + d: nx + d + 1] = G1
-    Bd[nx, 0] = 1.0  # u[k-1] <- u[k]
-    for i in range(1, nd):
-        Ad[nx + i, nx + i - 1] = 1.0
-    Cd[0, :nx] = C[0]
-    idx = d if frac == 0.0 else d + 1
-    if np.any(D != 0.0):  # y(k ts) = C x + D u(k ts - tau)
-        if idx == 0:
-            Dd[0, 0] = D[0, 0]
-        else:
-            Cd[0, nx + idx - 1] += D[0, 0]
-    return SampledPlant(StateSpaceData(Ad, Bd, Cd, Dd), float(ts_s),
-                        _modal(Phi, G0, G1, C, float(D[0, 0]), d, idx))
+                         f"(received {sysm.n_outputs} outputs, {sysm.n_inputs} inputs).")
+    sm = sysm.sample(ts_s, float(extra_delay_s) / ts_s)
+    ss = sm.augmented()
+    return SampledPlant(ss, float(ts_s), _modal(sm.Phi, sm.G0, sm.G1, sm.C,
+                                                float(sm.D[0, 0]), sm.d, sm.feedthrough_lag))
 
 
 def _modal(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, C: np.ndarray, direct: float,
