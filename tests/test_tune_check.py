@@ -48,3 +48,19 @@ def test_check_exit_3_when_a_margin_given_is_missed(cli, tmp_path):
     assert bad.code == 3 and "Ms <= 1 dB" in bad.err
     # no bound given: only stability is asked for
     assert cli("tune", "--check", out, "--plant", plant).code == 0
+
+
+def test_check_and_export_read_the_gains_document_alike(cli, tmp_path):
+    # one reader (optnano.gains): a section row of five numbers is refused cleanly by both
+    plant = save_model(PIEZO, tmp_path / "piezo.json")
+    out = tmp_path / "g.json"
+    assert cli("tune", "--plant", plant, "--gm", "10", "--pm", "45", "--ts", "2e-4", "-o", out).code == 0
+    doc = json.loads(out.read_text())
+    doc["discrete"]["sos"][0] = doc["discrete"]["sos"][0][:5]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    for args in (("tune", "--check", bad, "--plant", plant), ("export", bad, "-o", tmp_path / "c.h")):
+        r = cli(*args)
+        assert r.code == 2 and "discrete.sos[0] must be a row of six numbers" in r.err
+        assert "Traceback" not in r.err
+    assert not (tmp_path / "c.h").exists()
