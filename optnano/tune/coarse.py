@@ -368,67 +368,96 @@ def _pick(problem: TuneProblem, shapes: np.ndarray, t: np.ndarray, wc: np.ndarra
     return out
 
 
+@dataclass
+class _Pool:
+    """Shapes evaluated on one grid: their levels, coarse crossovers and scores."""
+
+    problem: TuneProblem
+    grid: _CoarseGrid
+    cons: Constraints
+    objective: Objective
+    shapes: np.ndarray
+    t: np.ndarray
+    wc: np.ndarray
+    score: np.ndarray
+    n_evaluated: int = 0
+
+    @classmethod
+    def of(cls, problem: TuneProblem, grid: _CoarseGrid, cons: Constraints, objective: Objective,
+           shapes: np.ndarray) -> "_Pool":
+        pool = cls(problem, grid, cons, objective, np.zeros((0, len(problem.structure.names))),
+                   np.zeros(0), np.zeros(0), np.zeros(0))
+        pool.add(shapes)
+        return pool
+
+    def add(self, shapes: np.ndarray) -> None:
+        """Evaluate ``shapes`` (rows) and add them."""
+        shapes = np.asarray(shapes, float).reshape(-1, len(self.problem.structure.names))
+        t, wc = _levels(self.problem, shapes, self.grid, self.cons)
+        sc = _scores(self.problem, shapes, t, wc, self.cons, self.objective)
+        self.shapes, self.t = np.concatenate([self.shapes, shapes]), np.concatenate([self.t, t])
+        self.wc, self.score = np.concatenate([self.wc, wc]), np.concatenate([self.score, sc])
+        self.n_evaluated += len(shapes)
+
+    def best_units(self, n: int) -> np.ndarray:
+        """The best ``n`` shapes of distinct basins, at unit gain (rows)."""
+        st = self.problem.structure
+        top = _pick(self.problem, self.shapes, self.t, self.wc, self.score, n, check=False,
+                    gap=_REFINE_GAP)
+        return np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top]).reshape(
+            -1, len(st.names))
+
+
+def _screened(problem: TuneProblem, shapes: np.ndarray, grid: _CoarseGrid, cons: Constraints,
+              objective: Objective) -> np.ndarray:
+    """The best fraction of ``shapes`` on the first plant alone (for many plants)."""
+    one = _CoarseGrid(grid.w, grid.w_ctrl, grid.aP[:1], grid.phP[:1])
+    t1, wc1 = _levels(problem, shapes, one, cons)
+    s1 = _scores(problem, shapes, t1, wc1, cons, objective)
+    keep = np.argsort(-s1)[:max(_SCREEN_MIN, int(_SCREEN_FRACTION * len(shapes)))]
+    return shapes[keep[np.isfinite(s1[keep])]]
+
+
+def _grid_of(problem: TuneProblem, w: np.ndarray, p_loop: np.ndarray,
+             prewarp: float | None = None) -> _CoarseGrid:
+    return _CoarseGrid(w, problem.warp(prewarp, w), np.log(np.abs(p_loop)), np.angle(p_loop))
+
+
 def global_starts(problem: TuneProblem, cons: Constraints, objective: Objective,
                   n_keep: int) -> CoarseResult:
     """The ``n_keep`` best distinct stable shapes of the coarse grid, their gains set.
 
-    The structure's shape grid is evaluated first; the best shapes are then refined twice on
-    finer grids around them (:meth:`ControllerStructure.neighbours`).  For ``max-crossover``
-    (and ``min-noise``, restricted to crossovers above the bandwidth) shapes rank by coarse
-    crossover; for ``max-integral-gain`` by integral gain.
+    The structure's shape grid is evaluated first (screened on one plant when there are many);
+    the structure then adds shapes built on the best (:meth:`ControllerStructure.expand`), the
+    best basins are refined twice on finer grids around them
+    (:meth:`ControllerStructure.neighbours`), and last a pattern search around the best runs
+    on the NLP's design grid, where the levels are closest to the verified ones.  For
+    ``max-crossover`` (and ``min-noise``, restricted to crossovers above the bandwidth) shapes
+    rank by coarse crossover; for ``max-integral-gain`` by integral gain.
     """
     st = problem.structure
     many = len(problem.plants) >= _SCREEN_PLANTS
     w = design_grid(problem.plants, problem.loop, per_decade=COARSE_PER_DECADE,
                     cluster_points=COARSE_CLUSTER_MANY if many else COARSE_CLUSTER)
-    p_loop = np.array(problem.responses(w)[0])
-    grid = _CoarseGrid(w, problem.warp(None, w), np.log(np.abs(p_loop)), np.angle(p_loop))
+    grid = _grid_of(problem, w, np.array(problem.responses(w)[0]))
     shapes = np.asarray(st.shape_grid(problem.ctx), dtype=float)
-    n_shapes = len(shapes)
-    if many:  # screen on the first plant alone, keep the best fraction for all plants
-        one = _CoarseGrid(w, grid.w_ctrl, grid.aP[:1], grid.phP[:1])
-        t1, wc1 = _levels(problem, shapes, one, cons)
-        s1 = _scores(problem, shapes, t1, wc1, cons, objective)
-        keep = np.argsort(-s1)[:max(_SCREEN_MIN, int(_SCREEN_FRACTION * len(shapes)))]
-        shapes = shapes[keep[np.isfinite(s1[keep])]]
-    t, wc = _levels(problem, shapes, grid, cons)
-    score = _scores(problem, shapes, t, wc, cons, objective)
+    n_grid = len(shapes)
+    first = _screened(problem, shapes, grid, cons, objective) if many else shapes
+    pool = _Pool.of(problem, grid, cons, objective, first)
     for factor in (None,) + _REFINE:
-        top = _pick(problem, shapes, t, wc, score, _REFINE_TOP, check=False, gap=_REFINE_GAP)
-        if not top:
+        base = pool.best_units(_REFINE_TOP)
+        if not len(base):
             break
-        base = np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top])
-        fine = (st.expand(base, problem.ctx) if factor is None
-                else np.concatenate([st.neighbours(x, factor) for x in base]).reshape(
-                    -1, len(st.names)))
-        if not len(fine):
-            continue
-        tf, wcf = _levels(problem, fine, grid, cons)
-        sf = _scores(problem, fine, tf, wcf, cons, objective)
-        shapes, t, wc, score = (np.concatenate([shapes, fine]), np.concatenate([t, tf]),
-                                np.concatenate([wc, wcf]), np.concatenate([score, sf]))
-        n_shapes += len(fine)
-    # last, a pattern search around the best distinct shapes on the NLP's design grid (where
-    # the levels are closer to the verified ones): their neighbours at shrinking steps
-    fine_grid = _CoarseGrid(problem.w, problem.warp(None), np.log(np.abs(np.array(problem.p_loop))),
-                            np.angle(np.array(problem.p_loop)))
+        pool.add(st.expand(base, problem.ctx) if factor is None
+                 else np.concatenate([st.neighbours(x, factor) for x in base]))
     n_top = _PATTERN_TOP_MANY if many else _REFINE_TOP
-    top = _pick(problem, shapes, t, wc, score, n_top, check=False, gap=_REFINE_GAP)
-    shapes = np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top]).reshape(
-        -1, len(st.names))
-    t, wc = _levels(problem, shapes, fine_grid, cons)
-    score = _scores(problem, shapes, t, wc, cons, objective)
+    fine = _Pool.of(problem, _grid_of(problem, problem.w, np.array(problem.p_loop)), cons,
+                    objective, pool.best_units(n_top))
     for factor in _PATTERN:
-        top = _pick(problem, shapes, t, wc, score, n_top, check=False, gap=_REFINE_GAP)
-        if not top:
+        base = fine.best_units(n_top)
+        if not len(base):
             break
-        fine = np.concatenate([st.neighbours(st.with_gain(x, 1.0 / x[st.gain_params[0]]), factor)
-                               for x, _ in top]).reshape(-1, len(st.names))
-        tf, wcf = _levels(problem, fine, fine_grid, cons)
-        sf = _scores(problem, fine, tf, wcf, cons, objective)
-        shapes, t, wc, score = (np.concatenate([shapes, fine]), np.concatenate([t, tf]),
-                                np.concatenate([wc, wcf]), np.concatenate([score, sf]))
-        n_shapes += len(fine)
-    out = _pick(problem, shapes, t, wc, score, n_keep, check=True)
-    best = out[0][1] if out else float("nan")
-    return CoarseResult(out, n_shapes, best)
+        fine.add(np.concatenate([st.neighbours(x, factor) for x in base]))
+    out = _pick(problem, fine.shapes, fine.t, fine.wc, fine.score, n_keep, check=True)
+    n_shapes = n_grid + (pool.n_evaluated - len(first)) + fine.n_evaluated
+    return CoarseResult(out, n_shapes, out[0][1] if out else float("nan"))
