@@ -152,24 +152,25 @@ def main() -> None:
     theirs = baseline(one, ref, noise=False)()
     diff = float(np.max(np.abs(ours - theirs.outputs.ravel())))
     run_base = baseline(stage, ref, noise=True)
-    t_base, t_base_min = median_time(run_base, 3)
+    t_base, t_base_min = median_time(run_base, 5)
     with tempfile.TemporaryDirectory() as cache:
         cold = first_call(cache)
         warm_cache = first_call(cache)
     rows = [
-        ("optnano.simulate, 2 axes, every effect (warm)", t_opt, t_opt_min, 1.0),
-        ("  of which the compiled loop alone (numba kernel)", t_kernel, t_kernel_min, t_kernel / t_opt),
-        ("python-control nlsys dt=Ts + input_output_response, 1 axis", t_base, t_base_min, t_base / t_opt),
-        ("first call, fresh process, empty numba cache", cold, cold, cold / t_opt),
-        ("first call, fresh process, numba cache kept", warm_cache, warm_cache, warm_cache / t_opt),
+        ("optnano.simulate, 2 axes, every effect (warm)", t_opt, t_opt_min),
+        ("  of which the compiled loop alone (numba kernel)", t_kernel, t_kernel_min),
+        ("python-control nlsys dt=Ts + input_output_response, 1 axis", t_base, t_base_min),
+        ("first call, fresh process, empty numba cache", cold, cold),
+        ("first call, fresh process, numba cache kept", warm_cache, warm_cache),
     ]
     print(f"1.1 s of the piezo stage at 10 kHz ({N} samples); max |y_optnano - y_python-control| "
           f"on one noiseless axis: {diff:.3g} m; x error max {res.metrics['axes']['x']['max_error_m']:.3g} m")
-    print(f"{'case':64s} {'median':>11s} {'min':>11s} {'ratio':>9s}")
-    for name, med, mn, ratio in rows:
-        print(f"{name:64s} {med * 1e3:9.3f} ms {mn * 1e3:9.3f} ms {ratio:9.1f}")
-    print("ratio: the row's median over optnano's warm median (for the baseline: how many times "
-          "slower it is).")
+    print(f"{'case':60s} {'median':>11s} {'min':>11s} {'ratio(med)':>10s} {'ratio(min)':>10s}")
+    for name, med, mn in rows:
+        print(f"{name:60s} {med * 1e3:8.3f} ms {mn * 1e3:8.3f} ms {med / t_opt:10.1f} "
+              f"{mn / t_opt_min:10.1f}")
+    print("ratios: the row's time over optnano's warm time, medians and minima (the machine is "
+          "shared: the minima are the least disturbed runs).")
 
 
 if __name__ == "__main__":
