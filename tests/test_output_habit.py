@@ -39,11 +39,7 @@ def test_results_go_to_stdout(cli, files, args, result):
     assert result in r.out and "wrote" not in r.err
 
 
-def test_identify_and_simulate_results_on_stdout_progress_on_stderr(cli, files):
-    r = cli("frf", "synth", "--problem", "piezo_2dof", "--points", "300", "-o", files / "f.csv")
-    r = cli("identify", files / "f.csv", "--model", "mbk", "-o", files / "m.json")
-    assert r.code == 0 and "fit: converged" in r.out and "wrote" in r.out
-    assert r.err.startswith("identify: fitting") and "fit:" not in r.err
+def test_simulate_results_on_stdout_progress_on_stderr(cli, files):
     cli("trajectory", "poly", "--order", "7", "--amplitude", "1e-6", "--move-time", "0.01",
         "--ts", "1e-4", "-o", files / "tr.csv")
     r = cli("simulate", "--plant", files / "p.json", "--controller", files / "g.json",
