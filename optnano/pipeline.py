@@ -297,6 +297,17 @@ def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
     return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
 
 
+class _Numbered:
+    """The progress callback with each step numbered ``[i/n]`` as it starts."""
+
+    def __init__(self, say: Progress, total: int) -> None:
+        self.say, self.total, self.done = say, total, 0
+
+    def __call__(self, message: str) -> None:
+        self.done += 1
+        self.say(f"[{self.done}/{max(self.total, self.done)}] {message}")
+
+
 def _add_mpc(problem: Problem, ts_s: float, steps: list[StepResult], staging: Path,
              say: Progress) -> None:
     """Run :func:`mpc_step` and put its runs into ``steps.simulate.runs`` (created if absent)."""
@@ -398,24 +409,26 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     warm_up_in_background()  # numba's start-up overlaps the identification and tuning
     try:
         steps: list[StepResult] = []
-        say(f"[1/5] measure: {problem.name}")
+        mpc = problem.section("mpc")
+        step = _Numbered(say, 8 if mpc is not None and mpc.enabled else 7)
+        step(f"measure: {problem.name}")
         frf, st = measure_step(problem, staging)
         steps.append(st)
-        say(f"[2/5] identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
+        step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
         ident, st = identify_step(problem, frf, staging)
         steps.append(st)
-        say(f"[3/5] tune: {problem.tune.get('structure', 'lag-lead')}")
+        step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
         gains, st = tune_step(problem, ident, staging)
         steps.append(st)
-        say("[4/5] export")
+        step("export")
         steps.append(export_step(problem, staging))
         ts = float(problem.tune.get("ts_s") or 1e-4)
-        say(f"[5/5] trajectories at {ts:g} s")
+        step(f"trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
-        say("simulate: open loop, open loop + eq. (10), closed loop")
+        step("simulate: open loop, open loop + eq. (10), closed loop")
         steps.append(simulate_step(problem, staging, steps[-1].files))
-        _add_mpc(problem, ts, steps, staging, say)
-        say("report: report.html and report.pdf")
+        _add_mpc(problem, ts, steps, staging, step)
+        step("report: report.html and report.pdf")
         steps.append(report_step(problem, staging, steps, str(out), command_line))
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
         files = [f for s in steps for f in s.files]

@@ -70,7 +70,7 @@ def _interrupt_when(args: list[str], marker: str, cwd, delay_s: float) -> tuple[
 
 def test_ctrl_c_during_run_exits_130_and_writes_nothing(tmp_path):
     out = tmp_path / "out"
-    rc, err, waited = _interrupt_when(["run", "--out", str(out)], "[3/5] tune", tmp_path, 1.0)
+    rc, err, waited = _interrupt_when(["run", "--out", str(out)], "] tune: ", tmp_path, 1.0)
     assert rc == 130, err
     assert "interrupted; no output written" in err and "Traceback" not in err
     assert waited < 10.0

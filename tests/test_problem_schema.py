@@ -208,7 +208,7 @@ def test_cli_refuses_a_bad_problem_before_any_work(tmp_path, cli):
     r = cli("run", path, "--out", out)
     assert r.code == 2, r
     assert "field tune.gm_db must be a number" in r.err and "Traceback" not in r.err
-    assert "[1/5] measure" not in r.err and not out.exists()  # no step started
+    assert "] measure" not in r.err and not out.exists()  # no step started
 
 
 # -- sections defined in other modules ----------------------------------------------------------

@@ -48,9 +48,10 @@ def test_default_run_clears_the_earlier_runs_files_and_says_so(default_run):
         "trajectory_09_circle.csv", "xy_x.h"]
     # progress on stderr, each step as it starts, in order; results on stdout
     steps = [ln for ln in err.splitlines() if ln.startswith("[")]
-    assert [s.split(":")[0] for s in steps] == ["[1/5] measure", "[2/5] identify", "[3/5] tune",
-                                                "[4/5] export", "[5/5] trajectories at 0.0001 s"]
-    assert "[1/5]" not in text and "optnano run: piezo-2dof" in text
+    assert [s.split(":")[0] for s in steps] == [
+        "[1/8] measure", "[2/8] identify", "[3/8] tune", "[4/8] export",
+        "[5/8] trajectories at 0.0001 s", "[6/8] simulate", "[7/8] mpc", "[8/8] report"]
+    assert "[1/8]" not in text and "optnano run: piezo-2dof" in text
 
 
 def test_default_run_writes_every_output(default_run):
