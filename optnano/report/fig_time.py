@@ -30,7 +30,7 @@ def _label(name: str) -> str:
 
 
 def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
-                      max_points: int = 250) -> Any:
+                      max_points: int = 200) -> Any:
     """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
     by its own peak (the report's table gives the peaks): x solid, y dashed."""
     fig = new_figure(fig, 4.4)
@@ -56,7 +56,7 @@ def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = 
     return fig
 
 
-def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 300) -> Any:
+def plot_tracking(runs: Sequence[SimRun], fig: Any = None, max_points: int = 200) -> Any:
     """|r - y| against time on a log scale, one panel per trajectory, every controller (its
     colour; x solid, y dashed)."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs if r.columns is not None))
