@@ -165,9 +165,6 @@ def _margin_rows(gains: Mapping[str, Any]) -> tuple[list[list[str]], list[bool]]
 def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tuple[str, np.ndarray, np.ndarray]],
                  missing: Sequence[str], noise_units: str) -> Section:
     """The tuned loop on every plant: margins table, Bode, Nyquist, S and T, T_dx, steps."""
-    from optnano.report import fig_loop as fl
-    from optnano.linsys.verify import noise_figures
-
     sec = Section("loop", "The tuned loop on every plant")
     gains = run.gains
     if not gains:
@@ -196,50 +193,87 @@ def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tu
     if not curves:
         return sec
     nyq = 0.5 / float(ts) if ts else None
-    ms_bound = cons.get("ms_db")
-    sec.blocks.append(FigureBlock(
-        "bode", "Bode plot of the loop gain L on every plant. Circles: gain crossovers with "
-        "their phase margins; squares: phase crossovers with their gain margins (labelled for "
-        + ("every plant" if len(fl.annotated(curves)) == len(curves) else
-           "the nominal plant and the worst-case ones") + ").",
-        partial(fl.plot_bode, curves, nyq), 7.0, 4.8))
+    sec.blocks.extend(_loop_figures(curves, steps, nyq, cons.get("ms_db"), noise_units))
+    sec.blocks.append(_noise_table(curves, noise_units))
+    return sec
 
-    def nyq_s(fig: Any, c: Sequence[LoopCurve] = curves) -> Any:
+
+def _side_by_side(height_in: float, left: Any, right: Any) -> Any:
+    """A drawing function: two half-width plot functions side by side."""
+    def draw(fig: Any = None) -> Any:
         from optnano.report.figbase import new_figure
 
-        fig = new_figure(fig, 3.6)
-        left, right = fig.subfigures(1, 2)
-        fl.plot_nyquist(c, ms_bound, fig=left)
-        fl.plot_sensitivity(c, ms_bound, fig=right)
+        fig = new_figure(fig, height_in)
+        a, b = fig.subfigures(1, 2)
+        left(fig=a)
+        right(fig=b)
         return fig
 
-    sec.blocks.append(FigureBlock(
-        "nyquist", "Left: Nyquist plot of L near −1 with the circle of radius 1/Ms of the worst "
-        "plant (solid)" + (" and of the bound (dashed)" if ms_bound else "") + ". Right: sensitivity "
-        "S = 1/(1+L) (solid) and complementary sensitivity T = L/(1+L) (dashed).", nyq_s, 7.0, 3.6))
+    return draw
 
-    def noise_step(fig: Any, c: Sequence[LoopCurve] = curves) -> Any:
-        from optnano.report.figbase import new_figure
 
-        fig = new_figure(fig, 3.6)
-        left, right = fig.subfigures(1, 2)
-        fl.plot_noise(c, noise_units, fig=left)
-        fl.plot_steps(steps, fig=right)
-        return fig
+def _loop_figures(curves: Sequence[LoopCurve], steps: Sequence[tuple[str, np.ndarray, np.ndarray]],
+                  nyq: float | None, ms_bound: float | None, noise_units: str) -> list[FigureBlock]:
+    """Bode of L; Nyquist beside S and T; T_dx beside the step responses."""
+    from optnano.report import fig_loop as fl
 
-    sec.blocks.append(FigureBlock(
-        "noise", "Left: amplifier noise to position, open loop |P| (dashed) and closed loop "
-        "|T_dx| = |P/(1+L)| (solid), the XY seed's eq. (7). Right: closed-loop step response "
-        "(reference to position) on every plant, at the controller's samples.", noise_step, 7.0, 3.6))
-    nrows = []
+    who = ("every plant" if len(fl.annotated(curves)) == len(curves)
+           else "the nominal plant and the worst-case ones")
+    return [
+        FigureBlock("bode", "Bode plot of the loop gain L on every plant. Circles: gain crossovers "
+                    "with their phase margins; squares: phase crossovers with their gain margins "
+                    f"(labelled for {who}; margins beyond 40 dB or 150° only in the table).",
+                    partial(fl.plot_bode, curves, nyq), 7.0, 4.8),
+        FigureBlock("nyquist", "Left: Nyquist plot of L near −1 with the circle of radius 1/Ms of "
+                    "the worst plant (solid)" + (" and of the bound (dashed)" if ms_bound else "")
+                    + ". Right: sensitivity S = 1/(1+L) (solid) and complementary sensitivity "
+                    "T = L/(1+L) (dashed).",
+                    _side_by_side(3.6, partial(fl.plot_nyquist, curves, ms_bound),
+                                  partial(fl.plot_sensitivity, curves, ms_bound)), 7.0, 3.6),
+        FigureBlock("noise", "Left: amplifier noise to position, open loop |P| (dashed) and closed "
+                    "loop |T_dx| = |P/(1+L)| (solid), the XY seed's eq. (7). Right: closed-loop "
+                    "step response (reference to position) on every plant, at the controller's "
+                    "samples.",
+                    _side_by_side(3.6, partial(fl.plot_noise, curves, noise_units),
+                                  partial(fl.plot_steps, steps)), 7.0, 3.6),
+    ]
+
+
+def _noise_table(curves: Sequence[LoopCurve], noise_units: str) -> TableBlock:
+    """RMS and area ratio of T_dx on every plant (the tuner's noise figures)."""
+    from optnano.linsys.verify import noise_figures
+
+    rows = []
     for c in curves:
         rms, area = noise_figures(c.L, c.P, c.f_hz)
-        nrows.append([c.name, fmt(rms), fmt(area), fmt(1.0 / area if area else None)])
-    sec.blocks.append(TableBlock(["plant", f"∫|T_dx|² df, RMS [{noise_units}·√Hz]",
-                                  "area |T_dx| / area |P|", "improvement (1/ratio)"], nrows,
-                                 "Noise figures of T_dx on the plotted grid (the XY seed reports "
-                                 "an area ratio of about 1/4 on hardware).", key="noise"))
-    return sec
+        rows.append([c.name, fmt(rms), fmt(area), fmt(1.0 / area if area else None)])
+    return TableBlock(["plant", f"∫|T_dx|² df, RMS [{noise_units}·√Hz]", "area |T_dx| / area |P|",
+                       "improvement (1/ratio)"], rows,
+                      "Noise figures of T_dx on the plotted grid (the XY seed reports an area "
+                      "ratio of about 1/4 on hardware).", key="noise")
+
+
+def _mpc_table(doc: Mapping[str, Any]) -> TableBlock:
+    """The MPC document's settings: horizon, weights, bounds, solver, observer."""
+    def vec(v: Any) -> str:
+        return ", ".join(fmt(x) for x in v) if isinstance(v, list) else fmt(v)
+
+    w, b = doc.get("weights") or {}, doc.get("bounds") or {}
+    solver, obs = doc.get("solver") or {}, doc.get("observer") or {}
+    units = doc.get("units") or {}
+    rows = [["sample time [s]", fmt(doc.get("ts"))], ["horizon [samples]", fmt(doc.get("horizon"))],
+            ["axes", ", ".join(doc.get("axes") or [])],
+            ["weights q (error), r (input), rd (increment)",
+             f"q {vec(w.get('q'))}; r {vec(w.get('r'))}; rd {vec(w.get('rd'))}"],
+            [f"input bounds [{units.get('input', '')}]",
+             f"{vec(b.get('umin'))} to {vec(b.get('umax'))}; slew {vec(b.get('dumax'))} per sample"],
+            ["solver", f"{solver.get('name')} (tolerance {fmt(solver.get('tolerance'))}, "
+                       f"at most {solver.get('max_iter')} iterations)"],
+            ["observer", ", ".join(f"{k} {fmt(v) if not isinstance(v, (list, dict)) else '…'}"
+                                   for k, v in obs.items() if not isinstance(v, (list, dict)))
+             or "—"]]
+    return TableBlock(["MPC (mpc.json)", "value"], rows, "The model-predictive controller the run "
+                      "designed for the coupled stage.", key="mpc")
 
 
 def _sha(path: Any) -> str:
@@ -279,6 +313,8 @@ def controller_section(run: RunFolder) -> Section:
                                         if disc.get("prewarp_hz") else "")
                                      + "; second-order sections, overall gain folded in.",
                                      key="sos"))
+    if run.mpc:
+        sec.blocks.append(_mpc_table(run.mpc))
     files = [run.path / f for f in run.exports]
     if files:
         sec.blocks.append(TableBlock(["file", "bytes", "sha256 (first 16)"],
