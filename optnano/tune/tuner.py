@@ -42,7 +42,7 @@ __all__ = ["tune", "Tuner"]
 #: global-stage starts below which the scan's starts are added
 _MIN_GLOBAL = 3
 #: starts solved from before a verified candidate ends the multi-start
-_LOCAL_STARTS = 3
+_LOCAL_STARTS = 2
 #: the local NLP runs on up to this many plants (beyond, its rows make each solve cost
 #: seconds, and the global stage's pattern search is refined enough)
 _NLP_MAX_PLANTS = 3
