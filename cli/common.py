@@ -14,7 +14,7 @@ from typing import Any
 from optnano.jsonable import to_jsonable
 
 __all__ = ["add_common_options", "emit_json", "progress", "to_jsonable", "Formatter",
-           "positive_int", "positive_float", "StepProgress"]
+           "positive_int", "positive_float", "seed_int", "StepProgress"]
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
@@ -32,6 +32,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1 (received {text!r})") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1 (received {text!r})")
+    return value
+
+
+def seed_int(text: str) -> int:
+    """An argparse type: a random seed, a whole number >= 0 (``--seed -5`` is refused)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0 (received {text!r})") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed must be a whole number >= 0 (received {text!r})")
     return value
 
 

@@ -65,6 +65,9 @@ def _export_mpc(args: argparse.Namespace) -> int:
     result = export_c(load_design(args.gains), name, args.out)
     if args.json:
         emit_json(result.to_dict())
+    else:
+        sys.stdout.write(f"wrote {', '.join(result.files)}: C99 export of the MPC {name}, "
+                         f"{result.nv} QP variables\n")
     return 0
 
 

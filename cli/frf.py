@@ -14,7 +14,7 @@ from optnano.errors import InputError
 from optnano.frf import FRF, ColumnSet, FrfFile, read_frf_file, write_frf
 from optnano.frf.settings import SynthSettings, synthesize_from_settings
 from optnano.frf.synth import CoherenceModel, Spacing
-from optnano_cli.common import Formatter, add_common_options, emit_json, positive_int
+from optnano_cli.common import Formatter, add_common_options, emit_json, positive_int, seed_int
 
 __all__ = ["describe", "register", "run_info", "run_synth"]
 
@@ -70,7 +70,7 @@ def register(sub: Any) -> None:
     s.add_argument("--averages", type=int,
                    help=f"averages assumed by --coherence snr (default {d.averages})")
     s.add_argument("--outliers", type=int, help=f"number of spiked points (default {d.outliers})")
-    s.add_argument("--seed", type=int, help=f"random seed (default {d.seed})")
+    s.add_argument("--seed", type=seed_int, help=f"random seed (default {d.seed})")
     s.add_argument("--quantity", choices=QUANTITIES,
                    help=f"what the data measures per unit input (default {d.quantity.value})")
     s.add_argument("--columns", choices=[c.value for c in ColumnSet],

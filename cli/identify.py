@@ -17,6 +17,7 @@ from optnano_cli.common import (
     positive_float,
     positive_int,
     progress,
+    seed_int,
 )
 
 __all__ = ["register", "run", "format_result"]
@@ -57,7 +58,7 @@ def register(sub: Any) -> None:
     p.add_argument("--starts", type=positive_int, default=4, help="starts of the multi-start search")
     p.add_argument("--no-coherence", action="store_true",
                    help="ignore the coherence column (no weighting)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the multi-start perturbations")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of the multi-start perturbations")
     p.add_argument("--allow-unstable", action="store_true",
                    help="tf models: fit the denominator freely, so that right-half-plane poles "
                    "may come out (default: the poles are kept in the left half-plane)")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 import traceback
 from typing import Any, Sequence
@@ -34,6 +35,11 @@ COMMANDS: dict[str, str] = {
 }
 
 EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3
+
+#: what a negative number looks like on the command line, exponents included (argparse's own
+#: matcher misses ``-1e-4`` and then reads it as an option: "--ts: expected one argument")
+NEGATIVE_NUMBER = re.compile(r"^-\d+$|^-\d*\.\d+$|^-\d+(\.\d*)?[eE][-+]?\d+$|"
+                             r"^-\d*\.\d+[eE][-+]?\d+$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
 def _available() -> dict[str, Any]:
@@ -62,7 +68,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, mod in _available().items():
         mod.register(sub)  # type: ignore[attr-defined]
+    _accept_negative_numbers(parser)
     return parser
+
+
+def _accept_negative_numbers(parser: argparse.ArgumentParser) -> None:
+    """Let every (sub)parser read ``--ts -1e-4`` as a value, so the value check answers."""
+    parser._negative_number_matcher = NEGATIVE_NUMBER  # type: ignore[attr-defined]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in set(action.choices.values()):
+                _accept_negative_numbers(child)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -93,6 +93,9 @@ def run(args: argparse.Namespace) -> int:
     plant = load_coupled_plant(args.plant)
     design = design_mpc(plant, settings, source=str(args.plant))
     if args.trajectory:
+        from optnano.simulate.reference import read_reference as read_trajectory
+
+        read_trajectory(args.trajectory).check_grid(design.ts_s, "the MPC (--ts)")
         t, R = read_reference(args.trajectory, design.axes)
         check_reference(design, R, t, source=str(args.trajectory))
     ctrl = MpcController(design)  # sets the solver up once: its settings go into the document

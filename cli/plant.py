@@ -35,7 +35,8 @@ def register(sub: Any) -> None:
         epilog=EXAMPLE, formatter_class=Formatter)
     p.add_argument("problem", help="a problem file (YAML) or the name of a bundled problem")
     p.add_argument("--list", action="store_true", help="list the plants and their modes")
-    p.add_argument("--which", type=int, default=0, help="index of the plant to write (see --list)")
+    p.add_argument("--which", type=int, default=None,
+                   help="index of the plant to write (see --list; default 0)")
     p.add_argument("--coupled", action="store_true",
                    help="the problem's coupled multi-axis plant as one ss document with axes")
     p.add_argument("--printed", action="store_true", help="the seed's printed plant instead")
@@ -70,6 +71,12 @@ def run(args: argparse.Namespace) -> int:
                 fr = ", ".join(f"{f:.5g}" for f in r["natural_frequencies_hz"])
                 sys.stdout.write(f"{r['index']}: {r['label']} ({r['kind']}), modes {fr} Hz\n")
         return 0
+    chosen = [f for f, on in (("--coupled", args.coupled), ("--printed", args.printed),
+                              ("--printed-controller", args.printed_controller),
+                              ("--which", args.which is not None)) if on]
+    if len(chosen) > 1:
+        raise InputError(f"{chosen[0]} and {chosen[1]} conflict: each selects a different "
+                         "document; give one of them.")
     if not args.out:
         raise InputError("-o/--out PATH is required (or --list).")
     check_writable(args.out)
@@ -90,11 +97,12 @@ def run(args: argparse.Namespace) -> int:
         doc = printed_plant(problem).to_dict()
         what = "printed plant"
     else:
-        if not 0 <= args.which < len(plants):
-            raise InputError(f"--which {args.which}: the problem has {len(plants)} plants "
+        which = 0 if args.which is None else args.which
+        if not 0 <= which < len(plants):
+            raise InputError(f"--which {which}: the problem has {len(plants)} plants "
                              f"(0..{len(plants) - 1}); see --list.")
-        doc = plants[args.which].to_dict()
-        what = labels[args.which]
+        doc = plants[which].to_dict()
+        what = labels[which]
     atomic_write(args.out, json.dumps(doc, indent=2) + "\n")
     if args.json:
         emit_json({"problem": problem.name, "wrote": args.out, "what": what})

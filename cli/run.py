@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+import tempfile
+from pathlib import Path
 from typing import Any
 
+from optnano.errors import InputError
 from optnano.pipeline import run_pipeline, summary_text
 from optnano.problem import default_problem, list_problems, load_problem
 from optnano_cli.common import Formatter, StepProgress, emit_json
@@ -22,7 +26,8 @@ EXAMPLE = """examples:
 
 def register(sub: Any) -> None:
     p = sub.add_parser(
-        "run", help="run a problem file end to end (identify, tune, export, trajectories)",
+        "run", help="run a problem file end to end (identify, tune, export, trajectories, "
+        "simulate, mpc, report)",
         description="Run the pipeline of a problem file: frequency-response data (the "
         "problem's file, or synthetic data from its plant), identification, controller tuning "
         "under the problem's margins, export of the gains (C header, coefficient files) and the "
@@ -47,9 +52,8 @@ def run(args: argparse.Namespace) -> int:
             sys.stdout.write(f"{name:<14} {pr.title}\n")
         return 0
     if not args.out:
-        from optnano.errors import InputError
-
         raise InputError("--out DIR is required (the folder that receives the results).")
+    _check_out_folder(Path(args.out))
     problem = load_problem(args.problem) if args.problem else default_problem()
     with StepProgress() as steps:
         result = run_pipeline(problem, args.out, progress=steps)
@@ -61,3 +65,19 @@ def run(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(summary_text(result) + "\n")
     return 0
+
+
+def _check_out_folder(out: Path) -> None:
+    """Before any work: ``out`` is (or can be made) a folder we can write in; else exit 2."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is not a folder; give a folder for the results.")
+    base = out
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    try:
+        if not base.is_dir():
+            raise OSError(f"{base} is not a folder")
+        shutil.rmtree(tempfile.mkdtemp(prefix=".optnano-check-", dir=base))
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot create or write the folder there "
+                         f"({exc.strerror or exc}).") from None

@@ -8,6 +8,7 @@ the summary (``--json``: the ``optnano.sim/1`` document on stdout).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 from optnano.atomic import check_writable
 from optnano.errors import InputError
 from optnano.jsonable import to_jsonable
-from optnano_cli.common import Formatter, add_common_options, emit_json, progress
+from optnano_cli.common import Formatter, add_common_options, emit_json, progress, seed_int
 
 __all__ = ["register", "run"]
 
@@ -49,12 +50,12 @@ def register(sub: Any) -> None:
                    "bundled problem name (the non-ideal stage it describes)")
     p.add_argument("--controller", action="append", default=[], metavar="CTRL",
                    help="a gains document (every axis), AXIS=gains.json (one per axis; an axis "
-                   "not named is left free), an MPC document, or open-loop (the inverse "
+                   "not named needs --free-axis), an MPC document, or open-loop (the inverse "
                    "model, seed 000 eq. 9)")
     p.add_argument("--trajectory", required=True, metavar="CSV",
                    help="a trajectory file (optnano trajectory), on the controller's sample grid")
     p.add_argument("--ideal", action="store_true", help="turn every non-ideal effect off")
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise")
+    p.add_argument("--seed", type=seed_int, default=0, metavar="N", help="seed of the noise")
     p.add_argument("--compensate-coupling", action="store_true",
                    help="the eq. (10) decoupling matrix in front of the plant")
     p.add_argument("--compute-delay", type=float, default=None, metavar="SAMPLES",
@@ -109,6 +110,36 @@ def _summary_text(metrics: dict[str, Any], out: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _is_mpc(spec: Any) -> bool:
+    if not isinstance(spec, str) or not spec.endswith(".json"):
+        return False
+    try:
+        with open(spec, encoding="utf-8") as fh:
+            return bool(json.load(fh).get("schema") == "optnano.mpc/1")
+    except (OSError, ValueError, AttributeError):
+        return False  # the simulation's reader names what is wrong with the file
+
+
+def _check_axes(args: argparse.Namespace, spec: Any) -> tuple[Any, Any]:
+    """The stage and the trajectory, after refusing --free-axis with an MPC (it controls every
+    axis together) and an axis with neither a controller nor --free-axis."""
+    from optnano.simulate.reference import read_reference
+    from optnano.simulate.resolve import resolve_stage
+
+    if args.free_axis and _is_mpc(spec):
+        raise InputError(f"--free-axis {args.free_axis[0]}: {spec} is an MPC, which controls "
+                         "every axis together; an axis cannot be left free under it.")
+    stage, ref = resolve_stage(args.plant), read_reference(args.trajectory)
+    if isinstance(spec, dict):
+        axes = ref.axes if stage.system.n_inputs == 1 and len(ref.axes) > 1 else stage.axes
+        bare = [a for a in axes if a not in spec and a not in args.free_axis]
+        if bare:
+            raise InputError(f"axis {bare[0]} has no --controller; give --controller "
+                             f"{bare[0]}=GAINS or leave it free explicitly with --free-axis "
+                             f"{bare[0]}.")
+    return stage, ref
+
+
 def run(args: argparse.Namespace) -> int:
     from optnano.simulate.api import simulate
 
@@ -117,8 +148,10 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.out)
     if not (np.isfinite(args.hold) and args.hold >= 0):
         raise InputError(f"--hold must be >= 0 s (received {args.hold!r}).")
+    spec = _controller_spec(args.controller)
+    stage, ref = _check_axes(args, spec)
     progress("optnano simulate: running the loop ...")
-    res = simulate(args.plant, _controller_spec(args.controller), args.trajectory,
+    res = simulate(stage, spec, ref,
                    ideal=args.ideal, seed=args.seed, compensate_coupling=args.compensate_coupling,
                    compute_delay_samples=args.compute_delay, free_axes=args.free_axis,
                    hold_s=args.hold, smc_law=not args.smc_linear)

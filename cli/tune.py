@@ -14,7 +14,7 @@ from typing import Any
 from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError, SolveError
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
-                          Tuner, check, load_gains, save_gains, tune)
+                          SolverStatus, Tuner, check, load_gains, save_gains, tune)
 from optnano.linsys.margin_text import margins_text
 from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.structures import make_structure
@@ -153,6 +153,20 @@ def _check_misses(margins: list[Any], gm: float | None, pm: float | None,
     return out
 
 
+def _refuse_unsolved(result: Any) -> None:
+    """SolveError (exit 3, no gains file) unless the tuner solved the problem: its status is
+    solved or acceptable, or max-iterations with a loop that crosses 0 dB on every plant (a
+    loop below 0 dB everywhere meets any margin and controls nothing)."""
+    solved = result.status in (SolverStatus.SOLVED, SolverStatus.ACCEPTABLE)
+    crossing = all(len(m.gain_crossings_hz) > 0 for m in result.margins)
+    if (solved or result.status is SolverStatus.MAX_ITERATIONS) and crossing:
+        return
+    why = "" if crossing else "; the best loop has no gain crossover (|L| < 1 everywhere)"
+    best = "; ".join(f"{m.plant}: {margins_text(m)}" for m in result.margins)
+    raise SolveError(f"the tuner did not find a controller (status {result.status.value}{why}); "
+                     f"no gains written. Best margins: {best}. Relax --gm/--pm/--ms.")
+
+
 def run(args: argparse.Namespace) -> int:
     if args.discretise is not None and args.ts is None:
         raise InputError(f"--discretise {args.discretise} needs --ts SECONDS (the sample time "
@@ -201,6 +215,7 @@ def run(args: argparse.Namespace) -> int:
     result = tune(plants, args.structure, cons, ts_s=args.ts, objective=args.objective,
                   plant_names=names, compute_delay_samples=args.compute_delay,
                   method=args.discretise, n_notches=args.notches, smc=smc, n_starts=args.starts)
+    _refuse_unsolved(result)
     save_gains(result, out)
     if args.json:
         emit_json({"gains": str(out), **result.to_dict()})

@@ -43,6 +43,8 @@ class StepResult:
     summary: dict[str, Any]
     files: list[str] = field(default_factory=list)
     time_s: float = 0.0
+    #: plant models by name, for later steps (tune: the plants its margins name); not in the summary
+    models: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -176,12 +178,14 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
                   objective=spec.get("objective", "max-crossover"), plant_names=names, smc=smc)
     doc = to_jsonable(result.to_dict())
     save_gains(doc, staging / "gains.json")
+    tuned_on = list(plants)
     from optnano.report import plot_loops
 
     if smc is not None:  # the loop on the nominal plant and on every corner of the bound box
         from optnano.tune import smc_plants
 
         corners = smc_plants(smc, delay_s=identified.plant.delay_s)
+        tuned_on = [p for _, p in corners] + plants[1:]  # the tuner's order (its margins' names)
         plants, names = [p for _, p in corners], [n for n, _ in corners]
     plot_loops(doc, plants, names, staging / "loop.png",
                fmin_hz=max(0.1, float(problem.frf.get("synth", {}).get("fmin_hz", 1.0))),
@@ -189,11 +193,16 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
     summary = {"structure": structure, "parameters": doc.get("parameters"),
                "constraints": doc.get("constraints"), "margins": doc.get("margins"),
                "objective": doc.get("objective"), "ts_s": spec.get("ts_s")}
-    return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0)
+    margin_names = [str(m.get("plant")) for m in doc.get("margins") or []]
+    models = dict(zip(margin_names, tuned_on)) if len(margin_names) == len(tuned_on) else {}
+    return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0,
+                           models)
 
 
-def export_step(problem: Problem, staging: Path) -> StepResult:
-    """Export the gains for a real controller: C header and coefficient files."""
+def export_step(problem: Problem, staging: Path,
+                plants: dict[str, Plant] | None = None) -> StepResult:
+    """Export the gains for a real controller: C header and coefficient files; ``plants``
+    (name -> model, the plants the gains were tuned on) lets export re-check the margins."""
     from optnano.export import ExportFormat, export_gains
 
     t0 = time.perf_counter()
@@ -206,7 +215,8 @@ def export_step(problem: Problem, staging: Path) -> StepResult:
             raise ModelError(f"{problem.path}: export.formats entry {fmt!r}; expected one of "
                              f"{', '.join(suffix)}.")
         out = f"{name}{suffix[fmt]}"
-        export_gains(staging / "gains.json", staging / out, fmt=ExportFormat(fmt), name=name)
+        export_gains(staging / "gains.json", staging / out, fmt=ExportFormat(fmt), name=name,
+                     plants=plants)
         files.append(out)
     return StepResult("export", {"name": name, "formats": list(spec.get("formats", ["c", "json"]))},
                       files, time.perf_counter() - t0)
@@ -239,7 +249,7 @@ def simulate_step(problem: Problem, staging: Path, trajectory_files: list[str]) 
     t0 = time.perf_counter()
     runs, free = run_experiments(problem, staging / "gains.json", trajectory_files, staging)
     structure = str(problem.tune.get("structure", "lag-lead"))
-    summary = {"runs": [r.to_dict() for r in runs],
+    summary = {"runs": [r.to_dict() for r in [*runs, *free]],  # free ones: "free_axis" says so
                "other_axis_free": [r.to_dict() for r in free],
                "seed_comparison": seed_comparison(problem, runs, free, structure)}
     files = [r.file for r in [*runs, *free] if r.file]
@@ -421,7 +431,7 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         gains, st = tune_step(problem, ident, staging)
         steps.append(st)
         step("export")
-        steps.append(export_step(problem, staging))
+        steps.append(export_step(problem, staging, st.models))
         ts = float(problem.tune.get("ts_s") or 1e-4)
         step(f"trajectories at {ts:g} s")
         steps.append(trajectory_step(problem, ts, staging))
@@ -518,7 +528,8 @@ def _simulate_lines(sim: dict[str, Any]) -> list[str]:
     from optnano.simulate.experiments import comparison_text
 
     lines = []
-    for r in [*sim.get("runs", []), *sim.get("other_axis_free", [])]:
+    listed = sim.get("runs", [])
+    for r in [*listed, *(f for f in sim.get("other_axis_free", []) if f not in listed)]:
         m = r.get("metrics", {})
         label = r["controller"] + (f" ({r['variant']})" if r.get("variant") else "")
         if m.get("diverged"):

@@ -172,7 +172,8 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     assert {r["controller"] for r in runs} >= {"open-loop", "open-loop+compensation", "smc"}
     for r in runs:
         assert r["metrics"]["schema"] == "optnano.sim/1" and (out / r["file"]).is_file()
-    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs}
+    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs
+          if "free_axis" not in r}
     poly = "trajectory_01_poly7.csv"
     ol, olc, cl = (by[(poly, c)] for c in ("open-loop", "open-loop+compensation", "smc"))
     assert cl["x"]["max_error_m"] < ol["x"]["max_error_m"] / 20   # feedback against hysteresis
@@ -180,7 +181,19 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     # the open-loop coupling is the seed's 0.89 % of the 20 um motion, within 5 %
     assert ol["y"]["max_error_m"] == pytest.approx(0.0089 * 20e-6, rel=0.05)
     free = sim["other_axis_free"]
+    assert [r for r in runs if r.get("free_axis") == "y"] == free  # in runs too (contract)
     assert free and free[0]["metrics"]["axes"]["y"]["max_error_m"] > 10 * cl["y"]["max_error_m"]
     rows = sim["seed_comparison"]
     assert len(rows) >= 8 and {r["verdict"] for r in rows} <= {"reproduced", "not reproduced"}
     assert "the seeds' figures beside the simulated ones" in (out / "summary.txt").read_text()
+
+
+def test_run_export_rechecks_the_margins_on_the_tuned_plants(default_run):
+    """The header's margins are re-verified on the plants the gains were tuned on (not merely
+    copied from gains.json), one line per plant the gains document records."""
+    _, out, _ = default_run
+    header = (out / "piezo_x.h").read_text()
+    assert "Margins re-verified at export on the plant models" in header
+    assert "NOT re-checked" not in header
+    for m in json.loads((out / "gains.json").read_text())["margins"]:
+        assert f" *   {m['plant']}: GM" in header

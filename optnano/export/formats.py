@@ -15,7 +15,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import tomli_w
 
@@ -215,7 +215,8 @@ class ExportResult:
 
 
 def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str],
-                 fmt: ExportFormat | None = None, name: str = DEFAULT_NAME) -> ExportResult:
+                 fmt: ExportFormat | None = None, name: str = DEFAULT_NAME,
+                 plants: Mapping[str, Any] | None = None) -> ExportResult:
     """Read a gains document and write one export of it atomically.
 
     Parameters
@@ -228,6 +229,9 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
         The format; by default from the suffix of ``out``.
     name : str
         The controller's name (a C identifier).
+    plants : mapping, optional
+        Plant name (as the gains document's margins record it) -> plant model, to re-check
+        the margins on; names not given are looked up as model documents beside the gains.
 
     Raises
     ------
@@ -243,7 +247,7 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
     if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
         raise InputError(f"{out_path}: is the gains document itself; choose another output path.")
     gains = load_gains(src, need_discrete=True)
-    check = check_gains(gains)
+    check = check_gains(gains, plants)
     atomic_write(out_path, render(gains, fmt, name, check))
     return ExportResult(path=out_path, format=fmt, name=name, n_sections=gains.n_sections,
                         ts_s=gains.ts_s, check=check)

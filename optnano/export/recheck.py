@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -113,29 +114,36 @@ def _compare(recorded: dict[str, float], m: LoopMargins) -> list[str]:
     return out
 
 
-def check_gains(gains: GainsDocument) -> ExportCheck:
-    """Re-verify the sections and, where the plants can be found, the margins of ``gains``."""
+def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None) -> ExportCheck:
+    """Re-verify the sections and, where the plants can be found, the margins of ``gains``.
+
+    ``plants`` (optional) maps the plant names the margins record to the plant models the gains
+    were tuned on (what :func:`optnano.pipeline.run_pipeline` passes); other names are looked
+    up as model documents beside the gains document.
+    """
     from optnano.plants.document import load_model
 
+    given = dict(plants or {})
     text, match = _sections_check(gains)
     warnings = [f"{gains.source or 'the gains document'}: {text}"] if match is False else []
-    found, plants, missing = [], [], []
+    found, models, missing = [], [], []
     for mg in gains.margins:
-        path = _find_plant(mg.plant, gains)
+        plant = given.get(mg.plant)
+        path = _find_plant(mg.plant, gains) if plant is None else None
         try:
-            plant = load_model(path) if path is not None else None
+            plant = load_model(path) if path is not None else plant
         except (InputError, OSError):
             plant = None
         if plant is None:
             missing.append(mg.plant)
             continue
         found.append(mg)
-        plants.append(plant)
+        models.append(plant)
     margins: list[LoopMargins] = []
-    if plants:
+    if models:
         loop = LoopSpec(gains.discrete.ts_s if gains.discrete is not None else None,
                         gains.compute_delay_samples)
-        margins = verify_controller(gains.controller, plants, [m.plant for m in found], loop,
+        margins = verify_controller(gains.controller, models, [m.plant for m in found], loop,
                                     discrete=gains.discrete)
         for mg, m in zip(found, margins):
             diffs = _compare(mg.values, m)

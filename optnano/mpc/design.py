@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from optnano.mpc.condensed import build_condensed
+from optnano.errors import InputError
 from optnano.linsys.mimo import MimoSystem
 from optnano.mpc.model import DiscreteModel, discretise
 from optnano.mpc.observer import ObserverDesign, design_observer
@@ -85,6 +86,17 @@ class MpcDesign:
         return np.asarray(r, dtype=float) @ pred.Tr.T + d @ pred.Td.T
 
 
+def _check_sample_time(plant: MimoSystem, ts_s: float) -> None:
+    """InputError when ts (s) puts the plant's fastest mode at or above the Nyquist frequency:
+    the sampled model is then aliased (and its matrices degenerate: exp(A ts) underflows)."""
+    poles = np.linalg.eigvals(np.asarray(plant.A, dtype=float)) if plant.A.size else np.zeros(0)
+    f_max_hz = float(np.max(np.abs(poles))) / (2 * np.pi) if poles.size else 0.0
+    if f_max_hz > 0 and ts_s >= 1.0 / (2.0 * f_max_hz):
+        raise InputError(f"ts_s {ts_s:g} s: the plant's fastest mode ({f_max_hz:.4g} Hz) is at or "
+                         f"above the Nyquist frequency {0.5 / ts_s:.4g} Hz; choose ts_s < "
+                         f"{0.5 / f_max_hz:.3g} s.")
+
+
 def design_mpc(plant: MimoSystem, settings: MpcSettings, source: str = "") -> MpcDesign:
     """Build the MPC of ``plant`` as ``settings`` say.
 
@@ -100,6 +112,7 @@ def design_mpc(plant: MimoSystem, settings: MpcSettings, source: str = "") -> Mp
     w = Weights(*(np.array(per_axis(getattr(settings, k), n, k)) for k in ("q", "r", "rd")))
     b = Bounds(*(np.array(per_axis(getattr(settings, k), n, k)) for k in ("umin", "umax", "dumax")))
     b.check()
+    _check_sample_time(plant, settings.ts_s)
     model = discretise(plant, settings.ts_s, settings.compute_delay)
     y_scale = np.abs(np.diag(plant.dc_gain())) * _u_scale(b)
     y_scale = np.where(y_scale > 0, y_scale, 1.0)

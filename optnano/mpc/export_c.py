@@ -92,6 +92,8 @@ def _header(design: MpcDesign, name: str, up: str, ny: int, nu: int, nh: int, nv
             nz: int) -> str:
     w, b = design.weights, design.bounds
     codes = "\n".join(f"   {k}: {v}" for k, v in STATUS_CODES.items())
+    contract_macros = "" if name == up else "".join(  # the contract's names, NAME as given
+        f"#define {name}_{k} {up}_{k}\n" for k in ("NY", "NU", "NH", "TS"))
 
     def lst(v: np.ndarray) -> str:
         return ", ".join("none" if not math.isfinite(x) else f"{x:.6g}" for x in v)
@@ -118,7 +120,7 @@ def _header(design: MpcDesign, name: str, up: str, ny: int, nu: int, nh: int, nv
 #define {up}_NU {nu}
 #define {up}_NH {nh}
 #define {up}_TS {c_double(design.ts_s)}
-#define {up}_OK 0
+{contract_macros}#define {up}_OK 0
 #define {up}_MAXIT 1
 #define {up}_INFEASIBLE 2
 #define {up}_BAD_INPUT 3

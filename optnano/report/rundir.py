@@ -128,12 +128,25 @@ def _optional_json(path: Path, what: str) -> dict[str, Any] | None:
     return doc
 
 
+def _gains_json(path: Path) -> dict[str, Any] | None:
+    """gains.json, checked here so that a bad field is reported with the file's name."""
+    from optnano.gains import gains_from_dict
+
+    doc = _optional_json(path, "a gains document (gains.json)")
+    if doc is not None:
+        gains_from_dict(doc, source=str(path))
+    return doc
+
+
 def _sim_runs(folder: Path, summary: dict[str, Any]) -> list[SimRun]:
     steps = summary.get("steps") or {}
     sim = (steps.get("simulate") or {}) if isinstance(steps, dict) else {}
     runs: list[SimRun] = []
+    listed = sim.get("runs") or []
     for key in ("runs", "other_axis_free"):
         for i, r in enumerate(sim.get(key) or []):
+            if key == "other_axis_free" and r in listed:
+                continue  # also in runs (with its free_axis): read once
             if not isinstance(r, dict) or not isinstance(r.get("metrics", {}), dict):
                 raise ModelError(f"{folder / 'summary.json'}: steps.simulate.{key}[{i}] must be "
                                  "an object with trajectory, controller and metrics.")
@@ -161,6 +174,9 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
         names the file).
     """
     path = Path(folder)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path}: is a file, not a folder (optnano report reads a folder that "
+                         "optnano run wrote).")
     if not path.is_dir():
         raise InputError(f"{path}: no such folder (optnano report reads a folder that "
                          "optnano run wrote).")
@@ -170,7 +186,7 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
         raise InputError(f"{path}: has no summary.json; is it a folder written by optnano run?")
     run = RunFolder(path, summary,
                     model=_optional_json(path / "model.json", "a model document (model.json)"),
-                    gains=_optional_json(path / "gains.json", "a gains document (gains.json)"),
+                    gains=_gains_json(path / "gains.json"),
                     mpc=_optional_json(path / "mpc.json", "an MPC document (mpc.json)"),
                     provenance=_optional_json(path / "provenance.json",
                                               "a provenance record (provenance.json)"))

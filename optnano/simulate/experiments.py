@@ -96,6 +96,7 @@ def run_experiments(problem: Any, gains_path: Path, trajectory_files: list[str],
             r = _one(stage, gains_path, ref, structure, traj, staging,
                      f"{structure.replace('-', '_')}_{other[0]}_free", free_axes=other)
             r.variant = f"{other[0]} axis free (no controller)"
+            r.extra["free_axis"] = other[0]
             free.append(r)
         for name, ctrl in (extra or {}).items():
             runs.append(_one(stage, ctrl, ref, name, traj, staging, name))

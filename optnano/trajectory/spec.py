@@ -174,6 +174,10 @@ def trajectory_from_spec(spec: Mapping[str, Any], ts_s: Any = None, where: str =
     return traj
 
 
+#: the fewest samples a polynomial move may span (below, its samples miss its amplitude)
+MIN_SAMPLES_PER_MOVE = 4
+
+
 def check_spec(spec: Mapping[str, Any], ts_s: float | None = None, where: str = "") -> BuiltPath:
     """Check ``spec`` without sampling it: :func:`build_path`, and with ``ts_s`` the Nyquist
     frequency of the sampling (what :func:`trajectory_from_spec` checks before it samples)."""
@@ -185,7 +189,16 @@ def check_spec(spec: Mapping[str, Any], ts_s: float | None = None, where: str = 
 
 def _check_nyquist(built: BuiltPath, ts: float, name: _Names) -> None:
     """A periodic path must turn below the Nyquist frequency 1 / (2 ts) of its sampling: above
-    it, its samples describe another (aliased) path."""
+    it, its samples describe another (aliased) path.  A polynomial move must span at least
+    MIN_SAMPLES_PER_MOVE samples: shorter, its samples miss the amplitude altogether."""
+    if built.kind is TrajectoryKind.POLY and "move_time_s" in built.info:
+        move = float(built.info["move_time_s"])
+        if move < MIN_SAMPLES_PER_MOVE * ts:
+            raise InputError(f"{name('move_time_s')} {move:g} s is shorter than "
+                             f"{MIN_SAMPLES_PER_MOVE} sample periods of {ts:g} s; the samples "
+                             f"would not trace the move (give a move time >= "
+                             f"{MIN_SAMPLES_PER_MOVE * ts:g} s or a smaller ts).")
+        return
     if built.kind not in (TrajectoryKind.CIRCLE, TrajectoryKind.LISSAJOUS):
         return
     f = float(built.info["frequency_hz"])
