@@ -82,6 +82,15 @@ def _settings(args: argparse.Namespace) -> Any:
     return MpcSettings.from_dict(values, where="")
 
 
+def _check_grid(t: Any, ts_s: float, source: str) -> None:
+    """InputError unless the trajectory's samples are ts_s (s) apart, as optnano simulate."""
+    step = float(t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else ts_s
+    if abs(step - ts_s) > 1e-9 * ts_s:
+        raise InputError(f"{source} is sampled every {step:.6g} s but the MPC (--ts) runs every "
+                         f"{ts_s:.6g} s; generate the trajectory with --ts {ts_s:.6g} (or give "
+                         f"--ts {step:.6g}).")
+
+
 def run(args: argparse.Namespace) -> int:
     from optnano.mpc import MpcController, design_mpc, design_to_dict, load_coupled_plant
     from optnano.mpc.reference import check_reference, read_reference
@@ -93,10 +102,8 @@ def run(args: argparse.Namespace) -> int:
     plant = load_coupled_plant(args.plant)
     design = design_mpc(plant, settings, source=str(args.plant))
     if args.trajectory:
-        from optnano.simulate.reference import read_reference as read_trajectory
-
-        read_trajectory(args.trajectory).check_grid(design.ts_s, "the MPC (--ts)")
         t, R = read_reference(args.trajectory, design.axes)
+        _check_grid(t, design.ts_s, str(args.trajectory))
         check_reference(design, R, t, source=str(args.trajectory))
     ctrl = MpcController(design)  # sets the solver up once: its settings go into the document
     doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))

@@ -132,6 +132,10 @@ def _check_axes(args: argparse.Namespace, spec: Any) -> tuple[Any, Any]:
     stage, ref = resolve_stage(args.plant), read_reference(args.trajectory)
     if isinstance(spec, dict):
         axes = ref.axes if stage.system.n_inputs == 1 and len(ref.axes) > 1 else stage.axes
+        unknown = [a for a in spec if a not in axes]
+        if unknown:
+            raise InputError(f"controller for axis {unknown[0]!r}: the plant's axes are "
+                             f"{', '.join(axes)}.")
         bare = [a for a in axes if a not in spec and a not in args.free_axis]
         if bare:
             raise InputError(f"axis {bare[0]} has no --controller; give --controller "
