@@ -130,4 +130,10 @@ def atomic_write(path: str | os.PathLike[str], data: str | bytes) -> Path:
         except OSError:
             pass
         raise InputError(f"{p}: cannot write there ({exc.strerror}).") from exc
+    except BaseException:  # e.g. Ctrl-C mid-write: no temporary file is left behind
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
     return p

@@ -85,8 +85,10 @@ def test_ctrl_c_during_tune_exits_130_and_leaves_the_old_gains(tmp_path):
     gains = tmp_path / "gains.json"
     gains.write_text("old\n")
     rc, err, waited = _interrupt_when(
-        ["tune", "--plant", "p.json", "--structure", "lag-lead", "--gm", "12.9", "--pm", "37.2",
-         "--ts", "2e-4", "-o", "gains.json"], "optnano tune:", tmp_path, 1.0)
+        # (lag-lead+notch: a lag-lead tune, then the notch's own search: several seconds, so
+        # the interrupt lands mid-solve even now that a lag-lead alone takes about one)
+        ["tune", "--plant", "p.json", "--structure", "lag-lead+notch", "--gm", "12.9", "--pm",
+         "37.2", "--ts", "2e-4", "-o", "gains.json"], "optnano tune:", tmp_path, 1.0)
     assert rc == 130, err
     assert gains.read_text() == "old\n" and waited < 10.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gains.json", "p.json"]
