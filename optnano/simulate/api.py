@@ -312,30 +312,36 @@ def _run_compiled(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrls: list[AxisCo
 def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController, W: np.ndarray, noise_u: np.ndarray,
                 noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
                 bound: float) -> tuple[Any, ...]:
+    """The loop with a Python controller: the controller's step in Python, the stage one
+    compiled call per sample (:func:`~optnano.simulate.kernel.stage_step`)."""
     n, nu, ny, nx = r.shape[0], sp.G0.shape[1], sp.C.shape[0], sp.Phi.shape[0]
     horizon = int(getattr(ctrl, "horizon", 1) or 1)
     y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
     sat = np.zeros(nu, dtype=np.int64)
     secs = np.zeros(n)
-    x, ring = np.zeros(nx), np.zeros((sp.d + 2, nu))
+    x, xn, ring = np.zeros((1, nx)), np.zeros(nx), np.zeros((sp.d + 2, nu))
     hyst = np.column_stack([eff[:, K.E_H_OP], eff[:, K.E_V_OP]])
-    w = np.zeros(nu)
+    w, cmd = np.zeros(nu), np.zeros(nu)
     padded = np.vstack([r, np.repeat(r[-1:], horizon, axis=0)])
-    lag, m = sp.feedthrough_lag, sp.d + 2
+    W = np.ascontiguousarray(W, dtype=float)
+    phi, g0, g1 = _csr_of(sp)
+    C, D, d, lag = np.ascontiguousarray(sp.C), np.ascontiguousarray(sp.D), sp.d, sp.feedthrough_lag
+    step, clock, stage_step = ctrl.step, time.perf_counter, K.stage_step
     ctrl.reset()
+    if not K.stage_observe(0, x, C, D, ring, lag, noise_y, sens, y, ym, bound):
+        return y, ym, u, sat, secs[:0], 0
     for k in range(n):
-        K.stage_sense(x, sp.C, sp.D, ring, (k - lag) % m if k >= lag else -1, noise_y, k, sens,
-                      y[k], ym[k])
-        if not np.all(np.abs(y[k]) <= bound):
-            return y, ym, u, sat, secs[:k], k
-        t0 = time.perf_counter()
-        cmd = np.asarray(ctrl.step(ym[k].copy(), padded[k + 1:k + 1 + horizon].copy()), dtype=float)
-        secs[k] = time.perf_counter() - t0
-        if cmd.shape != (nu,) or not np.all(np.isfinite(cmd)):
-            raise SolveError(f"the controller returned {cmd!r} at sample {k}; expected {nu} finite "
+        t0 = clock()
+        out = step(ym[k].copy(), padded[k + 1:k + 1 + horizon].copy())
+        secs[k] = clock() - t0
+        raw = out if type(out) is np.ndarray and out.dtype == np.float64 else np.asarray(out, dtype=float)
+        code = stage_step(k, raw, W, noise_u, eff, hyst, w, cmd, u, sat, x, xn, phi, g0, g1, d,
+                          lag, ring, C, D, noise_y, sens, y, ym, bound) if raw.shape == (nu,) else 1
+        if code == 1:
+            raise SolveError(f"the controller returned {out!r} at sample {k}; expected {nu} finite "
                              "commands.")
-        K.stage_actuate(W @ cmd, noise_u, k, eff, hyst, w, u, sat)
-        K.stage_advance(k, x, sp.Phi, sp.G0, sp.G1, sp.d, ring, w)
+        if code == 2:
+            return y, ym, u, sat, secs[:k + 1], k + 1
     return y, ym, u, sat, secs, n
 
 

@@ -30,7 +30,8 @@ from numba.extending import intrinsic
 from optnano.simulate.hysteresis import bouc_wen_step
 
 __all__ = ["E_COLS", "S_COLS", "K_SOS", "K_SMC", "K_INVERSE", "K_ZERO", "run_loop",
-           "stage_sense", "stage_actuate", "stage_advance", "csr", "cycle_counter", "ticks_per_second"]
+           "stage_sense", "stage_actuate", "stage_advance", "stage_observe", "stage_step", "csr",
+           "cycle_counter", "ticks_per_second"]
 
 # per-input effects: operating point, D/A range and step, amplifier gain/range, Bouc-Wen,
 # secant scale 1 / (1 - kappa), h and v at the operating point
@@ -302,3 +303,61 @@ def stage_advance(k: int, x: np.ndarray, Phi: np.ndarray, G0: np.ndarray, G1: np
     if k - d - 1 >= 0:
         xn += G1 @ ring[(k - d - 1) % m]
     x[:] = xn
+
+
+@njit(cache=True)
+def stage_observe(k: int, x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.ndarray, lag: int,
+                  noise_y: np.ndarray, sens: np.ndarray, y_out: np.ndarray, ym_out: np.ndarray,
+                  div_bound: float) -> bool:
+    """Sense sample ``k`` from the state ``x`` (1 x nx) into ``y_out[k]``, ``ym_out[k]``;
+    False when an output left ``div_bound`` (m)."""
+    m = ring.shape[0]
+    lag_slot = -1 if k < lag else (k - lag) % m
+    stage_sense(x[0], C, D, ring, lag_slot, noise_y, k, sens, y_out[k], ym_out[k])
+    for j in range(C.shape[0]):
+        if not (abs(y_out[k, j]) <= div_bound):
+            return False
+    return True
+
+
+@njit(cache=True)
+def stage_step(k: int, raw: np.ndarray, W: np.ndarray, noise_u: np.ndarray, eff: np.ndarray,
+               hyst: np.ndarray, w: np.ndarray, cmd: np.ndarray, u_out: np.ndarray,
+               sat: np.ndarray, x: np.ndarray, xn: np.ndarray, phi: tuple, g0: tuple,  # type: ignore[type-arg]
+               g1: tuple, d: int, lag: int, ring: np.ndarray, C: np.ndarray,  # type: ignore[type-arg]
+               D: np.ndarray, noise_y: np.ndarray, sens: np.ndarray, y_out: np.ndarray,
+               ym_out: np.ndarray, div_bound: float) -> int:
+    """One sample of the stage around a controller run outside the kernel (the Python slot):
+    the controller's commands ``raw`` of sample ``k`` through the decoupling W, the converters
+    and the stage (as :func:`run_loop`), then the outputs of sample ``k + 1`` sensed.
+
+    Returns 0, 1 when ``raw`` is not finite (nothing done), 2 when an output of sample
+    ``k + 1`` left ``div_bound``.  ``x`` is the state (1 x nx), ``xn`` scratch (nx).
+    """
+    for a in range(raw.size):
+        if not math.isfinite(raw[a]):
+            return 1
+    for i in range(cmd.size):
+        acc = 0.0
+        for a in range(raw.size):
+            acc += W[i, a] * raw[a]
+        cmd[i] = acc
+    stage_actuate(cmd, noise_u, k, eff, hyst, w, u_out, sat)
+    m = ring.shape[0]
+    slot = k % m
+    for i in range(w.size):
+        ring[slot, i] = w[i]
+    for a in range(xn.size):
+        xn[a] = 0.0
+    _spmv_add(phi[0], phi[1], phi[2], x, 0, xn)
+    if k >= d:
+        s0 = (k - d) % m
+        _spmv_add(g0[0], g0[1], g0[2], ring, s0, xn)
+        if k >= d + 1:
+            _spmv_add(g1[0], g1[1], g1[2], ring, (k - d - 1) % m, xn)
+    for a in range(xn.size):
+        x[0, a] = xn[a]
+    if k + 1 < y_out.shape[0] and not stage_observe(k + 1, x, C, D, ring, lag, noise_y, sens,
+                                                     y_out, ym_out, div_bound):
+        return 2
+    return 0
