@@ -49,7 +49,8 @@ _PDF_RC = {"pdf.use14corefonts": True, "axes.unicode_minus": False, "font.family
 
 
 def _core_texts(page: Any) -> None:
-    """Every text of a page (figures' labels, legends, titles) in the core fonts' encoding."""
+    """Every text of a figure drawn into a page (labels, legends, titles) in the core fonts'
+    encoding."""
     from matplotlib.text import Text
 
     for t in page.findobj(Text):
@@ -91,7 +92,6 @@ class _Pager:
 
     def flush(self) -> None:
         if self.page is not None:
-            _core_texts(self.page)
             self.pdf.savefig(self.page)
             self.page = None
 
@@ -198,7 +198,9 @@ def _figure(p: _Pager, f: FigureBlock) -> None:
     # a sub-figure's place follows the grid's width and height ratios (not its margins)
     gs = GridSpec(3, 3, figure=p.page, width_ratios=[left, w, PAGE_W_IN - left - w],
                   height_ratios=[p.y, h, max(PAGE_H_IN - p.y - h, 1e-3)])
-    f.draw(fig=p.page.add_subfigure(gs[1, 1]))
+    sub = p.page.add_subfigure(gs[1, 1])
+    f.draw(fig=sub)
+    _core_texts(sub)  # the page's own texts are spelled in the core fonts as they are placed
     p.y += h + 0.05
     p.lines(cap, 7.5, color="0.3")
     p.y += 0.15

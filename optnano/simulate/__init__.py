@@ -46,6 +46,12 @@ def _warm_up() -> None:
                     np.full(1, kernel.K_ZERO, dtype=np.int64), np.zeros((1, 1, 6)), zi,
                     np.zeros((1, kernel.SMC_COLS)), np.zeros((1, 3)), np.eye(1), z2, z2, z2, 1.0,
                     z2.copy(), z2.copy(), z2.copy(), zi.copy(), zi.copy())
+    x, y2 = np.zeros((1, 1)), np.zeros((2, 1))
+    ring = np.zeros((3, 1))
+    hyst = np.zeros((1, 2))
+    kernel.stage_step(0, np.zeros(1), np.eye(1), z2, eff, hyst, np.zeros(1), np.zeros(1), z2.copy(),
+                      zi.copy(), x, np.zeros(1), csr, csr, csr, 1, 1, ring, np.ones((1, 1)), z2,
+                      y2, sens, y2.copy(), y2.copy(), 1.0)
 
 
 def warm_up_in_background() -> Any:

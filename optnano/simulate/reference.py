@@ -59,6 +59,15 @@ class Reference:
                          self.ts_s, self.axes, self.source)
 
 
+
+def _parse_rows(rows: list[str]) -> np.ndarray:
+    """The comma-separated rows as a float array: numpy's C parser, and where it refuses a row,
+    Python's ``float`` on every value (which raises ValueError on a value that is no number)."""
+    try:
+        return np.loadtxt(rows, delimiter=",", comments=None, dtype=float, ndmin=2)
+    except ValueError:
+        return np.array([[float(v) for v in ln.split(",")] for ln in rows], dtype=float)
+
 def _grid_ts(t: np.ndarray, where: str) -> float:
     if t.size < 2:
         raise DataError(f"{where}: a trajectory needs at least two samples.")
@@ -96,7 +105,7 @@ def read_reference(path: str | os.PathLike[str]) -> Reference:
         raise DataError(f"{where}: missing column(s) {', '.join(missing)}; a trajectory file has "
                         "t, x, vx, ax, jx (and y, vy, ay, jy).")
     try:
-        data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], dtype=float)
+        data = _parse_rows(lines[1:])
     except ValueError as exc:
         raise DataError(f"{where}: a value is not a number ({exc}).") from None
     if data.ndim != 2 or data.shape[0] == 0 or data.shape[1] != len(header):
