@@ -160,6 +160,13 @@ class MpcController:
         contiguous = rows.size and np.all(np.diff(rows) == 1)
         self._rows = slice(int(rows[0]), int(rows[-1]) + 1) if contiguous else rows
         self._l0r, self._u0r = self._lo[self._rows].copy(), self._hi[self._rows].copy()
+        # views of z and of the bound vectors the step writes in place (no per-step lookups)
+        z = self._z
+        self._zy, self._zr, self._zu = z[sm.slices["y"]], z[sm.slices["r"]], z[sm.slices["u"]]
+        self._zxo, self._zb = z[sm.slices["xo"]], z[sm.slices["b"]]
+        self._lo_rows = self._lo[self._rows] if isinstance(self._rows, slice) else None
+        self._hi_rows = self._hi[self._rows] if isinstance(self._rows, slice) else None
+        self._first = self.form.first
 
     _GI_STATUS = (QpStatus.SOLVED, QpStatus.MAX_ITER, QpStatus.INFEASIBLE, QpStatus.FAILED)
 
@@ -210,49 +217,52 @@ class MpcController:
     def step(self, y: np.ndarray, r_preview: np.ndarray) -> np.ndarray:
         """One sample: measured outputs y (ny, m) and the preview r_(k+1) ... r_(k+N) (N x ny, m)
         -> the command u_k (nu, V), to be applied after the computation delay."""
-        z, sl = self._z, self._sl
         R = np.asarray(r_preview, dtype=float).reshape(-1)
         if R.size != self.horizon * self.ny or np.size(y) != self.ny:
             raise InputError(f"step takes {self.ny} outputs and {self.horizon} x {self.ny} "
                              f"references (received {np.size(y)} and {R.size} values).")
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
-        z[sl["y"]] = y
-        z[sl["r"]] = R
+        z = self._z
+        self._zy[:] = y
+        self._zr[:] = R
         w = self._W @ z
-        lo, hi, rs = self._lo, self._hi, self._rows
-        if self._ns:
-            sh = w[self._nq:self._nq + self._ns]
-            lo[rs] = self._l0r + sh
-            hi[rs] = self._u0r + sh
-        res = self.backend.solve(w[:self._nq], lo, hi)
-        u_prev = z[sl["u"]]
+        nq, ns = self._nq, self._ns
+        if ns:
+            sh = w[nq:nq + ns]
+            if self._lo_rows is not None:
+                np.add(self._l0r, sh, out=self._lo_rows)
+                np.add(self._u0r, sh, out=self._hi_rows)
+            else:
+                self._lo[self._rows] = self._l0r + sh
+                self._hi[self._rows] = self._u0r + sh
+        res = self.backend.solve(w[:nq], self._lo, self._hi)
+        u_prev = self._zu
         st = self.stats
+        status = res.status
         st.steps += 1
-        st.statuses[res.status] += 1
+        st.statuses[status] += 1
         if res.iterations > st.max_iterations:
             st.max_iterations = res.iterations
-        self.last_status = res.status
+        self.last_status = status
         u = None
-        if res.status is QpStatus.SOLVED or res.status is QpStatus.MAX_ITER \
-                or res.status is QpStatus.INACCURATE:
-            u = self._clip(self.form.u_scale * res.z[self.form.first], u_prev)
-            if res.status is not QpStatus.SOLVED and u is not None:
+        if status is QpStatus.SOLVED or status is QpStatus.MAX_ITER or status is QpStatus.INACCURATE:
+            u = self._clip(self.form.u_scale * res.z[self._first], u_prev)
+            if status is not QpStatus.SOLVED and u is not None:
                 st.inexact += 1
         if u is None:  # infeasible, failed or not finite: hold the last command
-            if res.status is QpStatus.SOLVED:
+            if status is QpStatus.SOLVED:
                 st.statuses[QpStatus.SOLVED] -= 1
                 st.statuses[QpStatus.FAILED] += 1
                 self.last_status = QpStatus.FAILED
             st.held += 1
             u = u_prev.copy()
-        xo_next = w[self._nq + self._ns:] + self._Nu @ u
-        z[sl["xo"]] = xo_next
+        np.add(w[nq + ns:], self._Nu @ u, out=self._zxo)
         if self.nb:
-            b = z[sl["b"]]
+            b = self._zb
             b[self.nu:] = b[:-self.nu].copy()
             b[:self.nu] = u
-        z[sl["u"]] = u
+        u_prev[:] = u
         return u
 
     def plan(self, xi: np.ndarray, u_prev: np.ndarray,
