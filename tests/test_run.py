@@ -184,3 +184,37 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     rows = sim["seed_comparison"]
     assert len(rows) >= 8 and {r["verdict"] for r in rows} <= {"reproduced", "not reproduced"}
     assert "the seeds' figures beside the simulated ones" in (out / "summary.txt").read_text()
+
+
+def test_default_report_seed_table_quotes_the_seed_comparison(default_run):
+    """Section 7 of the report gives the simulate step's numbers (summary.json
+    steps.simulate.seed_comparison), the ones summary.txt prints: one number per experiment."""
+    import re
+
+    _, out, _ = default_run
+    rows = json.loads((out / "summary.json").read_text())["steps"]["simulate"]["seed_comparison"]
+    sim = {r["experiment"]: r["simulated_m"] for r in rows}
+    page = (out / "report.html").read_text()
+    start = page.index('id="tab-seedtable"')
+    cells = {}
+    for tr in re.findall(r"<tr>(.*?)</tr>", page[start:page.index("</table>", start)], re.S):
+        td = [re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td>(.*?)</td>", tr, re.S)]
+        if td:
+            cells[td[0]] = td[-1]
+
+    def nm(text: str, what: str) -> float:
+        return float(re.search(re.escape(what) + r" ([0-9.]+) nm", text).group(1)) * 1e-9
+
+    def want(prefix: str) -> float:
+        return next(v for e, v in sim.items() if e.startswith(prefix))
+
+    pairs = [("seed 000 Fig. 8", "X max error (Y free)", "closed loop (smc), Y free: X error"),
+             ("seed 000 Fig. 9", "Y coupling", "closed loop (smc) on both axes: Y coupling"),
+             ("seed 000 Fig. 7", "Y coupling", "open loop with eq. (10): Y cross-coupling"),
+             ("seed 000 Fig. 5(b)", "open-loop Y coupling", "open loop: Y cross-coupling"),
+             ("seed 000 Fig. 10", "r = 10 µm dynamic", "closed loop: circle r = 1e-05 m, dynamic")]
+    for row, what, experiment in pairs:
+        assert nm(cells[row], what) == pytest.approx(want(experiment), rel=1e-3), row
+    # and summary.txt prints the same figure (to its 4 digits)
+    fig8 = want("closed loop (smc), Y free: X error")
+    assert f"{fig8 * 1e9:.4g} nm" in (out / "summary.txt").read_text()

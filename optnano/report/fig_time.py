@@ -32,9 +32,15 @@ def _label(name: str) -> str:
 def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
                       max_points: int = 200) -> Any:
     """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
-    by its own peak (the report's table gives the peaks): x solid, y dashed."""
-    fig = new_figure(fig, 4.4)
-    ax = axes_grid(fig, 2, 2, hspace_in=0.45, wspace_in=0.55, top_in=0.2, left_in=0.6)
+    by its own peak (the report's table gives the peaks): x solid, y dashed.
+
+    The panels share the time axis, labelled on the bottom row only; the legend stands above
+    the panels (inside the position panel it covered the curves)."""
+    fig = new_figure(fig, 4.6)
+    n_leg_rows = -(-max(len(trajs), 1) // 5)
+    top_in = 0.3 + 0.17 * n_leg_rows
+    ax = axes_grid(fig, 2, 2, hspace_in=0.3, wspace_in=0.55, top_in=top_in, left_in=0.6,
+                   sharex=True)
     rows = [("", "position"), ("v", "velocity"), ("a", "acceleration"), ("j", "jerk")]
     for k, (pre, label) in enumerate(rows):
         a = ax.flat[k]
@@ -50,9 +56,14 @@ def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = 
                        label=_label(name) if axis == "x" else None)
         a.set_title(f"{label} / its peak", fontsize=7.5)
         a.set_ylim(-1.08, 1.08)
-        a.set_xlabel("time [s]")
+        if k >= 2:
+            a.set_xlabel("time [s]")
+        else:
+            a.tick_params(labelbottom=False)
         style_axes(a)
-    ax.flat[0].legend(loc="lower left", frameon=False, fontsize=6.2, ncol=2)
+    handles, labels = ax.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 1.0), frameon=False,
+               fontsize=6.2, ncol=min(len(labels), 5) or 1)
     return fig
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import io
 import logging
-import textwrap
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -121,21 +121,90 @@ class _Pager:
             self.y += h * len(chunk)
 
 
-def _wrap(text: str, width: int) -> list[str]:
+#: where a word too long for its line may break: after these characters (file names, controller
+#: names such as ``open-loop+compensation``, paths, lists)
+_BREAK_AFTER = re.compile(r"(?<=[_+/,;=\-])")
+
+
+def _pieces(word: str, width: int) -> list[str]:
+    """``word`` cut after ``_ + / , ; = -`` into pieces of at most ``width`` characters where
+    it can be; a piece with no such point is cut at ``width`` as a last resort."""
     out: list[str] = []
+    for part in _BREAK_AFTER.split(word):
+        if out and len(out[-1]) + len(part) <= width:
+            out[-1] += part
+            continue
+        out.extend(part[i:i + width] for i in range(0, len(part), width))
+    return out or [""]
+
+
+def _wrap(text: str, width: int, indent: str = "") -> list[str]:
+    """``text`` in lines of at most ``width`` characters, broken at spaces; a word longer than
+    a line is broken after ``_ + / , ; = -`` (never inside a name when avoidable).  Lines
+    after the first of a paragraph start with ``indent``."""
+    out: list[str] = []
+    width = max(width, 1)
     for para in text.split("\n"):
-        out.extend(textwrap.wrap(para, width, break_long_words=True, break_on_hyphens=False) or [""])
+        lead = para[:len(para) - len(para.lstrip(" "))]
+        lines: list[str] = []
+        cur = lead
+        for word in para.split():
+            sep = " " if cur.strip() else ""
+            if len(cur) + len(sep) + len(word) <= width:
+                cur += sep + word
+                continue
+            pad = (lead + indent) if (lines or cur.strip()) else lead
+            if cur.strip():
+                lines.append(cur)
+                cur = pad
+            if len(cur) + len(word) <= width:
+                cur += word
+                continue
+            for piece in _pieces(word, max(width - len(cur), 1)):
+                if len(cur) + len(piece) > width and cur.strip():
+                    lines.append(cur)
+                    cur = pad
+                cur += piece
+        lines.append(cur if cur.strip() else "")
+        out.extend(lines)
     return out
 
 
-def _table(p: _Pager, t: TableBlock) -> None:
-    size = 6.8
+def _min_width(cells: list[str]) -> int:
+    """The narrowest column that holds every word of ``cells`` unbroken (broken only after
+    ``_ + / , ; = -``), at least 6 characters."""
+    longest = 6
+    for c in cells:
+        for word in c.split():
+            longest = max(longest, max(len(p) for p in _BREAK_AFTER.split(word)))
+    return longest
+
+
+def _table_widths(t: TableBlock) -> tuple[float, list[int]]:
+    """The font size (6.8 pt, smaller down to 5.6 pt when a wide table needs it) and the
+    columns' widths in characters: the widest column is narrowed first, but none below its
+    longest unbreakable word, so that names are not cut in the middle."""
     ncol = len(t.header)
-    natural = [max([len(t.header[j])] + [len(r[j]) for r in t.rows if j < len(r)]) for j in range(ncol)]
+    col = [[t.header[j]] + [r[j] for r in t.rows if j < len(r)] for j in range(ncol)]
+    natural = [max(len(c) for c in cells) for cells in col]
+    floor = [min(_min_width(cells), natural[j]) for j, cells in enumerate(col)]
+    for size in (6.8, 6.4, 6.0, 5.6):
+        if sum(floor) <= _chars(TEXT_W_IN, size) - 2 * ncol:
+            break
     total_chars = _chars(TEXT_W_IN, size) - 2 * ncol
     widths = list(natural)
-    while sum(widths) > total_chars and max(widths) > 6:  # narrow the widest column first
-        widths[widths.index(max(widths))] -= 1
+    while sum(widths) > total_chars:  # narrow the widest column that can still give
+        free = [j for j in range(ncol) if widths[j] > max(floor[j], 6)]
+        if not free:
+            break
+        j = max(free, key=lambda k: widths[k])
+        widths[j] -= 1
+    return size, widths
+
+
+def _table(p: _Pager, t: TableBlock) -> None:
+    size, widths = _table_widths(t)
+    ncol = len(t.header)
     scale = TEXT_W_IN / max(sum(widths) + 2 * ncol, 1)
     xs = [MARGIN_IN]
     for w in widths[:-1]:
@@ -217,8 +286,10 @@ def _block(p: _Pager, b: Any) -> None:
     elif isinstance(b, Code):
         if b.caption:
             p.lines(_wrap(b.caption, _chars(TEXT_W_IN, 7.8)), 7.8, color="0.35")
-        lines = [seg for ln in b.text.splitlines() for seg in _wrap(ln, _chars(TEXT_W_IN, 6.0, True))]
-        p.lines(lines, 6.0, family="DejaVu Sans Mono")
+        # code: 5.6 pt monospace, long lines broken at whitespace (continuations indented)
+        lines = [seg for ln in b.text.expandtabs(4).splitlines()
+                 for seg in _wrap(ln, _chars(TEXT_W_IN, 5.6, True), indent="    ")]
+        p.lines(lines, 5.6, family="DejaVu Sans Mono")
         p.y += 0.15
     else:
         raise TypeError(f"unknown report block {type(b).__name__}")

@@ -9,6 +9,7 @@ not produce says so.
 from __future__ import annotations
 
 import fnmatch
+import re
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
@@ -94,10 +95,70 @@ def _closed(run: RunFolder, ctrl: str, traj: str, key: str, what: str,
     return _nm(None, what)
 
 
+def _compared(run: RunFolder, experiment: str) -> list[tuple[str, float | None]]:
+    """The simulate step's seed comparison (``summary.json`` ``steps.simulate.seed_comparison``)
+    rows whose ``experiment`` matches the regular expression ``experiment``: (experiment,
+    simulated value in m).  The report quotes these rather than recomputing them, so that its
+    tables, summary.txt and summary.json give one number for one experiment."""
+    out = []
+    for row in run.step("simulate").get("seed_comparison") or []:
+        if isinstance(row, Mapping) and re.search(experiment, str(row.get("experiment", ""))):
+            v = row.get("simulated_m")
+            out.append((str(row["experiment"]), float(v) if isinstance(v, (int, float)) else None))
+    return out
+
+
+def _from_comparison(experiment: str, what: str, fallback: Ours) -> Ours:
+    """The seed comparison's number for ``experiment`` (a regular expression), as ``what``;
+    the first match's. Without such a row (no simulate step, or the problem states no
+    such figure), ``fallback``."""
+    def ours(run: RunFolder) -> str:
+        rows = _compared(run, experiment)
+        return _nm(rows[0][1], what) if rows else fallback(run)
+    return ours
+
+
+def _circles_compared(kind: str, radii_m: tuple[float, ...], fallback: Ours) -> Ours:
+    """The seed comparison's ``kind`` (``dynamic`` or ``steady``) error of the closed-loop
+    circles of ``radii_m``, one ``r = ...: N nm`` each; ``fallback`` when it has none."""
+    def ours(run: RunFolder) -> str:
+        rows = _compared(run, rf"^closed loop: circle r = .* m, {kind} error")
+        parts = []
+        for rad in radii_m:
+            mine = [v for e, v in rows if _near(_radius(e), rad)]
+            if mine:
+                parts.append(f"r = {fmt(rad * 1e6)} µm " + _nm(mine[0], kind))
+        return "; ".join(parts) + " (worst axis)" if parts else fallback(run)
+    return ours
+
+
+def _radius(experiment: str) -> float | None:
+    m = re.search(r"circle r = ([0-9.eE+-]+) m", experiment)
+    return float(m.group(1)) if m else None
+
+
+def _near(a: float | None, b: float) -> bool:
+    return a is not None and abs(a - b) <= 1e-3 * abs(b)
+
+
+def _small_circle(run: RunFolder) -> str:
+    """Seed 000 Fig. 11 (250 nm circle): the seed comparison's dynamic and steady errors."""
+    dyn = _circles_compared("dynamic", (2.5e-7,), lambda _: "")(run)
+    steady = _circles_compared("steady", (2.5e-7,), lambda _: "")(run)
+    if dyn or steady:
+        return "; ".join(t.replace(" (worst axis)", "") for t in (dyn, steady) if t) + " (worst axis)"
+    return _closed(run, "smc", "*circle*", "rms_error_m", "RMS error, worst circle")
+
+
 def _open_compensated(run: RunFolder) -> str:
     ctrl = "open-loop+compensation"
-    return (_nm(_sim(run, ctrl, "*poly*", "max_error_m", axis="x"), "X max error") + "; "
-            + _nm(_sim(run, ctrl, "*poly*", "max_error_m", axis="y"), "Y coupling"))
+    x = _from_comparison(r"^open loop, eq\. \(9\): X error", "X max error (open loop, eq. 9)",
+                         lambda r: _nm(_sim(r, ctrl, "*poly*", "max_error_m", axis="x"),
+                                       "X max error"))
+    y = _from_comparison(r"^open loop with eq\. \(10\): Y cross-coupling", "Y coupling",
+                         lambda r: _nm(_sim(r, ctrl, "*poly*", "max_error_m", axis="y"),
+                                       "Y coupling"))
+    return x(run) + "; " + y(run)
 
 
 def _modes(run: RunFolder) -> str:
@@ -132,8 +193,9 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
                    "fit", lambda r: "fit and eq. (8) side by side in the parameter table"),
         SeedFigure("Fig. 5(b)", "cross-axis coupling and hysteresis (X driven)",
                    "coupling 0.91 % and 0.89 %", "tracking",
-                   lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m", axis="y"),
-                                 "open-loop Y coupling")),
+                   _from_comparison(r"^open loop: Y cross-coupling", "open-loop Y coupling",
+                                    lambda r: _nm(_sim(r, "open-loop", "*poly*", "max_error_m",
+                                                       axis="y"), "open-loop Y coupling"))),
         SeedFigure("Fig. 6", "jerk-free 1-DOF desired trajectory", "20 µm, 4th-7th order polynomials",
                    "trajectories", lambda r: _traj_peak(r, "*poly*")),
         SeedFigure("Fig. 7", "open-loop tracking with coupling compensation",
@@ -141,19 +203,23 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
                    _open_compensated),
         SeedFigure("Fig. 8", "closed-loop 1-DOF tracking, no coupling compensation",
                    "error < 50 nm; coupling < 225 nm", "tracking",
-                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "X max error (Y free)",
-                                   axis="x", variant=True)),
+                   _from_comparison(r"Y free: X error", "X max error (Y free)",
+                                    lambda r: _closed(r, "smc", "*poly*", "max_error_m",
+                                                      "X max error (Y free)", axis="x",
+                                                      variant=True))),
         SeedFigure("Fig. 9", "closed-loop 1-DOF tracking with coupling compensation",
                    "coupling error 10 nm", "tracking",
-                   lambda r: _closed(r, "smc", "*poly*", "max_error_m", "Y coupling", axis="y")),
+                   _from_comparison(r"on both axes: Y coupling", "Y coupling",
+                                    lambda r: _closed(r, "smc", "*poly*", "max_error_m",
+                                                      "Y coupling", axis="y"))),
         SeedFigure("Fig. 10", "closed-loop circles of 10 µm and 1 µm radius",
                    "error < 20 nm dynamic", "circles",
-                   lambda r: _closed(r, "smc", "*circle*", "max_error_m",
-                                     "contour max, worst circle", True)),
+                   _circles_compared("dynamic", (1e-5, 1e-6),
+                                     lambda r: _closed(r, "smc", "*circle*", "max_error_m",
+                                                       "contour max, worst circle", True))),
         SeedFigure("Fig. 11", "closed-loop 250 nm circle, errors in X and Y",
                    "< 20 nm dynamic, 8 nm steady state", "tracking",
-                   lambda r: _closed(r, "smc", "*circle*", "rms_error_m",
-                                     "RMS error, worst circle")),
+                   _small_circle),
     ],
     "001": [
         SeedFigure("Fig. 4", "X frequency response, measured and analytical, y = 0 and 5 mm",
