@@ -106,7 +106,10 @@ tune:
   gm_db: {value: 12.9, unit: dB, source: "seed 001 sec. 4.2 (measured GM of the published design)"}
   pm_deg: {value: 37.2, unit: deg, source: "seed 001 sec. 4.2 (measured PM of the published design)"}
   ts_s: {value: 2.0e-4, unit: s, source: "seed 001 sec. 4.2 (5 kHz sampling)"}
-  objective: max-crossover
+  # the seed's experiment is a 1 Hz circle: the integral gain sets its tracking error. Measured
+  # (optnano run): max-crossover reaches 53.6 Hz but leaves |L| ~ 1 at 1 Hz and a path 1.4 mm off
+  # the fitted ellipse; max-integral-gain crosses over at 44.4 Hz with |L| = 17 at 1 Hz, 25 um.
+  objective: max-integral-gain
   plants: [identified, physical]
 
 trajectories:
