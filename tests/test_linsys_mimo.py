@@ -113,7 +113,11 @@ def test_tune_on_a_coupled_document_needs_an_axis(tmp_path, cli):
     r2 = cli("tune", "--check", eq6, "--plant", alone, "--json")
     m1, m2 = json.loads(r.out)["margins"][0], json.loads(r2.out)["margins"][0]
     assert m1["gm_db"] == pytest.approx(m2["gm_db"], rel=1e-9)
-    assert m1["pm_deg"] == pytest.approx(m2["pm_deg"], rel=1e-9, abs=1e-9)
+    # eq. (6) never lifts this axis to 0 dB: no gain crossing, no phase margin, on both routes
+    # (pytest >= 9.2 refuses approx(None), so the absent values are compared as such)
+    assert m1["gain_crossings_hz"] == m2["gain_crossings_hz"] == []
+    assert m1["pm_deg"] is None and m2["pm_deg"] is None
+    assert m1["phase_crossings_hz"] == pytest.approx(m2["phase_crossings_hz"], rel=1e-9)
 
 
 def test_channel_reduction_keeps_the_response():
