@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from optnano.errors import InputError
 from optnano.frf.columns import ColumnSet
 from optnano.frf.data import Quantity
+from optnano.settings_keys import convert_values, refuse_unknown_keys
 from optnano.frf.synth import (
     CoherenceModel,
     Spacing,
@@ -81,19 +81,8 @@ class SynthSettings:
         InputError
             An unknown key (the message lists the known ones) or a value of the wrong type.
         """
-        known = cls.known_keys()
-        unknown = sorted(set(values) - set(known))
-        if unknown:
-            raise InputError(f"{where or 'settings'}: unknown setting(s) {', '.join(unknown)}; known settings: "
-                             f"{', '.join(known)}.")
-        out: dict[str, Any] = {}
-        for key, value in values.items():
-            if value is None:
-                continue
-            try:
-                out[key] = _convert(key, value)
-            except (TypeError, ValueError) as exc:
-                raise InputError(f"{where}.{key}: {exc}" if where else str(exc)) from None
+        refuse_unknown_keys(values, cls.known_keys(), where or "settings")
+        out = convert_values(values, _convert, where, lambda key, exc: str(exc))
         return dataclasses.replace(base or cls(), **out)
 
     def grid(self) -> np.ndarray:

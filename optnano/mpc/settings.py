@@ -11,6 +11,7 @@ from typing import Any
 
 from optnano.enums import parse_enum
 from optnano.errors import InputError
+from optnano.settings_keys import convert_values, refuse_unknown_keys
 
 __all__ = ["SolverName", "Disturbance", "MpcSettings", "per_axis"]
 
@@ -121,19 +122,8 @@ class MpcSettings:
         InputError
             An unknown key (the message lists the known ones) or a value of the wrong type.
         """
-        known = cls.known_keys()
-        unknown = sorted(set(values) - set(known))
-        if unknown:
-            raise InputError(f"{where}: unknown setting(s) {', '.join(unknown)}; known settings: "
-                             f"{', '.join(known)}.")
-        out: dict[str, Any] = {}
-        for key, value in values.items():
-            if value is None:
-                continue
-            try:
-                out[key] = _convert(key, value)
-            except (TypeError, ValueError) as exc:
-                raise InputError(f"{where}.{key}: {exc}" if where else f"{key}: {exc}") from None
+        refuse_unknown_keys(values, cls.known_keys(), where)
+        out = convert_values(values, _convert, where, lambda key, exc: f"{key}: {exc}")
         s = dataclasses.replace(base or cls(), **out)
         s.check(where)
         return s

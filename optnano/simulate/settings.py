@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from optnano.errors import InputError
+from optnano.settings_keys import refuse_unknown_keys
 
 __all__ = ["ConverterSettings", "AmplifierSettings", "HysteresisSettings", "CreepSettings",
            "StageSettings"]
@@ -49,11 +50,7 @@ def _from_mapping(cls: Any, values: Any, where: str, convert: dict[str, Any]) ->
     """``cls(**values)`` with every key converted; unknown keys refused with the known ones."""
     if not isinstance(values, Mapping):
         raise InputError(f"{where} must be a mapping (received {type(values).__name__}).")
-    known = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(values) - set(known))
-    if unknown:
-        raise InputError(f"{where or 'stage'}: unknown setting(s) {', '.join(map(str, unknown))}; known "
-                         f"settings: {', '.join(known)}.")
+    refuse_unknown_keys(values, [f.name for f in dataclasses.fields(cls)], where or "stage")
     out = {k: convert[k](v, f"{where}.{k}" if where else k) for k, v in values.items()
            if v is not None}
     return cls(**out)
