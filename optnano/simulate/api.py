@@ -228,39 +228,77 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     u0 = _static_command(stage, r0)
     r = r_abs - r0
     sampled = stage.sampled(ts, delay)
-    if sampled.feedthrough_lag == 0 and np.any(sampled.D != 0):
-        raise InputError("the plant has a direct feedthrough and the loop no delay; give a "
-                         "computation delay > 0 samples.")
-    W = np.asarray(stage.compensation if compensate_coupling and stage.compensation is not None
-                   else np.eye(stage.system.n_inputs), dtype=float)
-    if check_poles and isinstance(ctrls, list):
-        key = ("poles", ts, delay, W.tobytes(), tuple(
-            (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
-        if key not in stage.memo:
-            stage.memo[key] = closed_loop_radius(sampled, ctrls, W)
-        rho, f_hz = stage.memo[key]
-        if rho > 1.0 + 1e-9:
-            raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
-                                f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
+    W = _coupling_matrix(stage, compensate_coupling)
+    _refuse_unrunnable(stage, sampled, ctrls, W, ts, delay, check_poles)
     noise_u, noise_y = stage.noise(ref.n, seed)
     eff = stage.effects(_command_range(stage, r_abs, W), u0)
     sens = stage.sensing(r0)
-    bound = 1e3 * max(float(np.max(np.abs(r))), 1e-9) + 1e-3
-    if isinstance(ctrls, list):
-        out = _run_compiled(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
-    else:
-        out = _run_python(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
-    y, ym, u, sat, secs, done = out
+    y, ym, u, sat, secs = _run_until_done(sampled, eff, sens, ctrls, W, noise_u, noise_y, r,
+                                          rv, ra, ref.t)
     y, ym, u = y + r0, ym + r0, u + u0
-    if done < ref.n:
-        raise DivergedError(f"the loop diverged: |y| passed {bound:.3g} m at t = {ref.t[done]:.6g} s "
-                            f"(sample {done}); it is unstable.", t_s=float(ref.t[done]))
     res = _result(stage, ref, r_abs, rv, ra, y, ym, u, sat, secs, settle_s)
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling),
                 "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
     return res
+
+
+def _run_until_done(sampled: Any, eff: Any, sens: Any, ctrls: Any, W: np.ndarray,
+                    noise_u: np.ndarray, noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray,
+                    ra: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The loop, compiled (gains, smc, open loop) or in Python (a controller object), stopped
+    when the position leaves 1000x the references' span.
+
+    Raises
+    ------
+    DivergedError
+        The loop left that bound before the last sample (it is unstable).
+    """
+    bound = 1e3 * max(float(np.max(np.abs(r))), 1e-9) + 1e-3
+    if isinstance(ctrls, list):
+        out = _run_compiled(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+    else:
+        out = _run_python(sampled, eff, sens, ctrls, W, noise_u, noise_y, r, rv, ra, bound)
+    y, ym, u, sat, secs, done = out
+    if done < len(t):
+        raise DivergedError(f"the loop diverged: |y| passed {bound:.3g} m at t = {t[done]:.6g} s "
+                            f"(sample {done}); it is unstable.", t_s=float(t[done]))
+    return y, ym, u, sat, secs
+
+
+def _coupling_matrix(stage: Stage, compensate: bool) -> np.ndarray:
+    """The matrix in front of the plant: eq. (10)'s decoupling when asked (and known), else I."""
+    if compensate and stage.compensation is not None:
+        return np.asarray(stage.compensation, dtype=float)
+    return np.eye(stage.system.n_inputs)
+
+
+def _refuse_unrunnable(stage: Stage, sampled: Any, ctrls: Any, W: np.ndarray, ts: float,
+                       delay: float, check_poles: bool) -> None:
+    """Refuse a loop that cannot run: an algebraic loop, or (when ``check_poles``) a linear part
+    with a closed-loop pole outside the unit circle (cached per stage, timing and controllers).
+
+    Raises
+    ------
+    InputError
+        A direct feedthrough with no computation delay.
+    DivergedError
+        The linear part of the closed loop is unstable.
+    """
+    if sampled.feedthrough_lag == 0 and np.any(sampled.D != 0):
+        raise InputError("the plant has a direct feedthrough and the loop no delay; give a "
+                         "computation delay > 0 samples.")
+    if not (check_poles and isinstance(ctrls, list)):
+        return
+    key = ("poles", ts, delay, W.tobytes(), tuple(
+        (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
+    if key not in stage.memo:
+        stage.memo[key] = closed_loop_radius(sampled, ctrls, W)
+    rho, f_hz = stage.memo[key]
+    if rho > 1.0 + 1e-9:
+        raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
+                            f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
 
 
 def _dc_inverse(stage: Stage) -> np.ndarray | None:
