@@ -35,6 +35,11 @@ def plant_features(plant: Plant) -> tuple[np.ndarray, np.ndarray]:
     return wn, zeta
 
 
+#: points of a digital loop's grid closing in on the Nyquist frequency (at 1 - 2^-k of it,
+#: k = 3, 4, ...)
+NYQUIST_POINTS = 6
+
+
 def design_grid(plants: Sequence[Plant], loop: LoopSpec, per_decade: int = 100,
                 w_min_rad_s: float | None = None, w_max_rad_s: float | None = None,
                 cluster_points: int = 21) -> np.ndarray:
@@ -71,9 +76,14 @@ def design_grid(plants: Sequence[Plant], loop: LoopSpec, per_decade: int = 100,
     out = g[keep]
     if loop.digital:
         # the curve must be checked up to the Nyquist frequency itself (where a digital loop is
-        # real): a hole below it lets the optimiser move the curve through -1 unseen
+        # real): a hole below it lets the optimiser move the curve through -1 unseen; a
+        # controller pole near z = -1 (a corner far above the Nyquist frequency) makes a
+        # feature narrower than the log spacing there, hence the points closing in on it
         top = loop.nyquist_rad_s * (1 - 1e-6)
-        out = np.append(out[out < top * (1 - 1e-6)], top)
+        near = top * (1.0 - 0.5 ** np.arange(3, 3 + NYQUIST_POINTS))
+        out = np.unique(np.concatenate([out[out < top * (1 - 1e-6)], near]))
+        keep = np.concatenate([[True], np.diff(np.log(out)) > 2e-3])
+        out = np.append(out[keep], top)
     return out
 
 

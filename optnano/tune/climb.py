@@ -41,6 +41,8 @@ _CACHE_SIZE = 32
 _MIN_SUBSET = 32
 #: at most this many refinement points are kept (the most recent)
 _MAX_REFINE = 256
+#: relative improvement that re-centres and widens a trust region
+_CLIMB_GAIN = 1e-3
 #: neighbours of a verified crossing added with it, relative (log) offsets
 _NEIGHBOURS = (-0.01, -0.0025, 0.0, 0.0025, 0.01)
 
@@ -237,6 +239,12 @@ def solve_generated(solver_for: Callable[[int], NlpBundle], g_full: Callable[[np
     return out
 
 
+def _improves(cand: Candidate, best: Candidate, sign: float) -> bool:
+    """True if ``cand`` improves on ``best`` by :data:`_CLIMB_GAIN` of its magnitude (``sign``
+    -1 to maximise, +1 to minimise)."""
+    return sign * (cand.value - best.value) < -_CLIMB_GAIN * abs(best.value)
+
+
 def trust_region(x_start: np.ndarray, wc: float, run: RunFn, finish: FinishFn,
                  cons: Constraints, sign: float, crossover: Callable[[np.ndarray], float],
                  w_min_rad_s: float, radius: float = 1.0, rounds: int = 8) -> list[Candidate]:
@@ -268,7 +276,7 @@ def trust_region(x_start: np.ndarray, wc: float, run: RunFn, finish: FinishFn,
     best: Candidate | None = None
     for _ in range(rounds):
         cand = finish(run(x, pw, cons, radius), pw)
-        if cand is not None and cand.feasible and (best is None or sign * cand.value < sign * best.value * (1 - 1e-3)):
+        if cand is not None and cand.feasible and (best is None or _improves(cand, best, sign)):
             out.append(cand)
             best, x = cand, cand.x
             pw = max(crossover(x), w_min_rad_s)

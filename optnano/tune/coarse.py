@@ -391,8 +391,9 @@ class _Pool:
         return pool
 
     def add(self, shapes: np.ndarray) -> None:
-        """Evaluate ``shapes`` (rows) and add them."""
-        shapes = np.asarray(shapes, float).reshape(-1, len(self.problem.structure.names))
+        """Evaluate ``shapes`` (rows), moved inside the structure's bounds, and add them."""
+        shapes = _inside(self.problem, np.asarray(shapes, float).reshape(
+            -1, len(self.problem.structure.names)))
         t, wc = _levels(self.problem, shapes, self.grid, self.cons)
         sc = _scores(self.problem, shapes, t, wc, self.cons, self.objective)
         self.shapes, self.t = np.concatenate([self.shapes, shapes]), np.concatenate([self.t, t])
@@ -406,6 +407,20 @@ class _Pool:
                     gap=_REFINE_GAP)
         return np.array([st.with_gain(x, 1.0 / x[st.gain_params[0]]) for x, _ in top]).reshape(
             -1, len(st.names))
+
+
+def _inside(problem: TuneProblem, shapes: np.ndarray) -> np.ndarray:
+    """``shapes`` with every parameter but the gain clipped to the structure's bounds (the
+    bounds the local NLP has: a refined corner beyond them would start it outside its box),
+    duplicates dropped."""
+    st = problem.structure
+    if not len(shapes):
+        return shapes
+    lo, hi = st.log_bounds(problem.ctx, shapes[0])
+    free = [i for i in range(shapes.shape[1]) if i not in st.gain_params]
+    out = shapes.copy()
+    out[:, free] = np.exp(np.clip(np.log(out[:, free]), lo[free], hi[free]))
+    return np.unique(out, axis=0)
 
 
 def _screened(problem: TuneProblem, shapes: np.ndarray, grid: _CoarseGrid, cons: Constraints,

@@ -146,22 +146,29 @@ class LocalSearch:
             cand.refined = self.problem.grid.add_crossings(cand.margins)
         return cand
 
-    def repaired(self, cand: Candidate | None, c: Constraints) -> list[Candidate]:
-        """``cand`` and its re-solves while its verified crossings are new to the grid."""
+    def repaired(self, cand: Candidate | None, c: Constraints,
+                 incumbent: Candidate | None = None) -> list[Candidate]:
+        """``cand`` and its re-solves while its verified crossings are new to the grid.
+
+        A re-solve only adds constraints (grid points), so it cannot do better than the near
+        miss it starts from: none is run once the near miss is no better than ``incumbent``
+        (the best verified candidate so far)."""
         out = [cand] if cand is not None else []
         for _ in range(REPAIR_ROUNDS):
             if cand is None or cand.feasible or not cand.refined:
+                break
+            if incumbent is not None and self.sign * cand.value >= self.sign * incumbent.value:
                 break
             wc = max(self.problem.grid_crossover(cand.x), self.problem.w[0])
             cand = self.finish(self.run(cand.x, wc, c), wc)
             out += [cand] if cand is not None else []
         return out
 
-    def solve_from(self, x_start: np.ndarray, prewarp: float,
-                   c: Constraints | None = None) -> list[Candidate]:
-        """A free solve from ``x_start`` and its repairs."""
+    def solve_from(self, x_start: np.ndarray, prewarp: float, c: Constraints | None = None,
+                   incumbent: Candidate | None = None) -> list[Candidate]:
+        """A free solve from ``x_start`` and its repairs (none that cannot beat ``incumbent``)."""
         c = self.c_nlp if c is None else c
-        return self.repaired(self.finish(self.run(x_start, prewarp, c), prewarp), c)
+        return self.repaired(self.finish(self.run(x_start, prewarp, c), prewarp), c, incumbent)
 
     def climb(self, x_start: np.ndarray, prewarp: float) -> list[Candidate]:
         """Verified candidates of a trust-region climb from ``x_start`` (fewer rounds with many

@@ -24,6 +24,7 @@ from optnano.errors import InfeasibleError, InputError
 from optnano.linsys.discretise import DiscreteMethod
 from optnano.linsys.loop import LoopSpec
 from optnano.plants.base import Plant
+from optnano.threads import one_blas_thread
 from optnano.tune.bounds import at_bounds, check_bounded
 from optnano.tune.candidate import Candidate
 from optnano.tune.coarse import CoarseResult, global_starts
@@ -131,8 +132,14 @@ class Tuner:
         """Best verified candidate for ``objective`` under ``cons`` (InfeasibleError if none).
 
         ``seeds`` are (parameters, prewarp rad/s) pairs tried first: each is verified as it
-        stands (so the answer is never worse than a verified seed) and climbed from.
+        stands (so the answer is never worse than a verified seed) and climbed from.  BLAS runs
+        on one thread meanwhile (:func:`optnano.threads.one_blas_thread`).
         """
+        with one_blas_thread():
+            return self._solve(cons, objective, seeds)
+
+    def _solve(self, cons: Constraints, objective: Objective,
+               seeds: Sequence[Start]) -> tuple[Candidate, dict[str, Any]]:
         t0 = time.perf_counter()
         if objective is Objective.MIN_NOISE and not cons.bandwidth_hz:
             raise InputError("--objective min-noise needs a required bandwidth (--bandwidth HZ).")
@@ -203,7 +210,7 @@ class Tuner:
             if (i >= _LOCAL_STARTS or misses >= _LOCAL_MISSES) and any(c.feasible for c in out):
                 break
             best = local.best(out)
-            got = local.solve_from(x, wc)
+            got = local.solve_from(x, wc, incumbent=best)
             out += got
             better = [c for c in got if c.feasible and (best is None or local.sign * c.value
                                                          < local.sign * best.value)]
@@ -342,8 +349,9 @@ def tune(plants: Sequence[Plant], structure: Structure | str = Structure.LAG_LEA
         names = [f"{names[0] if names else 'smc'}:{n}" for n, _ in corners] + names[1:]
     st = make_structure(s, n_notches=n_notches, smc=smc)
     loop = LoopSpec(ts_s, compute_delay_samples)
-    tuner = Tuner(plants, st, loop, names, DiscreteMethod.parse(method), per_decade, n_starts)
-    chosen, info = tuner.solve(cons, obj, tuner.seeds(cons, obj))
+    with one_blas_thread():
+        tuner = Tuner(plants, st, loop, names, DiscreteMethod.parse(method), per_decade, n_starts)
+        chosen, info = tuner.solve(cons, obj, tuner.seeds(cons, obj))
     result = TuneResult.from_candidate(st, chosen, cons, obj, loop, info, time.perf_counter() - t0)
     result.units = units
     return result
