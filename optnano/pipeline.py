@@ -203,7 +203,7 @@ def export_step(problem: Problem, staging: Path,
                 plants: dict[str, Plant] | None = None) -> StepResult:
     """Export the gains for a real controller: C header and coefficient files; ``plants``
     (name -> model, the plants the gains were tuned on) lets export re-check the margins."""
-    from optnano.export import ExportFormat, export_gains
+    from optnano.export import ExportFormat, export_many
 
     t0 = time.perf_counter()
     spec = dict(problem.export or {})
@@ -214,10 +214,11 @@ def export_step(problem: Problem, staging: Path,
         if fmt not in suffix:
             raise ModelError(f"{problem.path}: export.formats entry {fmt!r}; expected one of "
                              f"{', '.join(suffix)}.")
-        out = f"{name}{suffix[fmt]}"
-        export_gains(staging / "gains.json", staging / out, fmt=ExportFormat(fmt), name=name,
-                     plants=plants)
-        files.append(out)
+        files.append(f"{name}{suffix[fmt]}")
+    # one read and one re-verification of the gains for every format
+    export_many(staging / "gains.json",
+                [(staging / out, ExportFormat(fmt)) for out, fmt in
+                 zip(files, spec.get("formats", ["c", "json"]))], name=name, plants=plants)
     return StepResult("export", {"name": name, "formats": list(spec.get("formats", ["c", "json"]))},
                       files, time.perf_counter() - t0)
 

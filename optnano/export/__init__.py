@@ -15,6 +15,7 @@ from optnano.export.formats import (
     ExportResult,
     dumps_toml,
     export_gains,
+    export_many,
     format_from_suffix,
     render,
 )
@@ -24,6 +25,7 @@ from optnano.linsys.sos import check_section_stable, section_poles, validate_sos
 __all__ = [
     "DEFAULT_NAME", "COEFFICIENTS_SCHEMA", "CSV_COLUMNS", "ExportFormat", "ExportResult",
     "GainsDocument", "Margin", "load_gains", "gains_from_dict", "render", "export_gains",
+    "export_many",
     "format_from_suffix", "render_c_header", "validate_c_name", "c_double",
     "coefficient_document", "describe_lines", "validate_sos", "section_poles",
     "check_section_stable", "dumps_toml",

@@ -15,7 +15,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import tomli_w
 
@@ -27,7 +27,7 @@ from optnano.export.recheck import ExportCheck, check_gains
 from optnano.gains import GainsDocument, load_gains
 
 __all__ = ["ExportFormat", "ExportResult", "CSV_COLUMNS", "render", "export_gains",
-           "format_from_suffix", "dumps_toml"]
+           "export_many", "format_from_suffix", "dumps_toml"]
 
 #: the header row of the CSV coefficient file
 CSV_COLUMNS = ("section", "b0", "b1", "b2", "a0", "a1", "a2")
@@ -240,14 +240,46 @@ def export_gains(gains_path: str | os.PathLike[str], out: str | os.PathLike[str]
     ModelError
         An invalid gains document (a subclass of :class:`InputError`).
     """
+    return export_many(gains_path, [(out, fmt)], name, plants)[0]
+
+
+def export_many(gains_path: str | os.PathLike[str],
+                targets: Sequence[tuple[str | os.PathLike[str], ExportFormat | None]],
+                name: str = DEFAULT_NAME,
+                plants: Mapping[str, Any] | None = None) -> list[ExportResult]:
+    """Read a gains document once, re-verify it once, and write every export of it.
+
+    Parameters
+    ----------
+    gains_path : path-like
+        The gains document (``optnano.gains/1``).
+    targets : sequence of (path-like, ExportFormat or None)
+        The output files and their formats (None: from the file's suffix), written in this
+        order, each atomically.  Every path is checked writable before anything is written.
+    name, plants
+        As for :func:`export_gains`.
+
+    Raises
+    ------
+    InputError, ModelError
+        As for :func:`export_gains`; no file is written then.
+    """
     validate_c_name(name)
-    fmt = fmt if fmt is not None else format_from_suffix(out)
-    out_path = check_writable(out)
     src = Path(gains_path)
-    if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
-        raise InputError(f"{out_path}: is the gains document itself; choose another output path.")
+    outs: list[tuple[Path, ExportFormat]] = []
+    for out, fmt in targets:
+        fmt = fmt if fmt is not None else format_from_suffix(out)
+        out_path = check_writable(out)
+        if out_path.exists() and src.exists() and os.path.samefile(out_path, src):
+            raise InputError(f"{out_path}: is the gains document itself; choose another output "
+                             "path.")
+        outs.append((out_path, fmt))
     gains = load_gains(src, need_discrete=True)
-    check = check_gains(gains, plants)
-    atomic_write(out_path, render(gains, fmt, name, check))
-    return ExportResult(path=out_path, format=fmt, name=name, n_sections=gains.n_sections,
-                        ts_s=gains.ts_s, check=check)
+    check = check_gains(gains, plants)  # once: every format documents the same re-verification
+    texts = [render(gains, fmt, name, check) for _, fmt in outs]
+    results = []
+    for (out_path, fmt), text in zip(outs, texts):
+        atomic_write(out_path, text)
+        results.append(ExportResult(path=out_path, format=fmt, name=name,
+                                    n_sections=gains.n_sections, ts_s=gains.ts_s, check=check))
+    return results
