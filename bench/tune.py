@@ -16,6 +16,10 @@ the reference's and the old one, their ratio, and the distribution (worst, media
 
     python bench/tune.py                 # every case (held-out and test splits)
     python bench/tune.py --split heldout
+
+Then the speed targets (a single plant under 1 s, two plants under 2 s) over every single-plant
+run, and the XY seed's model at y = 0 alone (max-crossover beside min-noise at 120 Hz) and with
+y = 5 mm (two plants).
 """
 
 from __future__ import annotations
@@ -80,10 +84,60 @@ def run_case(case: dict[str, Any], repeat: int) -> dict[str, Any]:
             "first_s": times[0], "cpu_s": statistics.median(cpu), "check": chk, "at_bounds": r.info.get("at_bounds", [])}
 
 
+def xy_cases(repeat: int) -> list[dict[str, Any]]:
+    """The XY seed's 5-DOF model (``problems/xy_stage.yaml``) at GM 12.9 dB / PM 37.2 deg, 5 kHz:
+    y = 0 alone (max-crossover, and min-noise at 120 Hz, whose verified crossover max-crossover
+    must reach: issue 7's local optimum) and y = 0 with y = 5 mm (two plants)."""
+    from optnano.problem import load_problem
+
+    y0, y5 = (plant_from_dict(p.to_dict()) for p in load_problem("xy_stage").plants())
+    runs = [("xy y=0", [y0], "max-crossover", None), ("xy y=0 min-noise", [y0], "min-noise", 120.0),
+            ("xy y=0 + y=5mm", [y0, y5], "max-crossover", None)]
+    out = []
+    for name, plants, obj, bw in runs:
+        times, cpu, r = [], [], None
+        for _ in range(repeat):
+            t, c = time.perf_counter(), time.process_time()
+            r = tune(plants, "lag-lead", Constraints(12.9, 37.2, bandwidth_hz=bw), ts_s=2e-4,
+                     objective=obj)
+            times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
+        assert r is not None
+        out.append({"name": name, "plants": len(plants), "objective": obj,
+                    "hz": min(m.crossover_hz for m in r.margins), "time_s": statistics.median(times),
+                    "cpu_s": statistics.median(cpu), "first_s": times[0]})
+    return out
+
+
+def print_targets(single: list[dict[str, Any]], xy: list[dict[str, Any]]) -> None:
+    """The speed targets (single plant < 1 s, two plants < 2 s) and the XY rows."""
+    print(f"\n{'XY case':>18s} {'plants':>6s} {'objective':>14s} {'crossover':>10s} "
+          f"{'time s':>7s} {'cpu s':>6s} {'1st s':>6s}")
+    for r in xy:
+        print(f"{r['name']:>18s} {r['plants']:6d} {r['objective']:>14s} {r['hz']:9.2f}  "
+              f"{r['time_s']:7.2f} {r['cpu_s']:6.2f} {r['first_s']:6.2f}")
+    ones = single + [r for r in xy if r["plants"] == 1]
+    for key, label in (("cpu_s", "CPU"), ("time_s", "wall"), ("first_s", "first-call wall")):
+        v = [r[key] for r in ones]
+        print(f"single plant, {label:>15s}: median {statistics.median(v):.2f} s, worst {max(v):.2f} s, "
+              f"{sum(x < 1.0 for x in v)} of {len(v)} under 1 s")
+    for r in (r for r in xy if r["plants"] == 2):
+        print(f"two plants ({r['name']}): CPU {r['cpu_s']:.2f} s, wall {r['time_s']:.2f} s, "
+              f"first call {r['first_s']:.2f} s (target < 2 s)")
+    if not xy:
+        return
+    quiet = next(r for r in xy if r["objective"] == "min-noise")
+    best = next(r for r in xy if r["name"] == "xy y=0")
+    print(f"xy y=0: max-crossover {best['hz']:.2f} Hz against min-noise's verified "
+          f"{quiet['hz']:.2f} Hz under the same margins (was 104.6 against 131.6 Hz)")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--split", choices=["all", "heldout", "test"], default="all")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-xy", dest="xy", action="store_false",
+                    help="skip the XY seed's rows (y = 0 alone, y = 0 with y = 5 mm)")
     args = ap.parse_args()
     data = json.loads(DATA.read_text())
     cases = [c for c in data["cases"] if args.split in ("all", c["split"])]
@@ -93,8 +147,10 @@ def main() -> int:
             f"{'new/ref':>8s} {'old/ref':>8s} {'time s':>7s} {'cpu s':>6s} {'1st s':>6s} {'indep. check':>28s}")
     print(head)
     ratios: dict[str, list[float]] = {}
+    single = []
     for c in cases:
         res = run_case(c, args.repeat)
+        single.append(res)
         rh = c["reference"]["crossover_hz_grid"]
         old = c["old_optnano_hz"] or 0.0
         ratio = res["hz"] / rh if rh > 0 else float("nan")
@@ -111,6 +167,7 @@ def main() -> int:
     for split, vals in ratios.items():
         print(f"{split:>14s}: crossover / reference  worst {min(vals):.3f}  median "
               f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
+    print_targets(single, xy_cases(args.repeat) if args.xy else [])
     return 0
 
 
