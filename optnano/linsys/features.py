@@ -10,7 +10,8 @@ from optnano.linsys.loop import LoopSpec
 from optnano.linsys.statespace import transmission_zeros
 from optnano.plants.base import Plant
 
-__all__ = ["transmission_zeros", "plant_features", "design_grid", "lightly_damped_modes"]
+__all__ = ["transmission_zeros", "plant_features", "design_grid", "lightly_damped_modes",
+           "lightly_damped_poles"]
 
 #: phase lag (rad) of the plants' delay at the top of a continuous loop's grid
 DELAY_PHASE_RAD = 20.0
@@ -95,4 +96,22 @@ def lightly_damped_modes(plants: Sequence[Plant], w_min_rad_s: float, w_max_rad_
     for p in plants:
         wn, zeta = plant_features(p)
         out |= {float(v) for v, z in zip(wn, zeta) if 0 <= z < zeta_max and w_min_rad_s < v < w_max_rad_s}
+    return tuple(sorted(out))
+
+
+def lightly_damped_poles(plants: Sequence[Plant], w_min_rad_s: float, w_max_rad_s: float,
+                         zeta_max: float = LIGHT_DAMPING) -> tuple[tuple[float, float], ...]:
+    """(natural frequency rad/s, damping ratio) of the plants' lightly damped poles (damping
+    below ``zeta_max``) strictly inside (``w_min_rad_s``, ``w_max_rad_s``), sorted, each pair
+    once (to 1e-9 relative)."""
+    out: list[tuple[float, float]] = []
+    for p in plants:
+        A = np.atleast_2d(np.asarray(p.state_space().A, dtype=float))
+        ev = np.linalg.eigvals(A) if A.size else np.zeros(0, complex)
+        ev = ev[(ev.imag > 0) & (np.abs(ev) > w_min_rad_s) & (np.abs(ev) < w_max_rad_s)]
+        for r in ev:
+            wn, zeta = float(abs(r)), float(-r.real / abs(r))
+            if 0 <= zeta < zeta_max and not any(abs(wn - w) <= 1e-9 * wn and abs(zeta - z) <= 1e-9
+                                                for w, z in out):
+                out.append((wn, zeta))
     return tuple(sorted(out))

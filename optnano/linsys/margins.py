@@ -121,6 +121,18 @@ def _wrap_pi(x: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - x, 2 * np.pi)
 
 
+def _root(f: Callable[[float], float], a: float, b: float) -> float:
+    """The root of ``f`` in [a, b] (rad/s) whose grid values changed sign there.
+
+    Evaluated one point at a time, ``f`` can differ from the vectorised grid evaluation in the
+    last digits; when a value that small leaves [a, b] unbracketed, the end nearer zero is the
+    crossing."""
+    fa, fb = f(a), f(b)
+    if fa * fb > 0 or not (np.isfinite(fa) and np.isfinite(fb)):
+        return a if abs(fa) <= abs(fb) else b
+    return float(brentq(f, a, b, xtol=1e-12 * a, rtol=1e-12))
+
+
 def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
                  extra_w: np.ndarray | None = None, n_dense: int = 20000,
                  stable: bool = True, max_pole: float = float("nan"),
@@ -153,8 +165,7 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
             continue
         a, b = w[i], w[i + 1]
         if mag[i] * mag[i + 1] < 0:
-            wc = brentq(lambda x: float(np.log(np.abs(L(np.array([x]))[0]))), a, b,
-                        xtol=1e-12 * a, rtol=1e-12)
+            wc = _root(lambda x: float(np.log(np.abs(L(np.array([x]))[0]))), a, b)
         else:
             wc = a if mag[i] == 0.0 else b
         hc = L(np.array([wc]))[0]
@@ -170,8 +181,7 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
     for i in cross:
         a, b = w[i], w[i + 1]
         if im[i] * im[i + 1] < 0:
-            wp = brentq(lambda x: float(np.imag(L(np.array([x]))[0])), a, b,
-                        xtol=1e-12 * a, rtol=1e-12)
+            wp = _root(lambda x: float(np.imag(L(np.array([x]))[0])), a, b)
         else:
             wp = a if im[i] == 0.0 else b
         if pc_w and abs(wp - pc_w[-1]) <= 1e-9 * wp:

@@ -46,8 +46,15 @@ _INSIDE, _COMPONENTS = 2e-3, 4
 #: refinement passes (corner factor of each) and the shapes refined around in each
 #: (and how far apart, log, the shapes refined around must be: one per basin)
 _REFINE, _REFINE_TOP, _REFINE_GAP = (2.0 ** 0.5, 2.0 ** 0.25), 8, 1.2
-#: the pattern search's steps on the design grid
-_PATTERN, _PATTERN_TOP_MANY = (2.0 ** 0.125, 2.0 ** 0.0625), 3
+#: the pattern search's steps on the design grid, the moves made at each step size at most
+#: (while the best score improves by more than _PATTERN_GAIN, log); with many plants (no local
+#: NLP after it) one move at each of the first two step sizes: moving further on the design
+#: grid's levels ends on shapes the verifier refuses
+_PATTERN, _PATTERN_TOP_MANY = (2.0 ** 0.125, 2.0 ** 0.0625, 2.0 ** 0.03125), 3
+_PATTERN_MOVES, _PATTERN_GAIN = 4, 1e-3
+_PATTERN_MANY, _PATTERN_MOVES_MANY = _PATTERN[:2], 1
+#: basins moved from after the first move at a step size
+_PATTERN_TOP_MOVES = 2
 #: shapes whose stability is checked before giving up
 _MAX_STABILITY_CHECKS = 40
 
@@ -468,11 +475,15 @@ def global_starts(problem: TuneProblem, cons: Constraints, objective: Objective,
     n_top = _PATTERN_TOP_MANY if many else _REFINE_TOP
     fine = _Pool.of(problem, _grid_of(problem, problem.w, np.array(problem.p_loop)), cons,
                     objective, pool.best_units(n_top))
-    for factor in _PATTERN:
-        base = fine.best_units(n_top)
-        if not len(base):
-            break
-        fine.add(np.concatenate([st.neighbours(x, factor) for x in base]))
+    for factor in _PATTERN_MANY if many else _PATTERN:
+        for move in range(_PATTERN_MOVES_MANY if many else _PATTERN_MOVES):
+            best = float(np.max(fine.score, initial=-np.inf))
+            base = fine.best_units(n_top if move == 0 else min(n_top, _PATTERN_TOP_MOVES))
+            if not len(base):
+                break
+            fine.add(np.concatenate([st.neighbours(x, factor) for x in base]))
+            if not np.max(fine.score, initial=-np.inf) > best + _PATTERN_GAIN:
+                break
     out = _pick(problem, fine.shapes, fine.t, fine.wc, fine.score, n_keep, check=True)
     n_shapes = n_grid + (pool.n_evaluated - len(first)) + fine.n_evaluated
     return CoarseResult(out, n_shapes, out[0][1] if out else float("nan"))

@@ -80,10 +80,14 @@ def eased_gain(problem: TuneProblem, x: np.ndarray, prewarp: float, cons: Constr
 
     A shape whose gain was set exactly at a margin on a coarse grid may miss it by a little
     between the grid's points; a slightly lower gain then verifies.  Returns the first
-    feasible candidate (None if none is).
+    feasible candidate (None if none is); the gain is never eased below the structure's own
+    floor (:meth:`ControllerStructure.min_gain_factor`).
     """
     st = problem.structure
+    floor = st.min_gain_factor(x)  # below it the structure's own constraints fail (smc: eq. 7)
     for f in EASE_FACTORS:
+        if f < floor:
+            break
         cand = evaluate(problem, st.with_gain(x, f), as_given("global stage (verified as given)"),
                         cons, objective, prewarp)
         if cand is not None and cand.feasible:

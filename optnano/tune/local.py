@@ -150,19 +150,30 @@ class LocalSearch:
                  incumbent: Candidate | None = None) -> list[Candidate]:
         """``cand`` and its re-solves while its verified crossings are new to the grid.
 
-        A re-solve only adds constraints (grid points), so it cannot do better than the near
-        miss it starts from: none is run once the near miss is no better than ``incumbent``
-        (the best verified candidate so far)."""
+        A re-solve only adds constraints (grid points), so it cannot do better than the NLP's
+        own optimum at the near miss (:meth:`reachable`): none is run once that is no better
+        than ``incumbent`` (the best verified candidate so far)."""
         out = [cand] if cand is not None else []
         for _ in range(REPAIR_ROUNDS):
             if cand is None or cand.feasible or not cand.refined:
                 break
-            if incumbent is not None and self.sign * cand.value >= self.sign * incumbent.value:
+            if incumbent is not None and self.sign * self.reachable(cand) >= self.sign * incumbent.value:
                 break
             wc = max(self.problem.grid_crossover(cand.x), self.problem.w[0])
             cand = self.finish(self.run(cand.x, wc, c), wc)
             out += [cand] if cand is not None else []
         return out
+
+    def reachable(self, cand: Candidate) -> float:
+        """The objective as the NLP saw it at ``cand`` (what re-solves from it can reach at best).
+
+        For max-crossover the NLP's crossover variable (its grid's view: the verified crossover
+        can be lower, at a dip between grid points that a repair then adds); the other
+        objectives are evaluated on the NLP's own grid (noise) or exactly (integral gain)."""
+        out = cand.outcome
+        if self.objective is Objective.MAX_CROSSOVER and out.x.size == self.n_x:
+            return max(cand.value, float(np.exp(out.x[self.n])) / (2 * np.pi))
+        return cand.value
 
     def solve_from(self, x_start: np.ndarray, prewarp: float, c: Constraints | None = None,
                    incumbent: Candidate | None = None) -> list[Candidate]:

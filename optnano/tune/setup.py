@@ -16,7 +16,7 @@ import numpy as np
 from optnano.errors import InputError
 from optnano.linsys.controller import Controller
 from optnano.linsys.discretise import DiscreteController, DiscreteMethod, discretise, tustin_warp
-from optnano.linsys.features import design_grid, lightly_damped_modes
+from optnano.linsys.features import design_grid, lightly_damped_modes, lightly_damped_poles
 from optnano.linsys.loop import LoopSpec, sampled_loop_plant
 from optnano.linsys.margins import closed_loop_poles_continuous, closed_loop_poles_discrete
 from optnano.linsys.sampled import SampledPlant
@@ -181,7 +181,7 @@ def build_problem(plants: Sequence[Plant], structure: ControllerStructure, loop:
     df[:-1] += 0.5 * np.diff(f)
     grid = NlpGrid(w, p_loop, p_noise, lambda v: _responses(plants, sampled, loop, v))
     ctx = StructureContext(float(w[0]), float(w[-1]), lightly_damped_modes(plants, w[0], w[-1]),
-                           loop.ts_s)
+                           loop.ts_s, poles=lightly_damped_poles(plants, w[0], w[-1]))
     n_int, n_unst = _boundary_poles(plants, sampled, loop)
     probe = structure.controller(structure.starts(float(np.sqrt(w[0] * w[-1])), ctx)[0])
     return TuneProblem(plants, list(names), structure, loop, method, w, sampled, p_loop, p_noise,

@@ -59,12 +59,16 @@ class StructureContext:
         Lightly damped plant resonances (candidate notch frequencies), rad/s.
     ts_s : float or None
         Sample time, s (None: continuous).
+    poles : tuple of (float, float)
+        (natural frequency rad/s, damping ratio) of the plants' lightly damped poles (where a
+        lightly damped zero pair of the controller can sit).
     """
 
     w_min_rad_s: float
     w_max_rad_s: float
     resonances_rad_s: tuple[float, ...] = ()
     ts_s: float | None = None
+    poles: tuple[tuple[float, float], ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
 
 

@@ -17,6 +17,8 @@ __all__ = ['PID', 'PID_PAIR_DAMPING']
 
 #: damping ratios of the complex zero pairs on the global stage's grid
 PID_PAIR_DAMPING = (0.15, 0.5)
+#: zero pairs placed on a lightly damped plant pole: frequency and damping relative to the pole's
+PID_ON_MODE_FREQ, PID_ON_MODE_DAMPING = (0.97, 1.0, 1.03), (0.5, 1.0, 2.0)
 
 
 class PID(ControllerStructure):
@@ -87,6 +89,11 @@ class PID(ControllerStructure):
             rows.append(self.from_zeros(pairs[:, 0], pairs[:, 1], np.full(len(pairs), wd)))
             for zeta in PID_PAIR_DAMPING:
                 rows.append(self.from_poly(2 * zeta * c, c * c, np.full(len(c), wd)))
+            # a lightly damped pair on each lightly damped plant pole (cancelling the resonance)
+            for wn, zeta in ctx.poles:
+                wz = wn * np.repeat(PID_ON_MODE_FREQ, len(PID_ON_MODE_DAMPING))
+                zz = max(zeta, 1e-4) * np.tile(PID_ON_MODE_DAMPING, len(PID_ON_MODE_FREQ))
+                rows.append(self.from_poly(2 * zz * wz, wz * wz, np.full(len(wz), wd)))
         return np.concatenate(rows)
 
     def neighbours(self, x: np.ndarray, factor: float) -> np.ndarray:
