@@ -121,11 +121,11 @@ def kernel_only(stage, ctrl, ref):
     noise_u, noise_y = stage.noise(N, 0)
     kind, sos, nsec, smc, inv = pack_controllers([ctrl["x"], ctrl["y"]])
     out = [np.zeros((N, 2)), np.zeros((N, 2)), np.zeros((N, 2)), np.zeros(2, np.int64),
-           np.zeros(N, np.int64)]
-    args = ((K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1)), sp.C, sp.D, sp.d, sp.feedthrough_lag)
+           np.zeros(N // K.TICK_EVERY + 1, np.int64)]
+    args = (*K.pack_plant(sp.Phi, sp.G0, sp.G1, sp.C), sp.D, sp.d, sp.feedthrough_lag)
     rest = (stage.effects(), stage.sensing(), noise_u, noise_y, kind, sos, nsec, smc, inv,
             np.eye(2), r, rv, ra, 1.0, *out)
-    return lambda: K.run_loop(*args[0], *args[1:], *rest)
+    return lambda: K.run_loop(*args, *rest)
 
 
 def first_call(cache_dir: str) -> float:

@@ -303,3 +303,22 @@ def test_python_slot_runs_the_same_loop_as_the_compiled_one():
     np.testing.assert_array_equal(ctrl.previews[5][:, 0], r[6:9])
     np.testing.assert_array_equal(ctrl.previews[-1][:, 0], [r[-1]] * 3)
     assert slot.metrics["controller_time_us"]["median"] > 0
+
+
+@pytest.mark.parametrize("a, b, g", [(0.36, 0.1, 0.05), (0.3, 0.02, 0.08), (0.5, 0.2, -0.05)])
+def test_bouc_wen_small_and_crossing_moves_match_a_high_order_integration(a, b, g):
+    """Microvolt moves (a 16-bit D/A's steps and the noise a loop makes) and moves through
+    h = 0, each interval integrated alone by DOP853 at rtol 1e-13 (no closed form shared)."""
+    rng = np.random.default_rng(5)
+    s = np.linspace(0.0, 1.0, 240)
+    u = 3.0 * np.sin(2 * np.pi * 1.5 * s) + np.cumsum(rng.normal(0.0, 2e-6, s.size))
+    u[120:140] = u[120] + np.cumsum(rng.normal(0.0, 1e-7, 20))  # dithering at one point
+    h = bouc_wen_path(u, a, b, g)
+    ref = [0.0]
+    for du in np.diff(u):
+        sol = solve_ivp(lambda _t, y, du=du: [a * du - b * abs(du) * y[0] - g * du * abs(y[0])],
+                        (0.0, 1.0), [ref[-1]], method="DOP853", rtol=1e-13, atol=1e-18)
+        assert sol.status == 0
+        ref.append(sol.y[0, -1])
+    assert np.any(np.diff(np.sign(ref)) != 0)  # the path crosses h = 0
+    np.testing.assert_allclose(h, ref, atol=1e-12, rtol=0)

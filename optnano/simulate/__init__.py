@@ -35,22 +35,23 @@ def _warm_up() -> None:
     steady, moving = metrics.reference_masks(z1, z1, 1.0, 0.0)
     metrics.axis_metrics(np.zeros(2), np.zeros(2), 0, steady, moving)
     z2, zi = np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
-    csr = (np.array([0, 1], dtype=np.int64), np.zeros(1, dtype=np.int64), np.ones(1))
+    step_m, out_c = kernel.pack_plant(np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)),
+                                      np.ones((1, 1)))
     eff = np.zeros((1, kernel.E_COLS))
     eff[0, kernel.E_GAIN], eff[0, kernel.E_SCALE] = 1.0, 1.0
     eff[0, [kernel.E_DAC_LO, kernel.E_AMP_LO]] = -np.inf
     eff[0, [kernel.E_DAC_HI, kernel.E_AMP_HI]] = np.inf
     sens = np.zeros((1, kernel.S_COLS))
     sens[0, kernel.S_ADC_LO], sens[0, kernel.S_ADC_HI] = -np.inf, np.inf
-    kernel.run_loop(csr, csr, csr, np.ones((1, 1)), z2, 1, 1, eff, sens, z2, z2,
+    kernel.run_loop(step_m, out_c, z2, 1, 1, eff, sens, z2, z2,
                     np.full(1, kernel.K_ZERO, dtype=np.int64), np.zeros((1, 1, 6)), zi,
                     np.zeros((1, kernel.SMC_COLS)), np.zeros((1, 3)), np.eye(1), z2, z2, z2, 1.0,
                     z2.copy(), z2.copy(), z2.copy(), zi.copy(), zi.copy())
-    x, y2 = np.zeros((1, 1)), np.zeros((2, 1))
+    y2 = np.zeros((2, 1))
     ring = np.zeros((3, 1))
     hyst = np.zeros((1, 2))
     kernel.stage_step(0, np.zeros(1), np.eye(1), z2, eff, hyst, np.zeros(1), np.zeros(1), z2.copy(),
-                      zi.copy(), x, np.zeros(1), csr, csr, csr, 1, 1, ring, np.ones((1, 1)), z2,
+                      zi.copy(), np.zeros(3), np.zeros(3), step_m, out_c, 1, 1, ring, z2,
                       y2, sens, y2.copy(), y2.copy(), 1.0)
 
 

@@ -153,16 +153,20 @@ def _timing(ctrls: list[AxisController] | StepController, ref: Reference,
     return ts, float(compute_delay)
 
 
-def _references(ref: Reference, axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _references(ref: Reference, axes: tuple[str, ...]) -> tuple[np.ndarray, ...]:
+    """(positions less the first point, velocities, accelerations), one column per plant axis,
+    and the first point (axes the trajectory does not name stay at 0)."""
     unknown = [a for a in ref.axes if a not in axes]
     if unknown:
         raise InputError(f"{ref.source or 'the trajectory'} has axis {unknown[0]} but the plant's "
                          f"axes are {', '.join(axes)}.")
     out = [np.zeros((ref.n, len(axes))) for _ in range(3)]
+    r0 = np.zeros(len(axes))
     for i, a in enumerate(ref.axes):
         j = axes.index(a)
-        out[0][:, j], out[1][:, j], out[2][:, j] = ref.pos[:, i], ref.vel[:, i], ref.acc[:, i]
-    return out[0], out[1], out[2]
+        r0[j] = ref.pos[0, i]
+        out[0][:, j], out[1][:, j], out[2][:, j] = ref.pos[:, i] - r0[j], ref.vel[:, i], ref.acc[:, i]
+    return out[0], out[1], out[2], r0
 
 
 # -- the loop ----------------------------------------------------------------------------------
@@ -221,22 +225,19 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     ctrls = _controllers(controller, stage, smc_law, free_axes)
     ts, delay = _timing(ctrls, ref, compute_delay_samples)
     ref = ref.extended(hold_s)
-    r_abs, rv, ra = _references(ref, stage.axes)
-    # the run starts at rest at its first point: the loop runs in deviations from that
+    # the run starts at rest at its first point r0: the loop runs in deviations from that
     # equilibrium, whose static command joins the operating point (exact for the linear parts)
-    r0 = r_abs[0].copy()
+    r, rv, ra, r0 = _references(ref, stage.axes)
     u0 = _static_command(stage, r0)
-    r = r_abs - r0
     sampled = stage.sampled(ts, delay)
     W = _coupling_matrix(stage, compensate_coupling)
     _refuse_unrunnable(stage, sampled, ctrls, W, ts, delay, check_poles)
     noise_u, noise_y = stage.noise(ref.n, seed)
-    eff = stage.effects(_command_range(stage, r_abs, W), u0)
+    eff = stage.effects(_command_range(stage, r, r0, W), u0)
     sens = stage.sensing(r0)
     y, ym, u, sat, secs = _run_until_done(sampled, eff, sens, ctrls, W, noise_u, noise_y, r,
                                           rv, ra, ref.t)
-    y, ym, u = y + r0, ym + r0, u + u0
-    res = _result(stage, ref, r_abs, rv, ra, y, ym, u, sat, secs, settle_s)
+    res = _result(stage, ref, (r, rv, ra, r0), (y, ym, u, u0), sat, secs, settle_s)
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling),
@@ -323,13 +324,16 @@ def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:
     return inv @ position
 
 
-def _command_range(stage: Stage, r: np.ndarray, W: np.ndarray) -> np.ndarray:
-    """The static commands of the run about the operating point, per input (nu x 2)."""
+def _command_range(stage: Stage, r: np.ndarray, r0: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """The static commands of the run about the operating point, per input (nu x 2), for the
+    references ``r0 + r``."""
     inv = _dc_inverse(stage)
     if inv is None:
         return np.zeros((stage.system.n_inputs, 2))
-    u = r @ (W @ inv).T
-    return np.column_stack([u.min(axis=0), u.max(axis=0)])
+    M = W @ inv
+    u = M @ r.T  # one row per input: contiguous reductions
+    u0 = M @ r0
+    return np.column_stack([u.min(axis=1) + u0, u.max(axis=1) + u0])
 
 
 def _run_compiled(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrls: list[AxisController], W: np.ndarray,
@@ -338,13 +342,13 @@ def _run_compiled(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrls: list[AxisCo
     n, nu, ny = r.shape[0], sp.G0.shape[1], sp.C.shape[0]
     y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
     sat = np.zeros(nu, dtype=np.int64)
-    ticks = np.zeros(n, dtype=np.int64)
+    ticks = np.zeros(-(-n // K.TICK_EVERY), dtype=np.int64)
     kind, sos, nsec, smc, inv = pack_controllers(ctrls)
-    phi, g0, g1 = _csr_of(sp)
-    done = K.run_loop(phi, g0, g1, sp.C, sp.D, sp.d, sp.feedthrough_lag, eff,
+    step_m, out_c = _packed(sp)
+    done = K.run_loop(step_m, out_c, np.ascontiguousarray(sp.D), sp.d, sp.feedthrough_lag, eff,
                       sens, noise_u, noise_y, kind, sos, nsec, smc, inv,
                       np.ascontiguousarray(W, dtype=float), r, rv, ra, bound, y, ym, u, sat, ticks)
-    return y, ym, u, sat, ticks[:done] / K.ticks_per_second(), done
+    return y, ym, u, sat, ticks[:-(-done // K.TICK_EVERY)] / K.ticks_per_second(), done
 
 
 def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController, W: np.ndarray, noise_u: np.ndarray,
@@ -357,24 +361,24 @@ def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController
     y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
     sat = np.zeros(nu, dtype=np.int64)
     secs = np.zeros(n)
-    x, xn, ring = np.zeros((1, nx)), np.zeros(nx), np.zeros((sp.d + 2, nu))
+    z, zn, ring = np.zeros(nx + 2 * nu), np.zeros(nx + 2 * nu), np.zeros((sp.d + 2, nu))
     hyst = np.column_stack([eff[:, K.E_H_OP], eff[:, K.E_V_OP]])
     w, cmd = np.zeros(nu), np.zeros(nu)
     padded = np.vstack([r, np.repeat(r[-1:], horizon, axis=0)])
     W = np.ascontiguousarray(W, dtype=float)
-    phi, g0, g1 = _csr_of(sp)
-    C, D, d, lag = np.ascontiguousarray(sp.C), np.ascontiguousarray(sp.D), sp.d, sp.feedthrough_lag
+    step_m, out_c = _packed(sp)
+    D, d, lag = np.ascontiguousarray(sp.D), sp.d, sp.feedthrough_lag
     step, clock, stage_step = ctrl.step, time.perf_counter, K.stage_step
     ctrl.reset()
-    if not K.stage_observe(0, x, C, D, ring, lag, noise_y, sens, y, ym, bound):
+    if not K.stage_observe(0, z, out_c, D, ring, lag, noise_y, sens, y, ym, bound):
         return y, ym, u, sat, secs[:0], 0
     for k in range(n):
         t0 = clock()
         out = step(ym[k].copy(), padded[k + 1:k + 1 + horizon].copy())
         secs[k] = clock() - t0
         raw = out if type(out) is np.ndarray and out.dtype == np.float64 else np.asarray(out, dtype=float)
-        code = stage_step(k, raw, W, noise_u, eff, hyst, w, cmd, u, sat, x, xn, phi, g0, g1, d,
-                          lag, ring, C, D, noise_y, sens, y, ym, bound) if raw.shape == (nu,) else 1
+        code = stage_step(k, raw, W, noise_u, eff, hyst, w, cmd, u, sat, z, zn, step_m, out_c, d,
+                          lag, ring, D, noise_y, sens, y, ym, bound) if raw.shape == (nu,) else 1
         if code == 1:
             raise SolveError(f"the controller returned {out!r} at sample {k}; expected {nu} finite "
                              "commands.")
@@ -383,23 +387,29 @@ def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController
     return y, ym, u, sat, secs, n
 
 
-_CSR: dict[int, tuple[Any, Any, Any, Any]] = {}
+_PACKED: dict[int, tuple[Any, Any, Any]] = {}
 
 
-def _csr_of(sp: Any) -> tuple[Any, Any, Any]:
-    """The sampled matrices in the kernel's sparse form, kept per sampled plant."""
-    hit = _CSR.get(id(sp))
+def _packed(sp: Any) -> tuple[Any, Any]:
+    """The sampled plant in the kernel's packed form, kept per sampled plant."""
+    hit = _PACKED.get(id(sp))
     if hit is None or hit[0] is not sp:
-        if len(_CSR) > 64:
-            _CSR.clear()
-        hit = (sp, K.csr(sp.Phi), K.csr(sp.G0), K.csr(sp.G1))
-        _CSR[id(sp)] = hit
-    return hit[1], hit[2], hit[3]
+        if len(_PACKED) > 64:
+            _PACKED.clear()
+        hit = (sp, *K.pack_plant(sp.Phi, sp.G0, sp.G1, sp.C))
+        _PACKED[id(sp)] = hit
+    return hit[1], hit[2]
 
 
-def _result(stage: Stage, ref: Reference, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
-            y: np.ndarray, ym: np.ndarray, u: np.ndarray, sat: np.ndarray, secs: np.ndarray,
+def _result(stage: Stage, ref: Reference, refs: tuple[np.ndarray, ...],
+            outs: tuple[np.ndarray, ...], sat: np.ndarray, secs: np.ndarray,
             settle_s: float) -> SimResult:
+    """Columns (absolute: the deviations the loop ran in plus the start point) and metrics.
+
+    ``refs`` = (r, rv, ra, r0), ``outs`` = (y, ym, u, u0): deviations and start values.
+    """
+    r, rv, ra, r0 = refs
+    y, ym, u, u0 = outs
     st = stage.settings
     noisy = st.sensor_noise_rms > 0 or st.adc.lsb > 0
     cols: dict[str, np.ndarray] = {"t": ref.t}
@@ -407,18 +417,20 @@ def _result(stage: Stage, ref: Reference, r: np.ndarray, rv: np.ndarray, ra: np.
     steady, moving = reference_masks(rv, ra, ref.ts_s, settle_s)
     for j, a in enumerate(stage.axes):
         e = r[:, j] - y[:, j]
-        cols[f"r_{a}"], cols[f"y_{a}"], cols[f"u_{a}"], cols[f"e_{a}"] = r[:, j], y[:, j], u[:, j], e
+        cols[f"r_{a}"], cols[f"y_{a}"] = r[:, j] + r0[j], y[:, j] + r0[j]
+        cols[f"u_{a}"], cols[f"e_{a}"] = u[:, j] + u0[j], e
         if noisy:
-            cols[f"ym_{a}"] = ym[:, j]
-        axes_m[a] = axis_metrics(e, u[:, j], int(sat[j]), steady, moving)
+            cols[f"ym_{a}"] = ym[:, j] + r0[j]
+        axes_m[a] = axis_metrics(e, cols[f"u_{a}"], int(sat[j]), steady, moving)
     metrics: dict[str, Any] = {"schema": SCHEMA, "axes": axes_m}
     if len(ref.axes) == 2:
-        ix, iy = (stage.axes.index(a) for a in ref.axes)
-        metrics["contour"] = contour_metrics(r[:, ix] - y[:, ix], r[:, iy] - y[:, iy])
-        circle = _circle(r[:, ix], r[:, iy], rv[:, ix], rv[:, iy])
+        ax, ay = ref.axes
+        metrics["contour"] = contour_metrics(cols[f"e_{ax}"], cols[f"e_{ay}"])
+        ix, iy = stage.axes.index(ax), stage.axes.index(ay)
+        circle = _circle(cols[f"r_{ax}"], cols[f"r_{ay}"], rv[:, ix], rv[:, iy])
         if circle is not None:
             keep, center, radius = circle
-            fit = fit_ellipse(ym[keep, ix], ym[keep, iy], center, radius)
+            fit = fit_ellipse(ym[keep, ix] + r0[ix], ym[keep, iy] + r0[iy], center, radius)
             metrics["ellipse"] = {**fit.to_dict(), "reference_radius_m": radius,
                                   "fitted": "measured path, steady-speed revolutions"}
     metrics["controller_time_us"] = timing_metrics(secs)

@@ -27,6 +27,24 @@ __all__ = ["bouc_wen_step", "bouc_wen_path", "secant_slope", "loop_width_fractio
 
 
 @njit(cache=True, inline="always")
+def _expm1(x: float) -> float:
+    """exp(x) - 1 to double precision: a Taylor polynomial for |x| < 2**-8 (its remainder is
+    below 1e-18 of the value there), libm's expm1 beyond."""
+    if abs(x) < 0.00390625:
+        return x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0 + x * (1.0 / 720.0))))))
+    return math.expm1(x)
+
+
+@njit(cache=True, inline="always")
+def _regime(h: float, du: float, alpha: float, lam: float) -> float:
+    """h after a move ``du`` along dh/du = alpha - lam h (one sign regime), exactly."""
+    if lam == 0.0:
+        return h + alpha * du
+    # h_eq + (h - h_eq) exp(-lam du), written as an increment: no cancellation for small moves
+    return h + (alpha / lam - h) * -_expm1(-lam * du)
+
+
+@njit(cache=True, inline="always")
 def bouc_wen_step(h: float, du: float, alpha: float, beta: float, gamma: float) -> float:
     """h after the input moves by ``du`` (monotonically), exactly; V.
 
@@ -38,28 +56,30 @@ def bouc_wen_step(h: float, du: float, alpha: float, beta: float, gamma: float) 
         Input change, V (signed).
     alpha, beta, gamma : float
         Bouc-Wen parameters (n = 1): dimensionless, 1/V, 1/V.
+
+    Notes
+    -----
+    Along the move h follows the regime of its sign; when that sign is against the move, h runs
+    monotonically towards zero, so the regime's end point tells whether h crossed zero inside the
+    move (opposite sign).  Only then is the crossing located (a logarithm) and the rest of the
+    move run in the other regime: one exponential per step in the common case.
     """
     if du == 0.0 or alpha == 0.0:
         return h
     s = 1.0 if du > 0.0 else -1.0
-    rem = du
     sig = s if h == 0.0 else (1.0 if h > 0.0 else -1.0)
-    if sig != s:  # h runs towards zero; it may cross it inside the move
-        lam = beta * s + gamma * sig
-        if lam == 0.0:
-            delta = -h / alpha
-        else:
-            heq = alpha / lam
-            delta = -math.log(heq / (heq - h)) / lam
-        if abs(delta) < abs(rem):
-            h = 0.0
-            rem -= delta
-            sig = s
     lam = beta * s + gamma * sig
+    h1 = _regime(h, du, alpha, lam)
+    if sig == s or h1 * sig > 0.0:
+        return h1
+    # h reached zero inside the move: where (input distance delta), then the move's rest
     if lam == 0.0:
-        return h + alpha * rem
-    heq = alpha / lam
-    return heq + (h - heq) * math.exp(-lam * rem)
+        delta = -h / alpha
+    else:
+        delta = math.log1p(-h * lam / alpha) / lam
+    if abs(delta) >= abs(du):  # rounding at the crossing itself: the move ends on zero
+        return h1
+    return _regime(0.0, du - delta, alpha, beta * s + gamma * s)
 
 
 @njit(cache=True)

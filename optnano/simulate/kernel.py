@@ -31,7 +31,8 @@ from optnano.simulate.hysteresis import bouc_wen_step
 
 __all__ = ["E_COLS", "S_COLS", "K_SOS", "K_SMC", "K_INVERSE", "K_ZERO", "run_loop",
            "stage_sense", "stage_actuate", "stage_advance", "stage_observe", "stage_step", "csr",
-           "cycle_counter", "ticks_per_second"]
+           "pack_plant",
+           "cycle_counter", "ticks_per_second", "TICK_EVERY"]
 
 # per-input effects: operating point, D/A range and step, amplifier gain/range, Bouc-Wen,
 # secant scale 1 / (1 - kappa), h and v at the operating point
@@ -41,6 +42,9 @@ E_COLS = 13
 # per-output sensing: A/D range and step
 S_ADC_LO, S_ADC_HI, S_ADC_LSB, S_OFFSET = range(4)
 S_COLS = 4
+# the compiled loop times its controllers on every TICK_EVERY-th sample (a cycle-counter read
+# costs about as much as a sliding-mode step)
+TICK_EVERY = 8
 # controller kinds
 K_SOS, K_SMC, K_INVERSE, K_ZERO = 0, 1, 2, 3
 # sliding-mode parameters (columns of ``smc``)
@@ -120,38 +124,99 @@ def stage_sense(x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.ndarray, l
 
 
 @njit(cache=True, inline="always")
+def _sense(z: np.ndarray, out_c: tuple, D: np.ndarray, ring: np.ndarray,  # type: ignore[type-arg]
+           lag_slot: int, noise: np.ndarray, k: int, sens: np.ndarray, y: np.ndarray,
+           ym: np.ndarray) -> None:
+    """:func:`stage_sense` with C in :func:`csr` form over z = [x, ...]."""
+    ptr, idx, val = out_c
+    for j in range(y.size):
+        acc = 0.0
+        for q in range(ptr[j], ptr[j + 1]):
+            acc += val[q] * z[idx[q]]
+        if lag_slot >= 0:
+            for i in range(ring.shape[1]):
+                acc += D[j, i] * ring[lag_slot, i]
+        y[j] = acc
+        off = sens[j, S_OFFSET]  # the start position: the A/D reads absolute positions
+        ym[j] = _quantise(acc + off + noise[k, j], sens[j, S_ADC_LO], sens[j, S_ADC_HI],
+                          sens[j, S_ADC_LSB]) - off
+
+
+@njit(cache=True, inline="always")
+def _advance(z: np.ndarray, zn: np.ndarray, step_m: tuple, ring: np.ndarray,  # type: ignore[type-arg]
+             nx: int, s0: int, s1: int) -> None:
+    """zn[:nx] = [Phi G0 G1] [x; ring[s0]; ring[s1]] (a slot < 0: that input is zero)."""
+    nu = ring.shape[1]
+    for i in range(nu):
+        z[nx + i] = ring[s0, i] if s0 >= 0 else 0.0
+        z[nx + nu + i] = ring[s1, i] if s1 >= 0 else 0.0
+    ptr, idx, val = step_m
+    for a in range(nx):
+        acc = 0.0
+        for j in range(ptr[a], ptr[a + 1]):
+            acc += val[j] * z[idx[j]]
+        zn[a] = acc
+
+
+@njit(cache=True, inline="always")
+def _clip(v: float, lo: float, hi: float) -> float:
+    if v < lo:
+        return lo
+    if v > hi:
+        return hi
+    return v
+
+
+@njit(cache=True, inline="always")
+def _drive(c: float, n: float, eff: np.ndarray, i: int) -> tuple[float, float, float, bool]:
+    """D/A and amplifier of input ``i``: command ``c``, amplifier noise ``n``.
+
+    Returns (D/A output less the operating point, the noise-free drive v and the noise's part
+    of it, both in command units, clipped).
+    """
+    op = eff[i, E_OP]
+    total = c + op
+    lo, hi = eff[i, E_DAC_LO], eff[i, E_DAC_HI]
+    clipped = total < lo or total > hi
+    q = _quantise(total, lo, hi, eff[i, E_DAC_LSB])
+    g = eff[i, E_GAIN]
+    a_lo, a_hi = eff[i, E_AMP_LO], eff[i, E_AMP_HI]
+    a_clean = _clip(g * q, a_lo, a_hi)
+    a = g * q + n
+    if a < a_lo or a > a_hi:
+        a = _clip(a, a_lo, a_hi)
+        clipped = True
+    return q - op, a_clean / g, (a - a_clean) / g, clipped
+
+
+@njit(cache=True, inline="always")
+def _plant_input(eff: np.ndarray, i: int, v: float, h: float, dn: float) -> float:
+    """The deviation w reaching the linear plant from input ``i``'s drive ``v``, hysteresis
+    ``h`` and noise part ``dn``.
+
+    The hysteresis follows the noise-free drive; the (sub-mV) noise moves the stack on its
+    small-signal slope (Bouc-Wen's minor loops do not close: white noise fed through it would
+    relax h towards zero, a drift no stack shows).
+    """
+    return ((v - h) - (eff[i, E_V_OP] - eff[i, E_H_OP])) * eff[i, E_SCALE] + dn
+
+
+@njit(cache=True)
 def stage_actuate(cmd: np.ndarray, noise: np.ndarray, k: int, eff: np.ndarray, hyst: np.ndarray,
                   w: np.ndarray, u_rec: np.ndarray, sat: np.ndarray) -> None:
     """D/A, amplifier and hysteresis for one sample: ``cmd`` -> plant input ``w`` (deviation).
 
     ``noise[k]`` is the amplifier noise; ``hyst[i] = (h, v_prev)`` is updated; ``u_rec[k]`` gets
     the D/A output less the operating point; ``sat[i]`` is incremented when the D/A or the
-    amplifier clips.
+    amplifier clips.  (:func:`run_loop` writes the same lines out.)
     """
     for i in range(cmd.size):
-        op = eff[i, E_OP]
-        total = cmd[i] + op
-        lo, hi = eff[i, E_DAC_LO], eff[i, E_DAC_HI]
-        clipped = total < lo or total > hi
-        q = _quantise(total, lo, hi, eff[i, E_DAC_LSB])
-        u_rec[k, i] = q - op
-        g = eff[i, E_GAIN]
-        a_lo, a_hi = eff[i, E_AMP_LO], eff[i, E_AMP_HI]
-        a_clean = min(max(g * q, a_lo), a_hi)
-        a = g * q + noise[k, i]
-        if a < a_lo or a > a_hi:
-            a = min(max(a, a_lo), a_hi)
-            clipped = True
+        u_rec[k, i], v, dn, clipped = _drive(cmd[i], noise[k, i], eff, i)
+        h = bouc_wen_step(hyst[i, 0], v - hyst[i, 1], eff[i, E_ALPHA], eff[i, E_BETA], eff[i, E_GAMMA])
+        hyst[i, 0], hyst[i, 1] = h, v
+        w[i] = _plant_input(eff, i, v, h, dn)
         if clipped:
             sat[i] += 1
-        # the hysteresis follows the noise-free drive; the (sub-mV) noise moves the stack on its
-        # small-signal slope (Bouc-Wen's minor loops do not close: white noise fed through it
-        # would relax h towards zero, a drift no stack shows)
-        v = a_clean / g
-        h = bouc_wen_step(hyst[i, 0], v - hyst[i, 1], eff[i, E_ALPHA], eff[i, E_BETA], eff[i, E_GAMMA])
-        hyst[i, 0] = h
-        hyst[i, 1] = v
-        w[i] = ((v - h) - (eff[i, E_V_OP] - eff[i, E_H_OP])) * eff[i, E_SCALE] + (a - a_clean) / g
 
 
 @njit(cache=True, inline="always")
@@ -214,27 +279,28 @@ def csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     The sampled stage is sparse (the axes' blocks and the creep elements are decoupled, and the
     matrix exponential keeps those zeros exactly), so the loop multiplies only the non-zeros.
+    Pointers and indices are unsigned: numba then indexes without the negative-index
+    wrap-around, which doubles the speed of these short rows.
     """
     M = np.asarray(M, dtype=float)
     rows, cols = np.nonzero(M)
-    ptr = np.zeros(M.shape[0] + 1, dtype=np.int64)
+    ptr = np.zeros(M.shape[0] + 1, dtype=np.uint64)
     np.add.at(ptr, rows + 1, 1)
-    return np.cumsum(ptr), cols.astype(np.int64), M[rows, cols].copy()
+    return np.cumsum(ptr, dtype=np.uint64), cols.astype(np.uint64), M[rows, cols].copy()
 
 
-@njit(cache=True, inline="always")
-def _spmv_add(ptr: np.ndarray, idx: np.ndarray, val: np.ndarray, v: np.ndarray, row: int,
-              out: np.ndarray) -> None:
-    """out += M v[row] for M in csr form (v 2-D, one row used: no array view)."""
-    for a in range(out.size):
-        acc = 0.0
-        for j in range(ptr[a], ptr[a + 1]):
-            acc += val[j] * v[row, idx[j]]
-        out[a] += acc
+def pack_plant(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray,
+               C: np.ndarray) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """The sampled plant as the loop runs it: (csr of [Phi G0 G1], csr of C).
+
+    The loop keeps z = [x_k, w_(k-d), w_(k-d-1)] and moves it with one sparse product,
+    x_(k+1) = [Phi G0 G1] z; y_k = C x_k (+ D w_(k-lag), dense).
+    """
+    return csr(np.hstack([Phi, G0, G1])), csr(C)
 
 
 @njit(cache=True)
-def run_loop(phi: tuple, g0: tuple, g1: tuple, C: np.ndarray, D: np.ndarray,  # type: ignore[type-arg]
+def run_loop(step_m: tuple, out_c: tuple, D: np.ndarray,  # type: ignore[type-arg]
              d: int, lag: int, eff: np.ndarray, sens: np.ndarray, noise_u: np.ndarray,
              noise_y: np.ndarray, kind: np.ndarray, sos: np.ndarray, nsec: np.ndarray,
              smc: np.ndarray, inv: np.ndarray, W: np.ndarray, r: np.ndarray, rv: np.ndarray,
@@ -242,11 +308,17 @@ def run_loop(phi: tuple, g0: tuple, g1: tuple, C: np.ndarray, D: np.ndarray,  # 
              u_out: np.ndarray, sat: np.ndarray, ticks: np.ndarray) -> int:
     """Run the whole loop; returns the number of samples done (fewer: diverged there).
 
-    ``phi``, ``g0`` and ``g1`` are Phi, G0 and G1 in :func:`csr` form.
+    ``step_m`` and ``out_c`` are the plant in :func:`pack_plant` form.  The controllers are
+    timed on every ``TICK_EVERY``-th sample: ``ticks[k // TICK_EVERY]`` (cycle-counter ticks).
+
+    The actuation is written out here rather than called: an inlined helper that takes arrays
+    and calls libm (the Bouc-Wen step) costs two reference-count calls per array per sample
+    (numba keeps them around such calls), about a fifth of the loop's time.
     """
-    n_steps, nu, ny, nx = r.shape[0], eff.shape[0], C.shape[0], phi[0].size - 1
-    x = np.zeros((1, nx))
-    xn = np.zeros(nx)
+    n_steps, nu, ny = r.shape[0], eff.shape[0], y_out.shape[1]
+    nx = step_m[0].size - 1
+    z = np.zeros(nx + 2 * nu)  # [x_k, w_(k-d), w_(k-d-1)]
+    zn = np.zeros(nx + 2 * nu)
     m = d + 2
     ring = np.zeros((m, nu))  # w_j at ring[j % m]
     hyst = np.zeros((nu, 2))
@@ -257,35 +329,34 @@ def run_loop(phi: tuple, g0: tuple, g1: tuple, C: np.ndarray, D: np.ndarray,  # 
     sst = np.zeros((kind.size, 4))
     raw = np.zeros(kind.size)
     cmd = np.zeros(nu)
-    w = np.zeros(nu)
     y = np.zeros(ny)
     ym = np.zeros(ny)
     slot = 0  # k % m
     for k in range(n_steps):
         lag_slot = -1 if k < lag else (slot - lag if slot >= lag else slot - lag + m)
-        stage_sense(x[0], C, D, ring, lag_slot, noise_y, k, sens, y, ym)
+        _sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y, ym)
         for j in range(ny):
             y_out[k, j] = y[j]
             ym_out[k, j] = ym[j]
             if not (abs(y[j]) <= div_bound):
                 return k
-        t0: int = _readcyclecounter()  # type: ignore[call-arg]
+        timed = k % TICK_EVERY == 0
+        t0: int = _readcyclecounter() if timed else 0  # type: ignore[call-arg]
         _controllers(ym, r, rv, ra, k, kind, sos, nsec, zst, smc, sst, inv, W, raw, cmd)
-        ticks[k] = _readcyclecounter() - t0  # type: ignore[call-arg]
-        stage_actuate(cmd, noise_u, k, eff, hyst, w, u_out, sat)
-        for i in range(nu):
-            ring[slot, i] = w[i]
-        for a in range(nx):
-            xn[a] = 0.0
-        _spmv_add(phi[0], phi[1], phi[2], x, 0, xn)
-        if k >= d:
-            s0 = slot - d if slot >= d else slot - d + m
-            _spmv_add(g0[0], g0[1], g0[2], ring, s0, xn)
-            if k >= d + 1:
-                s1 = s0 - 1 if s0 >= 1 else m - 1
-                _spmv_add(g1[0], g1[1], g1[2], ring, s1, xn)
-        for a in range(nx):
-            x[0, a] = xn[a]
+        if timed:
+            ticks[k // TICK_EVERY] = _readcyclecounter() - t0  # type: ignore[call-arg]
+        for i in range(nu):  # stage_actuate, written out (see above)
+            u_out[k, i], v, dn, clipped = _drive(cmd[i], noise_u[k, i], eff, i)
+            h = bouc_wen_step(hyst[i, 0], v - hyst[i, 1], eff[i, E_ALPHA], eff[i, E_BETA],
+                              eff[i, E_GAMMA])
+            hyst[i, 0], hyst[i, 1] = h, v
+            ring[slot, i] = _plant_input(eff, i, v, h, dn)
+            if clipped:
+                sat[i] += 1
+        s0 = -1 if k < d else (slot - d if slot >= d else slot - d + m)
+        s1 = -1 if k < d + 1 else (s0 - 1 if s0 >= 1 else m - 1)
+        _advance(z, zn, step_m, ring, nx, s0, s1)
+        z, zn = zn, z
         slot = slot + 1 if slot + 1 < m else 0
     return n_steps
 
@@ -306,15 +377,15 @@ def stage_advance(k: int, x: np.ndarray, Phi: np.ndarray, G0: np.ndarray, G1: np
 
 
 @njit(cache=True)
-def stage_observe(k: int, x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.ndarray, lag: int,
-                  noise_y: np.ndarray, sens: np.ndarray, y_out: np.ndarray, ym_out: np.ndarray,
-                  div_bound: float) -> bool:
-    """Sense sample ``k`` from the state ``x`` (1 x nx) into ``y_out[k]``, ``ym_out[k]``;
-    False when an output left ``div_bound`` (m)."""
+def stage_observe(k: int, z: np.ndarray, out_c: tuple, D: np.ndarray,  # type: ignore[type-arg]
+                  ring: np.ndarray, lag: int, noise_y: np.ndarray, sens: np.ndarray,
+                  y_out: np.ndarray, ym_out: np.ndarray, div_bound: float) -> bool:
+    """Sense sample ``k`` from z = [x, ...] into ``y_out[k]``, ``ym_out[k]``; False when an
+    output left ``div_bound`` (m)."""
     m = ring.shape[0]
     lag_slot = -1 if k < lag else (k - lag) % m
-    stage_sense(x[0], C, D, ring, lag_slot, noise_y, k, sens, y_out[k], ym_out[k])
-    for j in range(C.shape[0]):
+    _sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y_out[k], ym_out[k])
+    for j in range(y_out.shape[1]):
         if not (abs(y_out[k, j]) <= div_bound):
             return False
     return True
@@ -323,8 +394,8 @@ def stage_observe(k: int, x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.
 @njit(cache=True)
 def stage_step(k: int, raw: np.ndarray, W: np.ndarray, noise_u: np.ndarray, eff: np.ndarray,
                hyst: np.ndarray, w: np.ndarray, cmd: np.ndarray, u_out: np.ndarray,
-               sat: np.ndarray, x: np.ndarray, xn: np.ndarray, phi: tuple, g0: tuple,  # type: ignore[type-arg]
-               g1: tuple, d: int, lag: int, ring: np.ndarray, C: np.ndarray,  # type: ignore[type-arg]
+               sat: np.ndarray, z: np.ndarray, zn: np.ndarray, step_m: tuple,  # type: ignore[type-arg]
+               out_c: tuple, d: int, lag: int, ring: np.ndarray,  # type: ignore[type-arg]
                D: np.ndarray, noise_y: np.ndarray, sens: np.ndarray, y_out: np.ndarray,
                ym_out: np.ndarray, div_bound: float) -> int:
     """One sample of the stage around a controller run outside the kernel (the Python slot):
@@ -332,7 +403,8 @@ def stage_step(k: int, raw: np.ndarray, W: np.ndarray, noise_u: np.ndarray, eff:
     and the stage (as :func:`run_loop`), then the outputs of sample ``k + 1`` sensed.
 
     Returns 0, 1 when ``raw`` is not finite (nothing done), 2 when an output of sample
-    ``k + 1`` left ``div_bound``.  ``x`` is the state (1 x nx), ``xn`` scratch (nx).
+    ``k + 1`` left ``div_bound``.  ``z`` is the state [x, w, w] (nx + 2 nu), ``zn`` scratch of
+    the same size; the plant is in :func:`pack_plant` form.
     """
     for a in range(raw.size):
         if not math.isfinite(raw[a]):
@@ -347,17 +419,12 @@ def stage_step(k: int, raw: np.ndarray, W: np.ndarray, noise_u: np.ndarray, eff:
     slot = k % m
     for i in range(w.size):
         ring[slot, i] = w[i]
-    for a in range(xn.size):
-        xn[a] = 0.0
-    _spmv_add(phi[0], phi[1], phi[2], x, 0, xn)
-    if k >= d:
-        s0 = (k - d) % m
-        _spmv_add(g0[0], g0[1], g0[2], ring, s0, xn)
-        if k >= d + 1:
-            _spmv_add(g1[0], g1[1], g1[2], ring, (k - d - 1) % m, xn)
-    for a in range(xn.size):
-        x[0, a] = xn[a]
-    if k + 1 < y_out.shape[0] and not stage_observe(k + 1, x, C, D, ring, lag, noise_y, sens,
+    nx = step_m[0].size - 1
+    _advance(z, zn, step_m, ring, nx, (k - d) % m if k >= d else -1,
+             (k - d - 1) % m if k >= d + 1 else -1)
+    for a in range(nx):
+        z[a] = zn[a]
+    if k + 1 < y_out.shape[0] and not stage_observe(k + 1, z, out_c, D, ring, lag, noise_y, sens,
                                                      y_out, ym_out, div_bound):
         return 2
     return 0

@@ -217,7 +217,15 @@ def contour_metrics(ex: np.ndarray, ey: np.ndarray) -> dict[str, float]:
 
 def timing_metrics(seconds: np.ndarray) -> dict[str, float]:
     """Median, 99th percentile and largest controller time per step, us."""
-    us = np.asarray(seconds, dtype=float) * 1e6
+    us = np.sort(np.asarray(seconds, dtype=float).ravel()) * 1e6
     if us.size == 0:
         return {"median": 0.0, "p99": 0.0, "max": 0.0}
-    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)), "max": float(np.max(us))}
+    return {"median": _quantile(us, 0.5), "p99": _quantile(us, 0.99), "max": float(us[-1])}
+
+
+def _quantile(ascending: np.ndarray, q: float) -> float:
+    """The q-quantile of sorted values, linear between order statistics (numpy's default)."""
+    pos = q * (ascending.size - 1)
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, ascending.size - 1)
+    return float(ascending[lo] + (pos - lo) * (ascending[hi] - ascending[lo]))

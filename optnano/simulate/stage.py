@@ -171,11 +171,15 @@ class Stage:
         st = self.settings
         rng = np.random.default_rng(seed)
         nu, ny = self.system.n_inputs, self.system.n_outputs
-        nu_ = (rng.standard_normal((n_steps, nu)) * st.amplifier.noise_rms
-               if st.amplifier.noise_rms > 0 else np.zeros((n_steps, nu)))
-        ny_ = (rng.standard_normal((n_steps, ny)) * st.sensor_noise_rms
-               if st.sensor_noise_rms > 0 else np.zeros((n_steps, ny)))
-        return nu_, ny_
+        out = []
+        for n, rms in ((nu, st.amplifier.noise_rms), (ny, st.sensor_noise_rms)):
+            if rms > 0:
+                draw = rng.standard_normal((n_steps, n))
+                draw *= rms
+                out.append(draw)
+            else:
+                out.append(np.zeros((n_steps, n)))
+        return out[0], out[1]
 
     def replicated(self, axes: tuple[str, ...]) -> "Stage":
         """Identical, independent copies of a one-axis stage, one per axis (seed 001 sec. 4:
