@@ -58,6 +58,9 @@ def register(sub: Any) -> None:
     p.add_argument("--seed", type=seed_int, default=0, metavar="N", help="seed of the noise")
     p.add_argument("--compensate-coupling", action="store_true",
                    help="the eq. (10) decoupling matrix in front of the plant")
+    p.add_argument("--feedforward", action="store_true",
+                   help="add the plant's low-frequency inverse (m a + b v + k r) to the gains "
+                        "controller's command")
     p.add_argument("--compute-delay", type=float, default=None, metavar="SAMPLES",
                    help="computation delay, samples (default: the controller document's, or 1)")
     p.add_argument("--free-axis", action="append", default=[], metavar="AXIS",
@@ -158,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     res = simulate(stage, spec, ref,
                    ideal=args.ideal, seed=args.seed, compensate_coupling=args.compensate_coupling,
                    compute_delay_samples=args.compute_delay, free_axes=args.free_axis,
-                   hold_s=args.hold, smc_law=not args.smc_linear)
+                   hold_s=args.hold, smc_law=not args.smc_linear, feedforward=args.feedforward)
     res.to_csv(args.out)
     metrics = to_jsonable(res.metrics)
     if args.json:

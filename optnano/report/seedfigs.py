@@ -141,6 +141,14 @@ def _near(a: float | None, b: float) -> bool:
     return a is not None and abs(a - b) <= 1e-3 * abs(b)
 
 
+def _xy_circle(run: RunFolder) -> str:
+    """Seed 001 Fig. 11: the tuned loop's contour error, and with the model feedforward when
+    the run has that simulation."""
+    text = _closed(run, "lag-lead", "*circle*", "max_error_m", "contour max", True)
+    ff = _sim(run, "lag-lead+feedforward", "*circle*", "max_error_m", True, None, False)
+    return text + ("; " + _nm(ff, "with the model feedforward") if ff is not None else "")
+
+
 def _small_circle(run: RunFolder) -> str:
     """Seed 000 Fig. 11 (250 nm circle): the seed comparison's dynamic and steady errors."""
     dyn = _circles_compared("dynamic", (2.5e-7,), lambda _: "")(run)
@@ -236,8 +244,7 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
         SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "noise",
                    lambda r: _closed(r, "lag-lead", "*poly*", "max_error_m", "max error (500 µm move)")),
         SeedFigure("Fig. 11", "5 mm diameter circle at 1 Hz", "deviation ≤ 2.25 µm, 12 nm RMS noise",
-                   "circles", lambda r: _closed(r, "lag-lead", "*circle*", "max_error_m",
-                                               "contour max", True)),
+                   "circles", _xy_circle),
     ],
 }
 

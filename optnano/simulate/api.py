@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -22,6 +22,7 @@ from optnano.simulate import kernel as K
 from optnano.simulate.controllers import (OPEN_LOOP, AxisController, ControllerKind, StepController,
                                           gains_controller, open_loop_controller, pack_controllers,
                                           zero_controller)
+from optnano.simulate.feedforward import loop_lag_s, low_frequency_inverse
 from optnano.simulate.loopcheck import closed_loop_radius
 from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, reference_masks,
                                       timing_metrics)
@@ -174,7 +175,7 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
              seed: int | None = 0, compensate_coupling: bool = False,
              compute_delay_samples: float | None = None, free_axes: Sequence[str] = (),
              hold_s: float = 0.0, smc_law: bool = True, settle_s: float = 0.02,
-             check_poles: bool = True) -> SimResult:
+             check_poles: bool = True, feedforward: bool = False) -> SimResult:
     """Simulate the loop in time.
 
     Parameters
@@ -206,6 +207,9 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
         Rest time after which the error counts as steady, s.
     check_poles : bool
         Refuse a loop whose linear part has a closed-loop pole outside the unit circle.
+    feedforward : bool
+        Add the plant's low-frequency inverse (m a_r + b v_r + k r, see
+        :mod:`optnano.simulate.feedforward`) to every gains controller's sections.
 
     Raises
     ------
@@ -224,6 +228,8 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
         stage = stage.replicated(ref.axes)
     ctrls = _controllers(controller, stage, smc_law, free_axes)
     ts, delay = _timing(ctrls, ref, compute_delay_samples)
+    if feedforward:
+        ctrls = _with_feedforward(ctrls, stage, ts, delay)
     ref = ref.extended(hold_s)
     # the run starts at rest at its first point r0: the loop runs in deviations from that
     # equilibrium, whose static command joins the operating point (exact for the linear parts)
@@ -240,9 +246,28 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     res = _result(stage, ref, (r, rv, ra, r0), (y, ym, u, u0), sat, secs, settle_s)
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
-                "compensated": bool(compensate_coupling),
+                "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
                 "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
     return res
+
+
+def _with_feedforward(ctrls: list[AxisController] | StepController, stage: Stage, ts: float,
+                      delay: float) -> list[AxisController]:
+    """Every gains controller (sections) with the plant's low-frequency inverse added.
+
+    Raises
+    ------
+    InputError
+        No controller runs sections (the sliding-mode law and the open-loop inverse carry model
+        terms of their own; an MPC previews the reference itself).
+    """
+    if not isinstance(ctrls, list) or not any(c.kind == ControllerKind.SOS for c in ctrls):
+        raise InputError("feedforward adds the plant's inverse to a gains controller's sections; "
+                         "none of these controllers is one (the sliding-mode law, the open-loop "
+                         "inverse and the MPC have model terms of their own).")
+    lag = loop_lag_s(stage.system, ts, delay)
+    return [replace(c, inverse=low_frequency_inverse(stage.system, a, lag))
+            if c.kind == ControllerKind.SOS else c for c, a in zip(ctrls, stage.axes)]
 
 
 def _run_until_done(sampled: Any, eff: Any, sens: Any, ctrls: Any, W: np.ndarray,

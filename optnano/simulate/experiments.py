@@ -1,5 +1,6 @@
 """The seeds' experiments, simulated: every trajectory open loop, open loop with the eq. (10)
-decoupling, and closed loop with the tuned controller, and the seeds' figures beside them.
+decoupling, and closed loop with the tuned controller (for a gains controller also with the
+plant's low-frequency inverse fed forward), and the seeds' figures beside them.
 
 ``run_experiments`` is what ``optnano run`` calls after the trajectory step.  For a one-axis
 trajectory on a two-axis stage it also runs the closed loop with the other axis left free (the
@@ -16,6 +17,7 @@ from typing import Any, Callable
 
 from optnano.errors import InputError
 from optnano.simulate.api import DivergedError, SimResult, simulate
+from optnano.simulate.feedforward import low_frequency_inverse
 from optnano.simulate.reference import read_reference
 from optnano.simulate.stage import Stage, stage_from_problem
 
@@ -24,6 +26,8 @@ __all__ = ["ExperimentRun", "run_experiments", "seed_comparison", "comparison_te
 #: seconds at rest appended to every trajectory, so that a steady error exists to measure
 HOLD_S = 0.05
 OPEN_LOOP, COMPENSATED = "open-loop", "open-loop+compensation"
+#: suffix of the tuned controller's name when the model feedforward is added
+WITH_FF = "+feedforward"
 
 
 @dataclass
@@ -91,6 +95,9 @@ def run_experiments(problem: Any, gains_path: Path, trajectory_files: list[str],
                 runs.append(_one(stage, OPEN_LOOP, ref, COMPENSATED, traj, staging,
                                  "open_loop_compensated", compensate_coupling=True))
         runs.append(_one(stage, gains_path, ref, structure, traj, staging, structure.replace("-", "_")))
+        if structure != "smc" and _invertible(stage):
+            runs.append(_one(stage, gains_path, ref, f"{structure}{WITH_FF}", traj, staging,
+                             f"{structure.replace('-', '_')}_feedforward", feedforward=True))
         if two_axis_stage and len(ref.axes) == 1:
             other = [a for a in stage.axes if a not in ref.axes]
             r = _one(stage, gains_path, ref, structure, traj, staging,
@@ -104,6 +111,16 @@ def run_experiments(problem: Any, gains_path: Path, trajectory_files: list[str],
 
 
 # -- the seeds' figures beside the simulated ones ---------------------------------------------
+def _invertible(stage: Stage) -> bool:
+    """Has every axis a low-frequency inverse to feed forward (no integrator)?"""
+    try:
+        for a in stage.axes:
+            low_frequency_inverse(stage.system, a, 0.0)
+    except InputError:
+        return False
+    return True
+
+
 def _ax(run: ExperimentRun | None, axis: str, key: str) -> float | None:
     if run is None or run.metrics.get("diverged"):
         return None
@@ -183,20 +200,32 @@ def seed_comparison(problem: Any, runs: list[ExperimentRun], free: list[Experime
         if steady is not None:
             rows.append(_row(f"closed loop: circle r = {rad:.3g} m, steady error", steady, st, "below",
                              f"worst axis after {HOLD_S:g} s at rest (settled 20 ms)"))
+    rows += _ellipse_rows(problem, runs, structure)
+    return rows
+
+
+def _ellipse_rows(problem: Any, runs: list[ExperimentRun], structure: str) -> list[dict[str, Any]]:
+    """The XY seed's circle: the fitted ellipse against the circle, the path about the ellipse;
+    with the tuned loop alone and with the model feedforward added."""
     dev, noise = _fact(problem, "circle_deviation_max_m"), _fact(problem, "circle_noise_rms_m")
-    for r in circles:
-        e = r.metrics["ellipse"]
-        if dev is not None:
-            rows.append(_row(f"circle r = {e['reference_radius_m']:.3g} m: fitted ellipse vs the "
-                             "circle, max deviation", dev, float(e["max_deviation_m"]), "about",
-                             "the model's two axes are identical, independent and linear: the "
-                             "fitted ellipse is nearly the circle. The seed calls its 2.25 um "
-                             "'unanticipated'; its cause (axis mismatch, cross-coupling) is not "
-                             "in the model"))
-        if noise is not None:
-            rows.append(_row(f"circle r = {e['reference_radius_m']:.3g} m: path about the fitted "
-                             "ellipse, RMS", noise, float(e["residual_rms_m"]), "below",
-                             "amplifier noise (90 dB SINAD) and the 5 nm encoder step"))
+    rows = []
+    for ctrl, how, why in (
+            (structure, "", "the loop's finite gain at the circle's frequency shrinks the circle "
+             "on both (identical, independent) axes alike; the seed's 2.25 um, which it calls "
+             "'unanticipated', has causes (axis mismatch, cross-coupling) the model does not have"),
+            (f"{structure}{WITH_FF}", " +ff", "the plant's low-frequency inverse "
+             "added to the loop (optnano simulate --feedforward): the feedback is left with what "
+             "the model misses")):
+        for r in (r for r in runs if r.controller == ctrl and "ellipse" in r.metrics):
+            e = r.metrics["ellipse"]
+            where = f"circle r = {e['reference_radius_m']:.3g} m{how}"
+            if dev is not None:
+                rows.append(_row(f"{where}: fitted ellipse vs circle, max deviation", dev,
+                                 float(e["max_deviation_m"]), "about", why))
+            if noise is not None:
+                rows.append(_row(f"{where}: path about the ellipse, RMS", noise,
+                                 float(e["residual_rms_m"]), "below",
+                                 "amplifier noise (90 dB SINAD) and the 5 nm encoder step"))
     return rows
 
 

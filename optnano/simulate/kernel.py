@@ -234,7 +234,8 @@ def _controllers(ym: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray, 
                 zst[a, i, 0] = sos[a, i, 1] * x - sos[a, i, 4] * yv + zst[a, i, 1]
                 zst[a, i, 1] = sos[a, i, 2] * x - sos[a, i, 5] * yv
                 x = yv
-            raw[a] = x
+            # plus the model feedforward (zero unless asked): m a_r + b v_r + k r
+            raw[a] = x + inv[a, 0] * ra[k, a] + inv[a, 1] * rv[k, a] + inv[a, 2] * r[k, a]
         elif kd == K_SMC:
             raw[a] = _smc_step(ym[a], r[k, a], rv[k, a], ra[k, a], smc, sst, a)
         elif kd == K_INVERSE:  # seed 000 eq. (9)
