@@ -1,10 +1,17 @@
 """``optnano run``: a problem file end to end.
 
 measure (synthetic data where the seed gives none) -> identify -> tune -> export -> trajectories
--> summary.  Each step is a function of its own that takes the previous step's result, so later
-steps (simulation, reports) are added without touching the others.  Every file is produced in
-a staging folder first and moved into the output folder only when every step has succeeded: a
-failed run leaves no new output and existing files exactly as they were.
+-> simulate (and mpc) -> report -> summary.  Each step is a function of its own that takes the
+previous step's result, so later steps are added without touching the others.  Every file is
+produced in a staging folder first and moved into the output folder only when every step has
+succeeded: a failed run leaves no new output and existing files exactly as they were.
+
+On two cores or more the steps that do not wait for each other run side by side in forked
+workers (:mod:`optnano.workers`): this process runs identify -> tune -> export ->
+trajectories, a ``figures`` worker draws fit.png, loop.png and then the reports, a ``simulate``
+worker designs the MPC meanwhile and then runs every simulation.  Every step's ``time_s`` is
+its own duration, in whichever process ran it; the files and numbers are those of a run
+without workers (``run_pipeline(..., parallel=False)``, or ``OPTNANO_WORKERS=0``).
 """
 
 from __future__ import annotations
@@ -14,60 +21,27 @@ import os
 import shutil
 import tempfile
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
-
-import numpy as np
 
 from optnano.atomic import atomic_write
 from optnano.errors import InputError, ModelError
 from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
 from optnano.jsonable import to_jsonable
-from optnano.linsys.margin_text import margins_text
 from optnano.plants import MBK, Plant
+from optnano.pipeline_mpc import MpcDesign, mpc_design_step, mpc_runs, mpc_step
+from optnano.pipeline_result import RunResult, StepResult
+from optnano.pipeline_text import summary_text
 from optnano.problem import Problem
+from optnano.workers import Workers
 
-__all__ = ["StepResult", "RunResult", "measure_step", "identify_step", "tune_step",
-           "export_step", "trajectory_step", "mpc_step", "report_step", "run_pipeline"]
+__all__ = ["StepResult", "RunResult", "MpcDesign", "measure_step", "identify_step", "fit_figure",
+           "tune_step", "loop_figure", "export_step", "trajectory_step", "simulate_step",
+           "mpc_design_step", "mpc_runs", "mpc_step", "report_step", "run_pipeline",
+           "summary_text"]
 
 Progress = Callable[[str], None]
-
-
-@dataclass
-class StepResult:
-    """What one step gave: a summary (JSON-able), the files it wrote and its time."""
-
-    name: str
-    summary: dict[str, Any]
-    files: list[str] = field(default_factory=list)
-    time_s: float = 0.0
-    #: plant models by name, for later steps (tune: the plants its margins name); not in the summary
-    models: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass
-class RunResult:
-    """The whole run."""
-
-    problem: str
-    title: str
-    out_dir: str
-    steps: list[StepResult]
-    removed: list[str] = field(default_factory=list)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"schema": "optnano.run/1", "problem": self.problem, "title": self.title,
-                "out_dir": self.out_dir,
-                "steps": {s.name: {**s.summary, "files": s.files, "time_s": s.time_s}
-                          for s in self.steps},
-                "files": sorted({f for s in self.steps for f in s.files}),
-                "removed": list(self.removed)}
-
-
-def _f(v: float, unit: str = "") -> str:
-    return f"{v:.4g}{(' ' + unit) if unit else ''}"
 
 
 # -- steps ------------------------------------------------------------------------------------
@@ -104,10 +78,6 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
                    allow_unstable=bool(spec.get("allow_unstable", False)),
                    accept_poor_fit=bool(spec.get("accept_poor_fit", False)))
     (staging / "model.json").write_text(json.dumps(res.to_dict(), indent=2) + "\n")
-    from optnano.report import plot_fit
-
-    plot_fit(frf, res.plant, staging / "fit.png",
-             f"{problem.name}: {res.spec} fitted to {len(frf)} points")
     summary: dict[str, Any] = {"model": str(res.spec), "parameters": res.parameters,
                                "stderr": res.stderr, "nrmse": res.fit["nrmse"],
                                "robust_nrmse": res.fit["robust_nrmse"],
@@ -120,6 +90,13 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
     if res.resonance is not None:
         summary["resonance_method"] = res.resonance.plant.parameters_dict()
     return res, StepResult("identify", summary, ["model.json", "fit.png"], time.perf_counter() - t0)
+
+
+def fit_figure(problem: Problem, frf: FRF, plant: Plant, spec: str, staging: Path) -> None:
+    """``fit.png``: the data against the identified model ``plant`` (model ``spec``)."""
+    from optnano.report import plot_fit
+
+    plot_fit(frf, plant, staging / "fit.png", f"{problem.name}: {spec} fitted to {len(frf)} points")
 
 
 def _tune_plants(problem: Problem, identified: Plant) -> tuple[list[Plant], list[str]]:
@@ -179,24 +156,30 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
     doc = to_jsonable(result.to_dict())
     save_gains(doc, staging / "gains.json")
     tuned_on = list(plants)
-    from optnano.report import plot_loops
-
     if smc is not None:  # the loop on the nominal plant and on every corner of the bound box
         from optnano.tune import smc_plants
 
         corners = smc_plants(smc, delay_s=identified.plant.delay_s)
         tuned_on = [p for _, p in corners] + plants[1:]  # the tuner's order (its margins' names)
         plants, names = [p for _, p in corners], [n for n, _ in corners]
-    plot_loops(doc, plants, names, staging / "loop.png",
-               fmin_hz=max(0.1, float(problem.frf.get("synth", {}).get("fmin_hz", 1.0))),
-               title=f"{problem.name}: {structure} loop on every plant")
     summary = {"structure": structure, "parameters": doc.get("parameters"),
                "constraints": doc.get("constraints"), "margins": doc.get("margins"),
                "objective": doc.get("objective"), "ts_s": spec.get("ts_s")}
     margin_names = [str(m.get("plant")) for m in doc.get("margins") or []]
     models = dict(zip(margin_names, tuned_on)) if len(margin_names) == len(tuned_on) else {}
     return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0,
-                           models)
+                           models, list(zip(names, plants)))
+
+
+def loop_figure(problem: Problem, gains: dict[str, Any], loops: list[tuple[str, Plant]],
+                staging: Path) -> None:
+    """``loop.png``: the tuned loop on every plant of ``loops`` (the tune step's ``loops``)."""
+    from optnano.report import plot_loops
+
+    structure = str((problem.tune or {}).get("structure", "lag-lead"))
+    plot_loops(gains, [p for _, p in loops], [n for n, _ in loops], staging / "loop.png",
+               fmin_hz=max(0.1, float(problem.frf.get("synth", {}).get("fmin_hz", 1.0))),
+               title=f"{problem.name}: {structure} loop on every plant")
 
 
 def export_step(problem: Problem, staging: Path,
@@ -257,57 +240,6 @@ def simulate_step(problem: Problem, staging: Path, trajectory_files: list[str]) 
     return StepResult("simulate", summary, files, time.perf_counter() - t0)
 
 
-def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
-             staging: Path) -> tuple[StepResult, list[dict[str, Any]]] | None:
-    """The problem's ``mpc:`` section: build the MPC of the coupled stage, export it to C and
-    simulate it on every trajectory (the stage the problem describes, every effect on).
-
-    Writes ``mpc.json``, ``NAME.h``/``NAME.c`` and ``sim_NN_KIND_mpc.csv``; returns the step
-    and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.  None when the
-    problem has no (enabled) ``mpc:`` section.
-    """
-    from optnano.linsys.mimo import mimo_from_plant
-    from optnano.mpc import MpcController, design_mpc, design_to_dict
-    from optnano.mpc.export_c import export_c
-    from optnano.mpc.model import check_coupled
-    from optnano.mpc.reference import check_reference, read_reference
-    from optnano.simulate import simulate
-
-    section = problem.section("mpc")
-    if section is None or not section.enabled:
-        return None
-    t0 = time.perf_counter()
-    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
-    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
-    ctrl = MpcController(design)
-    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
-    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
-    exported = export_c(design, section.name, staging)
-    files = ["mpc.json"] + [Path(f).name for f in exported.files]
-    runs = []
-    for traj in trajectories:
-        t, R = read_reference(staging / traj, design.axes)
-        check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
-        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
-        res = simulate(problem, run_ctrl, staging / traj)
-        out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
-        res.to_csv(staging / out)
-        files.append(out)
-        runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
-                     "file": out, "qp": run_ctrl.stats.to_dict()})
-    summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
-               "solver": design.solver.value, "name": section.name,
-               "weights": doc["weights"], "bounds": doc["bounds"],
-               "observer": {"disturbance": design.observer.disturbance.value,
-                            "spectral_radius": design.observer.spectral_radius},
-               "runs": [{k: r[k] for k in ("trajectory", "file")} | {
-                   "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
-                   "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
-                   "controller_time_us": r["metrics"].get("controller_time_us"),
-                   "qp": r["qp"]} for r in runs]}
-    return StepResult("mpc", summary, files, time.perf_counter() - t0), runs
-
-
 class _Numbered:
     """The progress callback with each step numbered ``[i/n]`` as it starts."""
 
@@ -319,27 +251,38 @@ class _Numbered:
         self.say(f"[{self.done}/{max(self.total, self.done)}] {message}")
 
 
-def _add_mpc(problem: Problem, ts_s: float, steps: list[StepResult], staging: Path,
-             say: Progress) -> None:
-    """Run :func:`mpc_step` and put its runs into ``steps.simulate.runs`` (created if absent)."""
-    traj = next((s for s in steps if s.name == "trajectory"), None)
-    files = [f for f in (traj.files if traj else []) if f.endswith(".csv")]
-    say("mpc: the coupled stage's MPC, simulated on every trajectory")
-    got = mpc_step(problem, ts_s, files, staging)
-    if got is None:
-        return
-    step, runs = got
-    steps.append(step)
-    sim = next((s for s in steps if s.name == "simulate"), None)
-    if sim is None:
-        sim = StepResult("simulate", {"runs": []}, [], 0.0)
-        steps.append(sim)
-    sim.summary.setdefault("runs", []).extend(runs)
+def _warm_simulator(wait: bool) -> None:
+    """Load numba's compiled kernels; ``wait``: until they are loaded (a worker's first call:
+    no thread may be alive when the worker forks), else in a background thread."""
+    from optnano.simulate import warm_up_in_background
+
+    thread = warm_up_in_background()
+    if wait:
+        thread.join()
+
+
+def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDesign | None,
+                 parallel: bool) -> tuple[StepResult, tuple[StepResult, list[dict[str, Any]]] | None]:
+    """The simulate step and, in a process forked beside it, the designed MPC's runs."""
+    from optnano.workers import fork_call
+
+    mpc = (fork_call(mpc_runs, problem, built, files, staging, parallel=parallel)
+           if built is not None else None)
+    try:
+        sim = simulate_step(problem, staging, files)
+        return sim, (mpc.result() if mpc is not None else None)
+    except BaseException:
+        if mpc is not None:
+            mpc.kill()
+        raise
 
 
 def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
-                command_line: list[str] | None = None) -> StepResult:
-    """The last step: ``report.html`` and ``report.pdf`` from the staged documents.
+                command_line: list[str] | None = None,
+                parallel: bool | None = None) -> StepResult:
+    """The last step: ``report.html`` and ``report.pdf`` from the staged documents (rendered
+    side by side in two processes unless ``parallel`` is False; see
+    :func:`optnano.report.write_report`).
 
     Also stages ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
     ``optnano report DIR`` rebuilds the same reports from the folder alone.
@@ -353,7 +296,8 @@ def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_di
     record = provenance_record(text, str(problem.path), command_line)
     (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    files = write_report(staging, summary=summary, command_line=command_line, problem=problem)
+    files = write_report(staging, summary=summary, command_line=command_line, problem=problem,
+                         parallel=parallel)
     return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
                                                   "provenance.json"], time.perf_counter() - t0)
 
@@ -386,9 +330,59 @@ def _earlier_run_files(out: Path) -> list[str]:
     return [f for f in files if isinstance(f, str) and f == Path(f).name and not f.startswith(".")]
 
 
+def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numbered,
+           command_line: list[str] | None) -> list[StepResult]:
+    """Every step into ``staging``.  This process runs the chain identify -> tune -> export ->
+    trajectories; a ``figures`` worker loads matplotlib, draws fit.png and loop.png as their
+    data come and then the reports; a ``simulate`` worker loads numba's kernels and designs the
+    MPC (it needs no tuning), then simulates every loop once the trajectories are there."""
+    ts = float(problem.tune.get("ts_s") or 1e-4)
+    figures, sims = pool.start("figures"), pool.start("simulate")
+    from optnano.report.figbase import preload_drawing
+
+    drawn = [figures.submit(preload_drawing)]
+    sims.submit(_warm_simulator, pool.parallel)
+    built = sims.submit(mpc_design_step, problem, ts, staging, keep=True)
+    steps: list[StepResult] = []
+    step(f"measure: {problem.name}")
+    frf, st = measure_step(problem, staging)
+    steps.append(st)
+    step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
+    ident, st = identify_step(problem, frf, staging)
+    steps.append(st)
+    drawn.append(figures.submit(fit_figure, problem, frf, ident.plant, str(ident.spec), staging))
+    step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
+    gains, st = tune_step(problem, ident, staging)
+    steps.append(st)
+    drawn.append(figures.submit(loop_figure, problem, gains, st.loops, staging))
+    step("export")
+    steps.append(export_step(problem, staging, st.models))
+    step(f"trajectories at {ts:g} s")
+    steps.append(trajectory_step(problem, ts, staging))
+    files = [f for f in steps[-1].files if f.endswith(".csv")]
+    step("simulate: open loop, open loop + eq. (10), closed loop")
+    both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
+    mpc_section = problem.section("mpc")
+    if mpc_section is not None and mpc_section.enabled:
+        step("mpc: the coupled stage's MPC, simulated on every trajectory")
+    sim, mpc = both.result()
+    steps.append(sim)
+    if mpc is not None:
+        steps.append(mpc[0])
+        sim.summary.setdefault("runs", []).extend(mpc[1])
+    step("report: report.html and report.pdf")
+    report = figures.submit(report_step, problem, staging, steps, out, command_line,
+                            pool.parallel)
+    for job in drawn:
+        job.result()
+    steps.append(report.result())
+    return steps
+
+
 def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
                  progress: Progress | None = None,
-                 command_line: list[str] | None = None) -> RunResult:
+                 command_line: list[str] | None = None,
+                 parallel: bool | None = None) -> RunResult:
     """Run a problem end to end and write its results into ``out_dir``.
 
     Parameters
@@ -406,6 +400,11 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         Called with a line of text as each step starts.
     command_line : list of str, optional
         The command that started the run, for the reports' provenance (default ``sys.argv``).
+    parallel : bool, optional
+        False: every step in this process, one after the other.  Default
+        (:func:`optnano.workers.parallel_default`): the figures, the reports and the
+        simulations in forked worker processes, beside the identification and tuning; the
+        results are the same.
 
     Raises
     ------
@@ -415,32 +414,11 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     out = _prepare_out(out_dir)
     say = progress or (lambda _msg: None)
     staging = Path(tempfile.mkdtemp(prefix=".optnano-run-"))
-    from optnano.simulate import warm_up_in_background
-
-    warm_up_in_background()  # numba's start-up overlaps the identification and tuning
     try:
-        steps: list[StepResult] = []
         mpc = problem.section("mpc")
         step = _Numbered(say, 8 if mpc is not None and mpc.enabled else 7)
-        step(f"measure: {problem.name}")
-        frf, st = measure_step(problem, staging)
-        steps.append(st)
-        step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
-        ident, st = identify_step(problem, frf, staging)
-        steps.append(st)
-        step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
-        gains, st = tune_step(problem, ident, staging)
-        steps.append(st)
-        step("export")
-        steps.append(export_step(problem, staging, st.models))
-        ts = float(problem.tune.get("ts_s") or 1e-4)
-        step(f"trajectories at {ts:g} s")
-        steps.append(trajectory_step(problem, ts, staging))
-        step("simulate: open loop, open loop + eq. (10), closed loop")
-        steps.append(simulate_step(problem, staging, steps[-1].files))
-        _add_mpc(problem, ts, steps, staging, step)
-        step("report: report.html and report.pdf")
-        steps.append(report_step(problem, staging, steps, str(out), command_line))
+        with Workers(parallel) as pool:  # ended (killed on any error or Ctrl-C) before the copy
+            steps = _steps(problem, staging, str(out), pool, step, command_line)
         steps.append(StepResult("summary", {}, ["summary.txt", "summary.json"], 0.0))
         files = [f for s in steps for f in s.files]
         stale = sorted(f for f in set(_earlier_run_files(out)) - set(files)
@@ -456,91 +434,3 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         return result
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-
-
-def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
-    """summary.txt lines of the mpc step (none without one)."""
-    if not m:
-        return []
-    b = m.get("bounds", {})
-    out = [f"  mpc       {m.get('name')}: axes {', '.join(m.get('axes', []))}, Ts {m.get('ts_s')} s, "
-           f"horizon {m.get('horizon')}, {m.get('solver')}, u in [{b.get('umin')}, {b.get('umax')}] V, "
-           f"|du| <= {b.get('dumax')} V/sample; simulated on the stage:"]
-    for r in m.get("runs", []):
-        errs = ", ".join(f"{a} {1e9 * v:.3g} nm" for a, v in (r.get("max_errors_m") or {}).items())
-        contour = r.get("rms_contour_m")
-        ctime = (r.get("controller_time_us") or {}).get("median")
-        qp = r.get("qp") or {}
-        out.append(f"            {r['trajectory']}: max error {errs}"
-                   + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
-                   + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
-                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
-    return out
-
-
-def summary_text(result: RunResult) -> str:
-    """The human-readable summary of a run."""
-    d = {s.name: s.summary for s in result.steps}
-    lines = [f"optnano run: {result.problem} ({result.title})"]
-    m = d.get("measure", {})
-    lines.append(f"  measure   {m.get('points')} points, {_f(m.get('fmin_hz', 0))} to "
-                 f"{_f(m.get('fmax_hz', 0))} Hz, {m.get('quantity')}: {m.get('origin')}")
-    i = d.get("identify", {})
-    prm = i.get("parameters", {})
-    if "modes" in prm:
-        ptxt = ", ".join(f"{_f(md['fn_hz'], 'Hz')} (zeta {md['zeta']:.3g})" for md in prm["modes"])
-    else:
-        ptxt = ", ".join(f"{k} {_f(v)}" for k, v in prm.items() if not isinstance(v, (list, dict)))
-    lines.append(f"  identify  {i.get('model')}: {ptxt}; nrmse {_f(i.get('nrmse', np.nan))} "
-                 f"(robust {_f(i.get('robust_nrmse', np.nan))}), {i.get('status')}")
-    if "error_rel" in i:
-        lines.append("            vs the true plant: " + ", ".join(
-            f"{k} {100 * v:+.3f} %" for k, v in i["error_rel"].items()))
-    t = d.get("tune", {})
-    items = [f"{k} {_f(v)}" for k, v in (t.get("parameters") or {}).items()
-             if isinstance(v, (int, float))]
-    row = f"  tune      {t.get('structure')} at Ts {t.get('ts_s')} s:"
-    for it in items:  # wrapped to about 100 columns
-        if len(row) + len(it) + 2 > 100:
-            lines.append(row + ",")
-            row = "           "
-        row += (" " if row.endswith(":") or not row.strip() else ", ") + it
-    lines.append(row)
-    for mg in t.get("margins") or []:  # distances from the critical point, crossing, side
-        lines.append(f"            {mg.get('plant')}: {margins_text(mg)}")
-    e = d.get("export", {})
-    lines.append(f"  export    {e.get('name')}: " + ", ".join(
-        next(s.files for s in result.steps if s.name == "export")))
-    tr = d.get("trajectory", {})
-    for row in tr.get("trajectories", []):
-        lines.append(f"  trajectory {row['file']}: {row.get('kind')}, "
-                     f"{_f(row.get('duration_s', np.nan), 's')}, {row.get('samples')} samples")
-    lines += _simulate_lines(d.get("simulate", {}))
-    lines += _mpc_lines(d.get("mpc"))
-    lines.append(f"  wrote {result.out_dir}/: " + ", ".join(
-        f for s in result.steps for f in s.files))
-    if result.removed:
-        lines.append("  removed the earlier run's " + ", ".join(result.removed))
-    return "\n".join(lines)
-
-
-def _simulate_lines(sim: dict[str, Any]) -> list[str]:
-    """summary.txt lines of the simulate step: one per run, then the seeds' figures beside ours."""
-    from optnano.simulate.experiments import comparison_text
-
-    lines = []
-    listed = sim.get("runs", [])
-    for r in [*listed, *(f for f in sim.get("other_axis_free", []) if f not in listed)]:
-        m = r.get("metrics", {})
-        label = r["controller"] + (f" ({r['variant']})" if r.get("variant") else "")
-        if m.get("diverged"):
-            lines.append(f"  simulate  {r['trajectory']}, {label}: DIVERGED ({m.get('message')})")
-            continue
-        errs = ", ".join(f"{a} max {_f(v['max_error_m'], 'm')} (steady {_f(v['steady_error_m'], 'm')})"
-                         for a, v in m.get("axes", {}).items())
-        lines.append(f"  simulate  {r['trajectory']}, {label}: {errs}")
-    rows = sim.get("seed_comparison") or []
-    if rows:
-        lines.append("  the seeds' figures beside the simulated ones:")
-        lines += comparison_text(rows)
-    return lines

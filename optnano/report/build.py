@@ -20,6 +20,7 @@ from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError, OptnanoError
 from optnano.report.content import Para, Report, Section, TableBlock
 from optnano.report.rundir import RunFolder, load_run
+from optnano.workers import fork_call
 
 __all__ = ["build_report", "write_report", "ReportFiles", "REPORT_FILES"]
 
@@ -144,11 +145,14 @@ def _has_simulate() -> bool:
 
 
 def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
-                 command_line: Sequence[str] | None = None, problem: Any = None) -> ReportFiles:
+                 command_line: Sequence[str] | None = None, problem: Any = None,
+                 parallel: bool | None = None) -> ReportFiles:
     """Build the report of ``folder`` and write ``report.html`` and ``report.pdf`` into it.
 
     Both are rendered in memory first and then written atomically, so a failure leaves any
-    existing reports exactly as they were.
+    existing reports exactly as they were.  The PDF is rendered in a process forked once the
+    report is built, beside the HTML, unless ``parallel`` is False (default
+    :func:`optnano.workers.parallel_default`).
 
     Raises
     ------
@@ -168,8 +172,13 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     for name in REPORT_FILES:
         check_writable(path / name)
     report = build_report(path, summary, command_line, problem)
-    html_text = render_html(report)
-    pdf_bytes = render_pdf(report)
+    pdf = fork_call(render_pdf, report, parallel=parallel)  # the child has the built report
+    try:
+        html_text = render_html(report)
+        pdf_bytes = pdf.result()
+    except BaseException:
+        pdf.kill()
+        raise
     html_path = atomic_write(path / REPORT_FILES[0], html_text)
     pdf_path = atomic_write(path / REPORT_FILES[1], pdf_bytes)
     return ReportFiles(html_path, pdf_path, len(html_text.encode("utf-8")), len(pdf_bytes),

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FIG_WIDTH_IN", "new_figure", "axes_grid", "thin", "minmax_thin", "style_axes"]
+__all__ = ["FIG_WIDTH_IN", "preload_drawing", "new_figure", "axes_grid", "thin", "minmax_thin",
+           "style_axes"]
 
 #: width of every report figure, inches (the A4 text width of the PDF)
 FIG_WIDTH_IN = 7.0
@@ -22,6 +23,16 @@ _RC = {"font.size": 8.0, "axes.titlesize": 8.5, "axes.labelsize": 8.0, "legend.f
        "xtick.labelsize": 7.0, "ytick.labelsize": 7.0, "lines.linewidth": 1.0,
        "axes.grid": False, "svg.fonttype": "none", "pdf.fonttype": 3,
        "axes.prop_cycle": None}
+
+
+def preload_drawing() -> None:
+    """Import the drawing modules the figures and both reports use (matplotlib's figure, its
+    Agg, SVG and PDF writers): about a second, spent ahead of the first figure where a
+    process can (``optnano run``'s figures worker)."""
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.backends.backend_pdf  # noqa: F401
+    import matplotlib.backends.backend_svg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
 
 
 def rc() -> Any:

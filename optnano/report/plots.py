@@ -24,9 +24,17 @@ __all__ = ["plot_fit", "plot_loops", "loop_response", "phases_on_one_branch"]
 
 
 def _figure(rows: int) -> Any:
+    """An 8 in wide figure of ``rows`` stacked axes sharing x, with margins fixed in inches
+    (room for the title, the tick labels and the axis labels; matplotlib's constrained layout
+    would find about the same margins by drawing the figure twice, a third of its time)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(8.0, 2.6 * rows + 0.6), dpi=110, layout="constrained")
+    width, height = 8.0, 2.6 * rows + 0.6
+    left, right, top, bottom, gap = 0.8, 0.12, 0.32, 0.5, 0.15  # inches
+    axes_h = (height - top - bottom - gap * (rows - 1)) / rows
+    fig = Figure(figsize=(width, height), dpi=110)
+    fig.subplots_adjust(left=left / width, right=1 - right / width, top=1 - top / height,
+                        bottom=bottom / height, hspace=gap / axes_h)
     axes = fig.subplots(rows, 1, sharex=True)
     return fig, np.atleast_1d(axes)
 

@@ -1,0 +1,105 @@
+"""The mpc step of ``optnano run``, in two halves: the design (the problem's ``mpc:`` section
+for its coupled stage, exported to C), which needs neither the tuning nor the trajectories,
+and the runs (the designed controller simulated on every trajectory)."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from optnano.jsonable import to_jsonable
+from optnano.pipeline_result import StepResult
+from optnano.problem import Problem
+
+__all__ = ["MpcDesign", "mpc_design_step", "mpc_runs", "mpc_step"]
+
+
+@dataclass
+class MpcDesign:
+    """The first half of the mpc step (:func:`mpc_design_step`): the designed controller, its
+    document and the files written; it needs neither the tuning nor the trajectories."""
+
+    design: Any
+    doc: dict[str, Any]
+    name: str
+    files: list[str]
+    time_s: float
+
+
+def mpc_design_step(problem: Problem, ts_s: float, staging: Path) -> MpcDesign | None:
+    """The problem's ``mpc:`` section designed for the coupled stage and exported to C.
+
+    Writes ``mpc.json`` and ``NAME.h``/``NAME.c``; None when the problem has no (enabled)
+    ``mpc:`` section.
+    """
+    from optnano.linsys.mimo import mimo_from_plant
+    from optnano.mpc import MpcController, design_mpc, design_to_dict
+    from optnano.mpc.export_c import export_c
+    from optnano.mpc.model import check_coupled
+
+    section = problem.section("mpc")
+    if section is None or not section.enabled:
+        return None
+    t0 = time.perf_counter()
+    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
+    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
+    ctrl = MpcController(design)
+    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
+    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
+    exported = export_c(design, section.name, staging)
+    files = ["mpc.json"] + [Path(f).name for f in exported.files]
+    return MpcDesign(design, doc, section.name, files, time.perf_counter() - t0)
+
+
+def mpc_runs(problem: Problem, built: MpcDesign, trajectories: list[str],
+             staging: Path) -> tuple[StepResult, list[dict[str, Any]]]:
+    """The second half of the mpc step: the designed MPC simulated on every trajectory (the
+    stage the problem describes, every effect on); writes ``sim_NN_KIND_mpc.csv``.
+
+    Returns the step and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.
+    """
+    from optnano.mpc import MpcController
+    from optnano.mpc.reference import check_reference, read_reference
+    from optnano.simulate import simulate
+
+    t0 = time.perf_counter()
+    design, doc = built.design, built.doc
+    files = list(built.files)
+    runs = []
+    for traj in trajectories:
+        t, R = read_reference(staging / traj, design.axes)
+        check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
+        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
+        res = simulate(problem, run_ctrl, staging / traj)
+        out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
+        res.to_csv(staging / out)
+        files.append(out)
+        runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
+                     "file": out, "qp": run_ctrl.stats.to_dict()})
+    summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
+               "solver": design.solver.value, "name": built.name,
+               "weights": doc["weights"], "bounds": doc["bounds"],
+               "observer": {"disturbance": design.observer.disturbance.value,
+                            "spectral_radius": design.observer.spectral_radius},
+               "runs": [{k: r[k] for k in ("trajectory", "file")} | {
+                   "rms_contour_m": r["metrics"].get("contour", {}).get("rms_error_m"),
+                   "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
+                   "controller_time_us": r["metrics"].get("controller_time_us"),
+                   "qp": r["qp"]} for r in runs]}
+    return StepResult("mpc", summary, files, built.time_s + time.perf_counter() - t0), runs
+
+
+def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],
+             staging: Path) -> tuple[StepResult, list[dict[str, Any]]] | None:
+    """The problem's ``mpc:`` section: build the MPC of the coupled stage, export it to C and
+    simulate it on every trajectory (:func:`mpc_design_step`, then :func:`mpc_runs`).
+
+    Writes ``mpc.json``, ``NAME.h``/``NAME.c`` and ``sim_NN_KIND_mpc.csv``; returns the step
+    and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.  None when the
+    problem has no (enabled) ``mpc:`` section.
+    """
+    built = mpc_design_step(problem, ts_s, staging)
+    return None if built is None else mpc_runs(problem, built, trajectories, staging)
