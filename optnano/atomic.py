@@ -52,8 +52,11 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
     ------
     InputError
         If the folder does not exist, is not writable, or ``path`` is a folder, a block
-        device or a socket.
+        device, a socket or ``-`` (which would make a file named ``-``).
     """
+    if str(path) == "-":
+        raise InputError("-o -: optnano writes its outputs to files; to stream one to standard "
+                         "output give -o /dev/stdout (a file literally named '-': -o ./-).")
     p = Path(path)
     mode = _special(p)
     if mode is not None:

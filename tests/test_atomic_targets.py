@@ -89,3 +89,11 @@ def test_commands_write_through_a_symlink_and_into_dev_null(cli, tmp_path):
     r = cli("trajectory", "circle", "--radius", "1e-6", "--frequency", "5", "--revolutions", "1",
             "--ts", "1e-3", "-o", "/dev/null")
     assert r.code == 0 and stat.S_ISCHR(os.stat("/dev/null").st_mode), r
+
+
+def test_a_dash_is_refused_with_the_way_to_stdout(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match="/dev/stdout"):
+        check_writable("-")
+    assert not (tmp_path / "-").exists()
+    assert check_writable("./-").name == "-"  # a file really named '-' stays possible
