@@ -245,6 +245,77 @@ def _bic(r: np.ndarray, k: int, clip: float) -> float:
 BIC_MARGIN = 10.0
 
 
+def _auto_order(spec: ModelSpec, frf: FRF, weight: np.ndarray, seed: int, n_starts: int,
+                candidates: list[dict[str, Any]]) -> tuple[ModelSpec, Any, Any, float]:
+    """``modes:auto``: fit the modal orders around the number of peaks and keep the simplest
+    within ``BIC_MARGIN`` of the best BIC; every order tried is appended to ``candidates``.
+
+    Returns (the chosen spec, its solution, scales, loss delta).
+
+    Raises
+    ------
+    NotConvergedError
+        No order could be fitted.
+    """
+    n_peaks = len(initial.pick_peaks(frf.freq_hz, frf.H, min_prominence_db=3.0))
+    n_peaks = min(max(n_peaks, 1), MAX_MODES)
+    lo, hi = max(1, n_peaks - 1), min(MAX_MODES, n_peaks + 1)
+    fits = []
+    for n in range(lo, hi + 1):
+        sp = spec.with_modes(n)
+        if len(frf) * 2 < 2 * sp.n_parameters() + 2:
+            break
+        try:
+            sol, w0, delta = _fit_fixed(sp, frf, weight, seed, n_starts)
+        except Exception as exc:  # an order that does not converge is skipped
+            candidates.append({"model": str(sp), "status": f"failed: {exc}"})
+            continue
+        pl = families.plant_from_solution(sp, sol, w0)
+        fits.append((sp, sol, w0, delta, _log_residual(frf, pl, weight)))
+    if not fits:
+        raise NotConvergedError(f"{frf.source}: no modal order {lo}..{hi} could be fitted.")
+    # residuals clipped at 3 sigma of the richest model, so outliers do not pick the order
+    clip = 3 * 1.4826 * float(np.median(np.abs(fits[-1][4])))
+    bics = [_bic(r, sp.n_parameters(), clip) for sp, _, _, _, r in fits]
+    for (sp, sol, _, _, _), b in zip(fits, bics):
+        candidates.append({"model": str(sp), "bic": b, "status": sol.status})
+    chosen = next(i for i, b in enumerate(bics) if b <= min(bics) + BIC_MARGIN)
+    spec, sol, w0, delta, _ = fits[chosen]
+    return spec, sol, w0, delta
+
+
+def _fit_document(sol: Any, frf: FRF, frf_all: FRF, delta: float, nrmse: float, robust: float,
+                  weighted: bool) -> dict[str, Any]:
+    """The ``fit`` block of the model document (time filled in at the end)."""
+    return {
+        "status": "converged" if sol.status == "Solve_Succeeded" else "converged-acceptable",
+        "points": int(len(frf)),
+        "nrmse": nrmse,
+        "robust_nrmse": robust,
+        "time_s": 0.0,
+        "method": "fit",
+        "solver": "ipopt",
+        "solver_status": sol.status,
+        "iterations": sol.iterations,
+        "loss": "pseudo-huber",
+        "loss_delta": delta,
+        "band_hz": [float(frf.freq_hz[0]), float(frf.freq_hz[-1])],
+        "quantity": frf_all.quantity.value,
+        "weighted_by_coherence": weighted,
+    }
+
+
+def _resonance(frf: FRF, zeta: float | None, meth: Method) -> Any:
+    """The eq. (8) resonance estimate, or None when it cannot be made and is only the
+    comparison (the error is raised when it is the method asked for)."""
+    try:
+        return resonance_estimate(frf, zeta=zeta)
+    except Exception:
+        if meth is Method.RESONANCE:
+            raise
+        return None
+
+
 def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity | None = None,
              fmin_hz: float | None = None, fmax_hz: float | None = None,
              method: str | Method = Method.FIT, zeta: float | None = None, seed: int = 0,
@@ -314,61 +385,17 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
 
     candidates: list[dict[str, Any]] = []
     if spec.auto:
-        n_peaks = len(initial.pick_peaks(frf.freq_hz, frf.H, min_prominence_db=3.0))
-        n_peaks = min(max(n_peaks, 1), MAX_MODES)
-        lo, hi = max(1, n_peaks - 1), min(MAX_MODES, n_peaks + 1)
-        fits = []
-        for n in range(lo, hi + 1):
-            sp = spec.with_modes(n)
-            if len(frf) * 2 < 2 * sp.n_parameters() + 2:
-                break
-            try:
-                sol, w0, delta = _fit_fixed(sp, frf, weight, seed, n_starts)
-            except Exception as exc:  # an order that does not converge is skipped
-                candidates.append({"model": str(sp), "status": f"failed: {exc}"})
-                continue
-            pl = families.plant_from_solution(sp, sol, w0)
-            fits.append((sp, sol, w0, delta, _log_residual(frf, pl, weight)))
-        if not fits:
-            raise NotConvergedError(f"{frf.source}: no modal order {lo}..{hi} could be fitted.")
-        # residuals clipped at 3 sigma of the richest model, so outliers do not pick the order
-        clip = 3 * 1.4826 * float(np.median(np.abs(fits[-1][4])))
-        bics = [_bic(r, sp.n_parameters(), clip) for sp, _, _, _, r in fits]
-        for (sp, sol, _, _, _), b in zip(fits, bics):
-            candidates.append({"model": str(sp), "bic": b, "status": sol.status})
-        chosen = next(i for i, b in enumerate(bics) if b <= min(bics) + BIC_MARGIN)
-        spec, sol, w0, delta, _ = fits[chosen]
+        spec, sol, w0, delta = _auto_order(spec, frf, weight, seed, n_starts, candidates)
     else:
         sol, w0, delta = _fit_fixed(spec, frf, weight, seed, n_starts)
 
     fitted = families.plant_from_solution(spec, sol, w0)
     fitted.units = dict(frf_all.units)
     nrmse, robust = _nrmse(fitted, frf)
-    fit: dict[str, Any] = {
-        "status": "converged" if sol.status == "Solve_Succeeded" else "converged-acceptable",
-        "points": int(len(frf)),
-        "nrmse": nrmse,
-        "robust_nrmse": robust,
-        "time_s": 0.0,
-        "method": "fit",
-        "solver": "ipopt",
-        "solver_status": sol.status,
-        "iterations": sol.iterations,
-        "loss": "pseudo-huber",
-        "loss_delta": delta,
-        "band_hz": [float(frf.freq_hz[0]), float(frf.freq_hz[-1])],
-        "quantity": frf_all.quantity.value,
-        "weighted_by_coherence": bool(use_coherence and frf.coherence is not None),
-    }
+    fit = _fit_document(sol, frf, frf_all, delta, nrmse, robust,
+                        bool(use_coherence and frf.coherence is not None))
     stderr = families.stderr_document(spec, sol, w0)
-    res = None
-    if spec.kind is ModelKind.MBK:
-        try:
-            res = resonance_estimate(frf, zeta=zeta)
-        except Exception:
-            if meth is Method.RESONANCE:
-                raise
-            res = None
+    res = _resonance(frf, zeta, meth) if spec.kind is ModelKind.MBK else None
     _gate(fit, spec, frf, weight, fitted, res.plant if res is not None else None,
           meth is Method.FIT, allow_unstable, accept_poor_fit)
     warnings = _boundary_warnings(spec, fitted, frf)
