@@ -108,7 +108,8 @@ tune:
   ts_s: {value: 2.0e-4, unit: s, source: "seed 001 sec. 4.2 (5 kHz sampling)"}
   # the seed's experiment is a 1 Hz circle: the integral gain sets its tracking error. Measured
   # (optnano run): max-crossover reaches 53.6 Hz but leaves |L| ~ 1 at 1 Hz and a path 1.4 mm off
-  # the fitted ellipse; max-integral-gain crosses over at 44.4 Hz with |L| = 17 at 1 Hz, 25 um.
+  # the fitted ellipse; max-integral-gain crosses over at 44.4 Hz with |L| = 17 at 1 Hz, 25 um
+  # (1.6 nm with the plant's low-frequency inverse fed forward, which optnano run also simulates).
   objective: max-integral-gain
   plants: [identified, physical]
 
