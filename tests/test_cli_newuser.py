@@ -87,11 +87,15 @@ def test_an_axis_without_controller_needs_free_axis(files, tmp_path, capsys):
 
 
 def test_tune_that_finds_no_loop_exits_3_without_a_file(files, tmp_path, capsys):
+    # 400 Hz of bandwidth with a 1 ms sample and a sample of computation delay costs 216 deg of
+    # phase at 400 Hz: no controller has a PM there.  (GM 40 dB, PM 89.9 deg, Ms 0.01 dB without
+    # a bandwidth is feasible: a loop of tiny gain meets them, and the full-family search finds it.)
     out = tmp_path / "g.json"
     rc, _, err = _run(["tune", "--plant", files["model"], "--structure", "lag-lead", "--gm", "40",
-                       "--pm", "89.9", "--ms", "0.01", "--ts", "1e-3", "--starts", "1",
-                       "-o", str(out)], capsys)
-    assert rc == 3 and "the tuner did not find a controller" in err and "Best margins" in err
+                       "--pm", "89.9", "--ts", "1e-3", "--objective", "min-noise",
+                       "--bandwidth", "400", "--starts", "1", "-o", str(out)], capsys)
+    assert rc == 3 and "no lag-lead controller meets GM >= 40.0 dB, PM >= 89.9 deg" in err
+    assert "best reached" in err
     assert not out.exists()
 
 
