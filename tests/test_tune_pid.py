@@ -53,9 +53,20 @@ def test_pid_on_resonant_axis_verified(pid_result):
     cd = control.tf(*_sos_tf(r.discrete.sos), TS)
     loop = cd * pd
     assert np.max(np.abs(control.feedback(loop, 1).poles())) < 1.0
-    gm, pm, _, _, wgc, _ = control.stability_margins(loop)
-    assert 20 * np.log10(gm) >= 6.0 - 1e-3 and pm >= 45.0 - 1e-3
-    assert wgc / (2 * np.pi) == pytest.approx(m.crossover_hz, rel=1e-3)
+    gms, pms, _, w180, wgcs, _ = control.stability_margins(loop, returnall=True)
+    # python-control finds the crossings as roots of polynomials in z; with a zero pair that
+    # almost cancels the mode it can return roots where the loop is nowhere near the negative
+    # real axis or the unit circle, so each crossing it returns is checked on its own loop
+    def at(w: float) -> complex:
+        return complex(loop(np.exp(1j * w * TS)))
+
+    on_axis = [abs(np.angle(at(w))) > np.pi - 1e-3 for w in w180]
+    on_circle = [abs(abs(at(w)) - 1.0) < 1e-6 for w in wgcs]
+    assert any(on_axis) and any(on_circle)
+    gm = min(np.asarray(gms)[on_axis], key=lambda g: abs(np.log(g)))
+    assert abs(20 * np.log10(gm)) >= 6.0 - 1e-3
+    assert min(np.asarray(pms)[on_circle]) >= 45.0 - 1e-3
+    assert min(np.asarray(wgcs)[on_circle]) / (2 * np.pi) == pytest.approx(m.crossover_hz, rel=1e-3)
 
 
 def test_pid_at_least_the_exhaustive_integrator(pid_result):

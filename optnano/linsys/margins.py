@@ -133,6 +133,36 @@ def _root(f: Callable[[float], float], a: float, b: float) -> float:
     return float(brentq(f, a, b, xtol=1e-12 * a, rtol=1e-12))
 
 
+#: a grid point whose phase lies this close to -180 deg (rad), closer than both neighbours, is
+#: searched for two crossings between its neighbours (a loop that dips across the negative
+#: real axis between grid points, e.g. near a zero pair that almost cancels a mode)
+_NEAR_PSI = np.radians(10.0)
+
+
+def _hidden_phase_crossings(L: LoopFn, w: np.ndarray, psi: np.ndarray) -> list[float]:
+    """Phase crossings (rad/s) that come in pairs inside two grid intervals, so that the grid
+    sees no sign change of psi: at each local minimum of |psi| below :data:`_NEAR_PSI`, the
+    signed psi is minimised between the neighbours; a sign change there gives both roots."""
+    out: list[float] = []
+    a = np.abs(psi)
+    idx = np.nonzero((a[1:-1] < _NEAR_PSI) & (a[1:-1] <= a[:-2]) & (a[1:-1] <= a[2:])
+                     & (np.sign(psi[:-2]) == np.sign(psi[1:-1]))
+                     & (np.sign(psi[2:]) == np.sign(psi[1:-1])))[0] + 1
+    for i in idx:
+        sgn = float(np.sign(psi[i])) or 1.0
+
+        def f(x: float) -> float:
+            return float(_wrap_pi(np.angle(L(np.array([x]))[0]) + np.pi))
+
+        lo, hi = float(w[i - 1]), float(w[i + 1])
+        res = minimize_scalar(lambda x: sgn * f(x), bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-12 * lo})
+        xm = float(res.x)
+        if sgn * f(xm) < 0:  # the curve crossed the negative real axis and came back
+            out += [_root(f, lo, xm), _root(f, xm, hi)]
+    return out
+
+
 def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
                  extra_w: np.ndarray | None = None, n_dense: int = 20000,
                  stable: bool = True, max_pole: float = float("nan"),
@@ -178,12 +208,15 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
     im = h.imag
     cross = np.nonzero((np.sign(im[:-1]) * np.sign(im[1:]) <= 0)
                        & (np.abs(psi[:-1]) < np.pi / 2) & (np.abs(psi[1:]) < np.pi / 2))[0]
+    found = []
     for i in cross:
         a, b = w[i], w[i + 1]
         if im[i] * im[i + 1] < 0:
-            wp = _root(lambda x: float(np.imag(L(np.array([x]))[0])), a, b)
+            found.append(_root(lambda x: float(np.imag(L(np.array([x]))[0])), a, b))
         else:
-            wp = a if im[i] == 0.0 else b
+            found.append(a if im[i] == 0.0 else b)
+    found += _hidden_phase_crossings(L, w, psi)
+    for wp in sorted(found):
         if pc_w and abs(wp - pc_w[-1]) <= 1e-9 * wp:
             continue
         hp = L(np.array([wp]))[0]

@@ -41,8 +41,9 @@ _CACHE_SIZE = 32
 _MIN_SUBSET = 32
 #: at most this many refinement points are kept (the most recent)
 _MAX_REFINE = 256
-#: relative improvement that re-centres and widens a trust region
-_CLIMB_GAIN = 1e-3
+#: relative improvement that re-centres and widens a trust region; re-solves of a round whose
+#: near miss added crossings to the grid (and could still improve on the best)
+_CLIMB_GAIN, _CLIMB_REPAIRS = 1e-3, 2
 #: neighbours of a verified crossing added with it, relative (log) offsets
 _NEIGHBOURS = (-0.01, -0.0025, 0.0, 0.0025, 0.01)
 
@@ -247,7 +248,8 @@ def _improves(cand: Candidate, best: Candidate, sign: float) -> bool:
 
 def trust_region(x_start: np.ndarray, wc: float, run: RunFn, finish: FinishFn,
                  cons: Constraints, sign: float, crossover: Callable[[np.ndarray], float],
-                 w_min_rad_s: float, radius: float = 1.0, rounds: int = 8) -> list[Candidate]:
+                 w_min_rad_s: float, radius: float = 1.0, rounds: int = 8,
+                 start: Candidate | None = None) -> list[Candidate]:
     """Verified candidates of a trust-region climb from ``x_start``.
 
     Each round solves with the log-parameters within ``+-radius`` of the last verified point;
@@ -270,12 +272,21 @@ def trust_region(x_start: np.ndarray, wc: float, run: RunFn, finish: FinishFn,
         Grid crossover (rad/s) of a parameter vector, the next prewarp.
     w_min_rad_s : float
         Lowest grid frequency (floor of the prewarp), rad/s.
+    start : Candidate, optional
+        The verified candidate at ``x_start``: a round improves on it or shrinks the region
+        (without it the first verified round is the reference).
     """
     out: list[Candidate] = []
     x, pw = x_start, wc
-    best: Candidate | None = None
+    best: Candidate | None = start if start is not None and start.feasible else None
     for _ in range(rounds):
         cand = finish(run(x, pw, cons, radius), pw)
+        for _ in range(_CLIMB_REPAIRS):  # a near miss whose crossings were new to the grid:
+            if cand is None or cand.feasible or not cand.refined:  # the same round again
+                break
+            if best is not None and not _improves(cand, best, sign):
+                break
+            cand = finish(run(x, pw, cons, radius), pw)
         if cand is not None and cand.feasible and (best is None or _improves(cand, best, sign)):
             out.append(cand)
             best, x = cand, cand.x

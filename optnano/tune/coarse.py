@@ -416,6 +416,18 @@ class _Pool:
             -1, len(st.names))
 
 
+def _prewarped(problem: TuneProblem, x: np.ndarray, wc: float) -> tuple[np.ndarray, float]:
+    """A shape evaluated by the plain Tustin map, as the continuous controller whose Tustin map
+    prewarped at ``wc`` (how the verifier and the export discretise it) is the same discrete
+    controller (:meth:`ControllerStructure.scale_frequency`; unchanged where there is none)."""
+    ts = problem.loop.ts_s
+    if not problem.warped or ts is None or not 0 < wc < 0.95 * problem.loop.nyquist_rad_s:
+        return x, wc
+    c = (wc * ts / 2.0) / np.tan(wc * ts / 2.0)
+    y = problem.structure.scale_frequency(x, c)
+    return (x, wc) if y is None else (y, wc)
+
+
 def _inside(problem: TuneProblem, shapes: np.ndarray) -> np.ndarray:
     """``shapes`` with every parameter but the gain clipped to the structure's bounds (the
     bounds the local NLP has: a refined corner beyond them would start it outside its box),
@@ -484,6 +496,7 @@ def global_starts(problem: TuneProblem, cons: Constraints, objective: Objective,
             fine.add(np.concatenate([st.neighbours(x, factor) for x in base]))
             if not np.max(fine.score, initial=-np.inf) > best + _PATTERN_GAIN:
                 break
-    out = _pick(problem, fine.shapes, fine.t, fine.wc, fine.score, n_keep, check=True)
+    out = [_prewarped(problem, x, wc)
+           for x, wc in _pick(problem, fine.shapes, fine.t, fine.wc, fine.score, n_keep, check=True)]
     n_shapes = n_grid + (pool.n_evaluated - len(first)) + fine.n_evaluated
     return CoarseResult(out, n_shapes, out[0][1] if out else float("nan"))

@@ -24,6 +24,8 @@ __all__ = ["evaluate", "noise", "as_given", "eased_gain", "EASE_FACTORS"]
 
 #: gain factors tried by :func:`eased_gain` (a grid optimum verified on the dense grid)
 EASE_FACTORS = (1.0, 0.995, 0.98, 0.95, 0.9)
+#: bisections between the last factor refused and the first that verifies
+EASE_BISECTIONS = 4
 
 
 def as_given(note: str) -> SolveOutcome:
@@ -85,11 +87,29 @@ def eased_gain(problem: TuneProblem, x: np.ndarray, prewarp: float, cons: Constr
     """
     st = problem.structure
     floor = st.min_gain_factor(x)  # below it the structure's own constraints fail (smc: eq. 7)
+
+    def at(f: float) -> Candidate | None:
+        cand = evaluate(problem, st.with_gain(x, f), as_given("global stage (verified as given)"),
+                        cons, objective, prewarp)
+        return cand if cand is not None and cand.feasible else None
+
+    bad: float | None = None
     for f in EASE_FACTORS:
         if f < floor:
             break
-        cand = evaluate(problem, st.with_gain(x, f), as_given("global stage (verified as given)"),
-                        cons, objective, prewarp)
-        if cand is not None and cand.feasible:
-            return cand
+        cand = at(f)
+        if cand is None:
+            bad = f
+            continue
+        # between the last factor refused and this one: bisect (log) for the highest that verifies
+        good = f
+        for _ in range(EASE_BISECTIONS if bad is not None else 0):
+            assert bad is not None
+            mid = float(np.sqrt(good * bad))
+            got = at(mid)
+            if got is None:
+                bad = mid
+            else:
+                good, cand = mid, got
+        return cand
     return None

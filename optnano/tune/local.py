@@ -181,9 +181,11 @@ class LocalSearch:
         c = self.c_nlp if c is None else c
         return self.repaired(self.finish(self.run(x_start, prewarp, c), prewarp), c, incumbent)
 
-    def climb(self, x_start: np.ndarray, prewarp: float) -> list[Candidate]:
+    def climb(self, x_start: np.ndarray, prewarp: float,
+              start: Candidate | None = None) -> list[Candidate]:
         """Verified candidates of a trust-region climb from ``x_start`` (fewer rounds with many
-        plants, where each solve costs more)."""
+        plants, where each solve costs more); ``start``, the verified candidate at ``x_start``
+        if there is one, is what the first round must improve on."""
         key = tuple(np.round(np.log(np.asarray(x_start, float)), 9))
         if key in self._climbed:  # a climb is deterministic: the same start, the same result
             return []
@@ -191,7 +193,7 @@ class LocalSearch:
         rounds = CLIMB_ROUNDS_MANY if len(self.problem.plants) > MANY_PLANTS else CLIMB_ROUNDS
         return trust_region(x_start, prewarp, self.run, self.finish, self.c_nlp, self.sign,
                             lambda x: self.problem.grid_crossover(x), float(self.problem.w[0]),
-                            rounds=rounds)
+                            rounds=rounds, start=start)
 
     def best(self, cands: list[Candidate]) -> Candidate | None:
         """The feasible candidate with the best verified value (None if none is feasible)."""

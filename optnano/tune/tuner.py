@@ -217,7 +217,7 @@ class Tuner:
             misses = 0 if better else misses + 1
             if i == 0 and near is not None and not any(
                     c.feasible and local.sign * c.value < local.sign * near.value for c in got):
-                out += local.climb(near.x, near.prewarp)
+                out += local.climb(near.x, near.prewarp, near)
             vals = sorted(local.sign * c.value for c in out if c.feasible)
             if len(vals) >= 2 and abs(vals[1] - vals[0]) <= _AGREE_REL * max(abs(vals[0]), 1e-300):
                 break
@@ -230,7 +230,7 @@ class Tuner:
         best = local.best(cands)
         if best is None or best.outcome.iterations > 0 or len(self.problem.plants) > _NLP_MAX_PLANTS:
             return []
-        return local.climb(best.x, best.prewarp)
+        return local.climb(best.x, best.prewarp, best)
 
     def _climb_starts(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
         """IPOPT's iterates need not be feasible, so from a stable start it may end on a loop
@@ -265,7 +265,7 @@ class Tuner:
         found = low_gain_fallback(self.problem, bases, verified)
         if found is None:
             return []
-        return [found] + local.climb(found.x, found.prewarp)
+        return [found] + local.climb(found.x, found.prewarp, found)
 
 
 def _infeasible(structure: ControllerStructure, cons: Constraints,

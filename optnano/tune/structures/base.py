@@ -137,6 +137,13 @@ class ControllerStructure(ABC):
         out[:, free] *= mult
         return out
 
+    def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
+        """Parameters of C(s / c) (every corner times ``c``), or None if the family has no
+        such map.  The global stage evaluates shapes by the plain Tustin map; prewarping the
+        verified controller at its crossover scales its corners by c = (w T / 2) / tan(w T / 2),
+        which this undoes (a zero pair cancelling a mode must stay on it)."""
+        return None
+
     def expand(self, shapes: np.ndarray, ctx: StructureContext) -> np.ndarray:
         """More shapes built on the best of the first coarse grid (rows), for the global
         stage's second pass (none by default; the notch structure places its notches here)."""

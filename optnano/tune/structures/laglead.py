@@ -72,6 +72,10 @@ class LagLead(ControllerStructure):
         zs, ps = pairs[iz.ravel()], pairs[ip.ravel()]
         return np.column_stack([np.ones(len(zs)), zs, ps])
 
+    def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
+        # k (s/c + z)(s/c + z) / ((s/c)(s/c + p)(s/c + p)) = k c (s + c z)^2 / (s (s + c p)^2)
+        return np.asarray(x, float) * c
+
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)
         y[0] *= factor

@@ -126,6 +126,15 @@ class LagLeadNotch(ControllerStructure):
             out.append(np.concatenate([base, notches]))
         return out
 
+    def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
+        base = self._base.scale_frequency(np.asarray(x[:5], float), c)
+        if base is None:
+            return None
+        y = np.array(x, dtype=float)
+        y[:5] = base
+        y[5::3] *= c  # the notch frequencies; their dampings stay
+        return y
+
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)
         y[0] *= factor

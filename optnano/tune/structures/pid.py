@@ -105,6 +105,11 @@ class PID(ControllerStructure):
         m1, m0, md = (v.ravel() for v in np.meshgrid(steps, steps, steps, indexing="ij"))
         return self.from_poly(s1 * m1, s0 * m0, wd * md)
 
+    def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
+        # kp + ki c / s + (kd / c) s / (1 + s / (c wd))
+        kp, ki, kd, wd = (float(v) for v in x)
+        return np.array([kp, ki * c, kd / c, wd * c])
+
     def scale_gain(self, x: np.ndarray, factor: float) -> np.ndarray:
         y = np.array(x, dtype=float)
         y[:3] *= factor
