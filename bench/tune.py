@@ -17,8 +17,10 @@ the reference's and the old one, their ratio, and the distribution (worst, media
     python bench/tune.py                 # every case (held-out and test splits)
     python bench/tune.py --split heldout
 
-Then the speed targets (a single plant under 1 s, two plants under 2 s) over every single-plant
-run, and the XY seed's model at y = 0 alone (max-crossover beside min-noise at 120 Hz) and with
+Then the PID tuner against its own stored reference (``tests/data/tune_reference_pid.json``,
+written by ``bench/tune_reference_pid.py``: differential evolution over the whole PID family),
+side by side, and the speed targets (a single plant under 1 s, two plants under 2 s) over every
+single-plant run, and the XY seed's model at y = 0 alone (max-crossover beside min-noise at 120 Hz) and with
 y = 5 mm (two plants).
 """
 
@@ -44,6 +46,7 @@ from optnano.tune import Constraints, tune  # noqa: E402
 
 warnings.filterwarnings("ignore")
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "tune_reference.json"
+DATA_PID = DATA.with_name("tune_reference_pid.json")
 
 
 def independent_check(case: dict[str, Any], sos: np.ndarray) -> dict[str, Any]:
@@ -69,13 +72,13 @@ def independent_check(case: dict[str, Any], sos: np.ndarray) -> dict[str, Any]:
             "stable": stable, "ok": ok}
 
 
-def run_case(case: dict[str, Any], repeat: int) -> dict[str, Any]:
+def run_case(case: dict[str, Any], repeat: int, structure: str = "lag-lead") -> dict[str, Any]:
     plant = plant_from_dict(case["model"])
     cons = Constraints(case["gm_db"], case["pm_deg"])
     times, cpu, r = [], [], None
     for _ in range(repeat):
         t, c = time.perf_counter(), time.process_time()
-        r = tune([plant], "lag-lead", cons, ts_s=case["ts_s"])
+        r = tune([plant], structure, cons, ts_s=case["ts_s"])
         times.append(time.perf_counter() - t)
         cpu.append(time.process_time() - c)
     assert r is not None and r.discrete is not None
@@ -132,10 +135,42 @@ def print_targets(single: list[dict[str, Any]], xy: list[dict[str, Any]]) -> Non
           f"{quiet['hz']:.2f} Hz under the same margins (was 104.6 against 131.6 Hz)")
 
 
+def pid_table(repeat: int, split: str) -> list[dict[str, Any]]:
+    """The PID tuner against ``tests/data/tune_reference_pid.json`` (bench/tune_reference_pid.py:
+    differential evolution over the whole PID family, no optnano code), side by side."""
+    if not DATA_PID.exists():
+        print(f"\n(no {DATA_PID.name}: run python bench/tune_reference_pid.py)")
+        return []
+    data = json.loads(DATA_PID.read_text())
+    print(f"\nPID reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
+          f"maxiter {data['maxiter']}; {data['runs']}")
+    print(f"{'case':>18s} {'split':>8s} {'ref Hz':>8s} {'new Hz':>8s} {'new/ref':>8s} {'time s':>7s} "
+          f"{'cpu s':>6s} {'1st s':>6s} {'indep. check':>28s}")
+    ratios: dict[str, list[float]] = {}
+    out = []
+    for c in (c for c in data["cases"] if split in ("all", c["split"])):
+        res = run_case(c, repeat, "pid")
+        out.append(res)
+        rh = c["reference"]["crossover_hz_grid"]
+        ratio = res["hz"] / rh
+        ratios.setdefault(c["split"], []).append(ratio)
+        chk = res["check"]
+        note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
+                + ("" if chk["ok"] else " FAIL"))
+        print(f"{c['name']:>18s} {c['split']:>8s} {rh:8.2f} {res['hz']:8.2f} {ratio:8.3f} "
+              f"{res['time_s']:7.2f} {res['cpu_s']:6.2f} {res['first_s']:6.2f} {note:>28s}")
+    for sp, vals in ratios.items():
+        print(f"{'pid ' + sp:>14s}: crossover / reference  worst {min(vals):.3f}  median "
+              f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--split", choices=["all", "heldout", "test"], default="all")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-pid", dest="pid", action="store_false",
+                    help="skip the PID table (against tests/data/tune_reference_pid.json)")
     ap.add_argument("--no-xy", dest="xy", action="store_false",
                     help="skip the XY seed's rows (y = 0 alone, y = 0 with y = 5 mm)")
     args = ap.parse_args()
@@ -167,7 +202,8 @@ def main() -> int:
     for split, vals in ratios.items():
         print(f"{split:>14s}: crossover / reference  worst {min(vals):.3f}  median "
               f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
-    print_targets(single, xy_cases(args.repeat) if args.xy else [])
+    pid = pid_table(args.repeat, args.split) if args.pid else []
+    print_targets(single + pid, xy_cases(args.repeat) if args.xy else [])
     return 0
 
 

@@ -1,0 +1,53 @@
+"""The PID tuner against the stored global reference over the whole PID family (test split).
+
+``tests/data/tune_reference_pid.json`` holds, per case of the lag-lead reference's seeded family
+of lightly damped plants, the crossover scipy's differential evolution reached over the WHOLE
+PID family kp + ki / s + kd s / (1 + s / wd) (kp, ki, kd, wd > 0: real zeros or a complex pair
+anywhere, the filter pole anywhere), with the gain exact per shape and an evaluator that shares
+no code with optnano (``bench/tune_reference_pid.py``, run once; the held-out split is for
+``bench/tune.py``).  Each PID that optnano returns must reach 0.97 of it, and its written
+sections are re-checked on python-control's sampled plant.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from optnano.plants import plant_from_dict
+from optnano.tune import Constraints, tune
+from test_tune_reference import _recheck
+
+DATA = json.loads((Path(__file__).parent / "data" / "tune_reference_pid.json").read_text())
+#: test-split cases where the tuner's PID is known to stop short of 0.97 of the reference
+#: (strict: the test fails once the tuner reaches it, so the list cannot go stale)
+SHORT = {"mbk-5": "804.2 of 849.9 Hz (0.946): the zero pair settles 2 % below the reference's",
+         "3modes-11": "21.4 of 22.6 Hz (0.950): IPOPT leaves the start for encircling loops"}
+TEST_CASES = [pytest.param(c, id=c["name"], marks=pytest.mark.xfail(strict=True, reason=SHORT[c["name"]]))
+              if c["name"] in SHORT else pytest.param(c, id=c["name"])
+              for c in DATA["cases"] if c["split"] == "test"]
+
+
+def test_pid_reference_file_is_what_it_says():
+    assert DATA["schema"] == "optnano.bench.tune_reference_pid/1" and DATA["seed"] == 20261215
+    assert len(TEST_CASES) >= 4
+    for c in DATA["cases"]:  # the reference's own 200,000-point check met its margins (to
+        # 0.02 dB: that check reads |L| at the grid point before each crossing, not between)
+        d = c["reference"]["dense"]
+        assert d["stable"] and d["gm_db"] >= c["gm_db"] - 0.02 and d["pm_deg"] >= c["pm_deg"] - 0.02
+        g = c["reference"]["gains"]
+        assert min(g.values()) > 0  # inside the family the tuner searches
+
+
+@pytest.mark.parametrize("case", TEST_CASES)
+def test_pid_reaches_the_global_reference(case):
+    plant = plant_from_dict(case["model"])
+    r = tune([plant], "pid", Constraints(case["gm_db"], case["pm_deg"]), ts_s=case["ts_s"])
+    ref = case["reference"]["crossover_hz_grid"]
+    assert r.objective_value >= 0.97 * ref, (r.objective_value, ref)
+    chk = _recheck(case, r.discrete.sos)
+    assert chk["rho"] < 1.0
+    assert chk["gm_db"] >= case["gm_db"] - 0.02 and chk["pm_deg"] >= case["pm_deg"] - 0.05
+    assert chk["crossover_hz"] == pytest.approx(r.objective_value, rel=1e-3)
