@@ -30,7 +30,8 @@ from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
 from optnano.jsonable import to_jsonable
 from optnano.plants import MBK, Plant
-from optnano.pipeline_mpc import MpcDesign, mpc_design_step, mpc_runs, mpc_step
+from optnano.pipeline_mpc import (MpcDesign, mpc_design_step, mpc_result, mpc_runs,
+                                  mpc_simulations, mpc_step)
 from optnano.pipeline_result import RunResult, StepResult
 from optnano.pipeline_text import summary_text
 from optnano.problem import Problem
@@ -261,20 +262,43 @@ def _warm_simulator(wait: bool) -> None:
         thread.join()
 
 
+#: the simulate step's cost against the MPC's runs on the same trajectories (measured on the
+#: default problem: 0.28 s against 0.93 s), to share the work between two processes
+_SIMULATE_SHARE = 0.3
+
+
+def _share(files: list[str], staging: Path) -> tuple[list[str], list[str]]:
+    """The MPC's trajectories in two shares of about equal work, the first one's beside the
+    simulate step: work estimated by file size (the samples), largest first to the lighter."""
+    size = {f: (staging / f).stat().st_size for f in files}
+    load = [_SIMULATE_SHARE * sum(size.values()), 0.0]
+    shares: tuple[list[str], list[str]] = ([], [])
+    for f in sorted(files, key=lambda f: -size[f]):
+        k = 0 if load[0] <= load[1] else 1
+        shares[k].append(f)
+        load[k] += size[f]
+    return shares
+
+
 def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDesign | None,
                  parallel: bool) -> tuple[StepResult, tuple[StepResult, list[dict[str, Any]]] | None]:
-    """The simulate step and, in a process forked beside it, the designed MPC's runs."""
+    """The simulate step and the designed MPC's runs: a share of the runs in a process forked
+    beside the simulate step, the rest after it."""
     from optnano.workers import fork_call
 
-    mpc = (fork_call(mpc_runs, problem, built, files, staging, parallel=parallel)
-           if built is not None else None)
+    if built is None:
+        return simulate_step(problem, staging, files), None
+    mine, theirs = _share(files, staging) if parallel else (files, [])
+    job = fork_call(mpc_simulations, problem, built, theirs, staging, parallel=parallel)
     try:
         sim = simulate_step(problem, staging, files)
-        return sim, (mpc.result() if mpc is not None else None)
+        runs, seconds = mpc_simulations(problem, built, mine, staging)
+        more, more_s = job.result()
     except BaseException:
-        if mpc is not None:
-            mpc.kill()
+        job.kill()
         raise
+    runs = sorted(runs + more, key=lambda r: files.index(r["trajectory"]))
+    return sim, mpc_result(built, runs, seconds + more_s)
 
 
 def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,

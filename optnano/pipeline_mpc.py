@@ -14,7 +14,8 @@ from optnano.jsonable import to_jsonable
 from optnano.pipeline_result import StepResult
 from optnano.problem import Problem
 
-__all__ = ["MpcDesign", "mpc_design_step", "mpc_runs", "mpc_step"]
+__all__ = ["MpcDesign", "mpc_design_step", "mpc_simulations", "mpc_result", "mpc_runs",
+           "mpc_step"]
 
 
 @dataclass
@@ -54,20 +55,17 @@ def mpc_design_step(problem: Problem, ts_s: float, staging: Path) -> MpcDesign |
     return MpcDesign(design, doc, section.name, files, time.perf_counter() - t0)
 
 
-def mpc_runs(problem: Problem, built: MpcDesign, trajectories: list[str],
-             staging: Path) -> tuple[StepResult, list[dict[str, Any]]]:
-    """The second half of the mpc step: the designed MPC simulated on every trajectory (the
-    stage the problem describes, every effect on); writes ``sim_NN_KIND_mpc.csv``.
-
-    Returns the step and the simulation runs (controller ``mpc``) for ``steps.simulate.runs``.
-    """
+def mpc_simulations(problem: Problem, built: MpcDesign, trajectories: list[str],
+                    staging: Path) -> tuple[list[dict[str, Any]], float]:
+    """The designed MPC simulated on each of ``trajectories`` (the stage the problem describes,
+    every effect on); writes ``sim_NN_KIND_mpc.csv``.  Returns the runs (controller ``mpc``,
+    for ``steps.simulate.runs``) and their time, s."""
     from optnano.mpc import MpcController
     from optnano.mpc.reference import check_reference, read_reference
     from optnano.simulate import simulate
 
     t0 = time.perf_counter()
-    design, doc = built.design, built.doc
-    files = list(built.files)
+    design = built.design
     runs = []
     for traj in trajectories:
         t, R = read_reference(staging / traj, design.axes)
@@ -76,9 +74,16 @@ def mpc_runs(problem: Problem, built: MpcDesign, trajectories: list[str],
         res = simulate(problem, run_ctrl, staging / traj)
         out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
         res.to_csv(staging / out)
-        files.append(out)
         runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
                      "file": out, "qp": run_ctrl.stats.to_dict()})
+    return runs, time.perf_counter() - t0
+
+
+def mpc_result(built: MpcDesign, runs: list[dict[str, Any]],
+               runs_time_s: float) -> tuple[StepResult, list[dict[str, Any]]]:
+    """The mpc step from its design and its runs (in trajectory order); ``time_s`` is the
+    design's time plus the runs' (``runs_time_s``, wherever they ran)."""
+    design, doc = built.design, built.doc
     summary = {"axes": list(design.axes), "ts_s": design.ts_s, "horizon": design.horizon,
                "solver": design.solver.value, "name": built.name,
                "weights": doc["weights"], "bounds": doc["bounds"],
@@ -89,7 +94,16 @@ def mpc_runs(problem: Problem, built: MpcDesign, trajectories: list[str],
                    "max_errors_m": {a: m["max_error_m"] for a, m in r["metrics"]["axes"].items()},
                    "controller_time_us": r["metrics"].get("controller_time_us"),
                    "qp": r["qp"]} for r in runs]}
-    return StepResult("mpc", summary, files, built.time_s + time.perf_counter() - t0), runs
+    files = list(built.files) + [r["file"] for r in runs]
+    return StepResult("mpc", summary, files, built.time_s + runs_time_s), runs
+
+
+def mpc_runs(problem: Problem, built: MpcDesign, trajectories: list[str],
+             staging: Path) -> tuple[StepResult, list[dict[str, Any]]]:
+    """The second half of the mpc step: :func:`mpc_simulations` on every trajectory, then
+    :func:`mpc_result`."""
+    runs, seconds = mpc_simulations(problem, built, trajectories, staging)
+    return mpc_result(built, runs, seconds)
 
 
 def mpc_step(problem: Problem, ts_s: float, trajectories: list[str],

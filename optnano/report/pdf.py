@@ -49,14 +49,48 @@ _PDF_RC = {"pdf.use14corefonts": True, "axes.unicode_minus": False, "font.family
 
 
 def _core_texts(page: Any) -> None:
-    """Every text of a figure drawn into a page (labels, legends, titles) in the core fonts'
-    encoding."""
-    from matplotlib.text import Text
+    """Every text of a figure drawn into a page (labels, legends, titles, fixed tick labels) in
+    the core fonts' encoding.
 
-    for t in page.findobj(Text):
+    The texts are visited where a figure keeps them (figure and axes texts, titles, axis
+    labels, legends, the strings of fixed tick formatters), not by ``findobj``: walking every
+    artist makes each axis build its ticks ahead of the drawing, and took a sixth of the PDF's
+    time.  Generated tick labels are ASCII already (``axes.unicode_minus`` is off).
+    """
+    from matplotlib.ticker import FixedFormatter
+
+    for t in _figure_texts(page):
         s = t.get_text()
         if s and not s.isascii():
             t.set_text(core_text(s))
+    for ax in _all_axes(page):
+        for axis in (ax.xaxis, ax.yaxis):
+            for formatter in (axis.get_major_formatter(), axis.get_minor_formatter()):
+                if isinstance(formatter, FixedFormatter):
+                    formatter.seq = [core_text(str(x)) for x in formatter.seq]
+
+
+def _all_axes(fig: Any) -> list[Any]:
+    out = list(fig.axes)
+    for sub in getattr(fig, "subfigs", []):
+        out += _all_axes(sub)
+    return list(dict.fromkeys(out))
+
+
+def _figure_texts(fig: Any) -> list[Any]:
+    """The Text artists of ``fig`` and its sub-figures, axes and legends (ticks aside)."""
+    texts = list(fig.texts)
+    for leg in getattr(fig, "legends", []):
+        texts += [*leg.get_texts(), leg.get_title()]
+    for sub in getattr(fig, "subfigs", []):
+        texts += _figure_texts(sub)
+    for ax in fig.axes:
+        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label,
+                  *ax.texts]
+        leg = ax.get_legend()
+        if leg is not None:
+            texts += [*leg.get_texts(), leg.get_title()]
+    return texts
 
 
 def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
