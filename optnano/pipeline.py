@@ -364,9 +364,9 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     figures, sims = pool.start("figures"), pool.start("simulate")
     from optnano.report.figbase import preload_drawing
 
-    drawn = [figures.submit(preload_drawing)]
-    sims.submit(_warm_simulator, pool.parallel)
-    built = sims.submit(mpc_design_step, problem, ts, staging, keep=True)
+    drawn = [figures.submit(preload_drawing, background=True)]  # work ahead of need: it takes
+    sims.submit(_warm_simulator, pool.parallel, background=True)  # the CPU this chain leaves
+    built = sims.submit(mpc_design_step, problem, ts, staging, keep=True, background=True)
     steps: list[StepResult] = []
     step(f"measure: {problem.name}")
     frf, st = measure_step(problem, staging)
@@ -374,11 +374,12 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
     ident, st = identify_step(problem, frf, staging)
     steps.append(st)
-    drawn.append(figures.submit(fit_figure, problem, frf, ident.plant, str(ident.spec), staging))
+    drawn.append(figures.submit(fit_figure, problem, frf, ident.plant, str(ident.spec), staging,
+                                background=True))
     step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
     gains, st = tune_step(problem, ident, staging)
     steps.append(st)
-    drawn.append(figures.submit(loop_figure, problem, gains, st.loops, staging))
+    drawn.append(figures.submit(loop_figure, problem, gains, st.loops, staging, background=True))
     step("export")
     steps.append(export_step(problem, staging, st.models))
     step(f"trajectories at {ts:g} s")

@@ -31,10 +31,11 @@ import sys
 import tempfile
 import traceback
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 __all__ = ["parallel_default", "fork_call", "Job", "Kept", "Worker", "Workers", "WorkerDied"]
 
@@ -265,6 +266,50 @@ def _end(pid: int) -> None:
 
 _NOTICE = struct.Struct("<q")
 
+#: the signal that raises a worker's priority back to its caller's (see Worker.submit)
+_PROMOTE = signal.SIGUSR1
+#: how much lower a background call runs (nice increment)
+BACKGROUND_NICE = 10
+
+
+class _Priority:
+    """A worker's priority: lowered for background calls where it can be raised again, and
+    raised for good by :data:`_PROMOTE` (the caller then waits for what is queued)."""
+
+    def __init__(self) -> None:
+        self.base = os.getpriority(os.PRIO_PROCESS, 0)
+        self.promoted = False
+        self.can_raise = self._try_raise()
+        signal.signal(_PROMOTE, self._promote)
+
+    def _try_raise(self) -> bool:
+        """Whether this process may raise its priority (CAP_SYS_NICE): lowered by one and
+        raised back; without the capability the process stays one step lower."""
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, self.base + 1)
+            os.setpriority(os.PRIO_PROCESS, 0, self.base)
+            return True
+        except OSError:
+            return False
+
+    def _promote(self, _signum: int, _frame: Any) -> None:
+        self.promoted = True
+        if self.can_raise:
+            os.setpriority(os.PRIO_PROCESS, 0, self.base)
+
+    @contextmanager
+    def lowered(self, background: bool) -> Iterator[None]:
+        low = background and self.can_raise and not self.promoted
+        if low:
+            os.setpriority(os.PRIO_PROCESS, 0, self.base + BACKGROUND_NICE)
+            if self.promoted:  # promoted while lowering: raised again
+                os.setpriority(os.PRIO_PROCESS, 0, self.base)
+        try:
+            yield
+        finally:
+            if low:
+                os.setpriority(os.PRIO_PROCESS, 0, self.base)
+
 
 class Worker:
     """A forked process running the calls it is sent, in order.
@@ -290,15 +335,18 @@ class Worker:
         jobs_r, self._jobs_w = os.pipe()
         self._done_r, done_w = os.pipe()
         parent = os.getpid()
+        # the promotion signal waits (blocked) until the child has its handler
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {_PROMOTE})
         pid = _fork()
         if pid == 0:
             try:
                 os.close(self._jobs_w)
                 os.close(self._done_r)
                 _in_child(parent)
-                self._serve(jobs_r, done_w)
+                self._serve(jobs_r, done_w, held)
             finally:
                 os._exit(0)
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
         os.close(jobs_r)
         os.close(done_w)
         self._pid = pid
@@ -306,15 +354,19 @@ class Worker:
 
     # -- the child ---------------------------------------------------------------------------
 
-    def _serve(self, jobs_r: int, done_w: int) -> None:
+    def _serve(self, jobs_r: int, done_w: int, mask: set[Any]) -> None:
         kept: dict[int, Any] = {}
+        priority = _Priority()
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a promotion already sent lands now
         while True:
             head = _read_exactly(jobs_r, _NOTICE.size)
             if head is None:
                 return  # the caller closed the pipe: no more work
             (job,) = _NOTICE.unpack(head)
-            fn, args, kwargs, keep = pickle.loads((self._dir / f"{job}.in").read_bytes())
-            ok, value = _outcome(_bound(fn, kept, args, kwargs))
+            fn, args, kwargs, keep, background = pickle.loads(
+                (self._dir / f"{job}.in").read_bytes())
+            with priority.lowered(background):
+                ok, value = _outcome(_bound(fn, kept, args, kwargs))
             if keep:
                 kept[job] = value if ok else _Failed(value)
                 value = None if ok else value
@@ -324,10 +376,16 @@ class Worker:
     # -- the caller --------------------------------------------------------------------------
 
     def submit(self, fn: Callable[..., Any], *args: Any, keep: bool = False,
-               **kwargs: Any) -> Job:
+               background: bool = False, **kwargs: Any) -> Job:
         """Queue ``fn(*args, **kwargs)`` (``fn`` a module-level function; arguments may be
-        :attr:`Job.ref` of this worker's earlier calls).  ``keep``: the result stays in the
-        worker (for later calls, through the job's ``ref``) and :meth:`Job.result` returns None.
+        :attr:`Job.ref` of this worker's earlier calls).
+
+        ``keep``: the result stays in the worker (for later calls, through the job's ``ref``)
+        and :meth:`Job.result` returns None.  ``background``: work done ahead of need, run at
+        a lower priority (nice +10) where the worker can raise it again afterwards, so that it
+        takes only the CPU the caller leaves; the first call submitted without it raises the
+        worker's priority back at once (the calls ahead of it are then on the way to a result
+        the caller waits for).
         """
         job = self._next
         self._next += 1
@@ -341,8 +399,13 @@ class Worker:
                     self._kept[job] = _Failed(exc)
             return Job(done.result, ref=Kept(job))
         (self._dir / f"{job}.in").write_bytes(
-            pickle.dumps((fn, args, kwargs, keep), protocol=pickle.HIGHEST_PROTOCOL))
+            pickle.dumps((fn, args, kwargs, keep, background), protocol=pickle.HIGHEST_PROTOCOL))
         os.write(self._jobs_w, _NOTICE.pack(job))
+        if not background and self._pid > 0:
+            try:
+                os.kill(self._pid, _PROMOTE)
+            except ProcessLookupError:
+                pass  # ended: the result says why
         return Job(lambda: self._wait(job), self.kill, ref=Kept(job))
 
     def _wait(self, job: int) -> Any:

@@ -32,6 +32,22 @@ def _sleep(seconds: float) -> int:
     return os.getpid()
 
 
+def _nice_after(seconds: float) -> int:
+    time.sleep(seconds)
+    return os.getpriority(os.PRIO_PROCESS, 0)
+
+
+def _can_raise_priority() -> bool:
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    job = fork_call(lambda: (os.setpriority(os.PRIO_PROCESS, 0, base + 1),
+                             os.setpriority(os.PRIO_PROCESS, 0, base)), parallel=True)
+    try:
+        job.result()
+        return True
+    except OSError:
+        return False
+
+
 def _die() -> None:
     os._exit(3)
 
@@ -106,3 +122,20 @@ def test_workers_off_by_environment(monkeypatch):
     monkeypatch.setenv("OPTNANO_WORKERS", "0")
     assert parallel_default() is False
     assert fork_call(_pid).result() == os.getpid()
+
+
+@FORK
+def test_background_calls_run_lower_until_a_foreground_call_is_queued():
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    low = base + 10 if _can_raise_priority() else base
+    w = Worker("test", parallel=True)
+    try:
+        assert w.submit(_nice_after, 0.0, background=True).result() == low
+        assert w.submit(_nice_after, 0.0).result() == base
+        slow = w.submit(_nice_after, 1.0, background=True)  # promoted while it sleeps:
+        time.sleep(0.3)
+        w.submit(_pid)  # a foreground call queued behind it
+        assert slow.result() == base
+        assert w.submit(_nice_after, 0.0, background=True).result() == base  # for good
+    finally:
+        w.close()
