@@ -113,6 +113,18 @@ def _summary_text(metrics: dict[str, Any], out: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _names_smc(spec: Any) -> bool:
+    """Does any controller file of ``spec`` hold an smc gains document?"""
+    for path in (spec.values() if isinstance(spec, dict) else [spec]):
+        try:
+            with open(path, encoding="utf-8") as fh:
+                if json.load(fh).get("structure") == "smc":
+                    return True
+        except (OSError, ValueError, AttributeError, TypeError):
+            return True  # let the simulation's reader name what is wrong with the file
+    return False
+
+
 def _is_mpc(spec: Any) -> bool:
     if not isinstance(spec, str) or not spec.endswith(".json"):
         return False
@@ -139,12 +151,32 @@ def _check_axes(args: argparse.Namespace, spec: Any) -> tuple[Any, Any]:
         if unknown:
             raise InputError(f"controller for axis {unknown[0]!r}: the plant's axes are "
                              f"{', '.join(axes)}.")
+        both = [a for a in spec if a in args.free_axis]
+        if both:
+            raise InputError(f"axis {both[0]} has --controller {both[0]}={spec[both[0]]} and "
+                             f"--free-axis {both[0]}; give one of them.")
         bare = [a for a in axes if a not in spec and a not in args.free_axis]
         if bare:
             raise InputError(f"axis {bare[0]} has no --controller; give --controller "
                              f"{bare[0]}=GAINS or leave it free explicitly with --free-axis "
                              f"{bare[0]}.")
+    if args.compensate_coupling and stage.system.n_inputs == 1:
+        raise InputError(f"--compensate-coupling: {args.plant} has one axis, without the eq. (10) "
+                         "coupling to compensate (a coupled plant: optnano plant PROBLEM --coupled).")
     return stage, ref
+
+
+def _notes(stage: Any, ref: Any, info: dict[str, Any]) -> list[str]:
+    """What the run did that the options alone do not say."""
+    out = []
+    if stage.system.n_inputs == 1 and len(ref.axes) > 1:
+        out.append(f"  note: the one-axis plant runs as identical, independent copies on axes "
+                   f"{', '.join(ref.axes)} (seed 001 sec. 4: one control scheme per axis)")
+    ff = info.get("feedforward_axes") or []
+    if info.get("feedforward") and len(ff) < len(info.get("controllers", [])):
+        out.append(f"  note: feedforward on {', '.join(ff) or 'no axis'} (the others' controllers "
+                   "have model terms of their own)")
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -156,6 +188,9 @@ def run(args: argparse.Namespace) -> int:
     if not (np.isfinite(args.hold) and args.hold >= 0):
         raise InputError(f"--hold must be >= 0 s (received {args.hold!r}).")
     spec = _controller_spec(args.controller)
+    if args.smc_linear and not _names_smc(spec):
+        raise InputError("--smc-linear runs an smc document's linear equivalent; none of the "
+                         "controllers given is an smc gains document.")
     stage, ref = _check_axes(args, spec)
     progress("optnano simulate: running the loop ...")
     res = simulate(stage, spec, ref,
@@ -166,6 +201,7 @@ def run(args: argparse.Namespace) -> int:
     metrics = to_jsonable(res.metrics)
     if args.json:
         emit_json(metrics)
-    else:
-        sys.stdout.write(_summary_text(metrics, args.out))  # results on stdout, progress on stderr
+    else:  # results on stdout, progress on stderr
+        sys.stdout.write(_summary_text(metrics, args.out)
+                         + "".join(n + "\n" for n in _notes(stage, ref, res.info)))
     return 0

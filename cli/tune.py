@@ -109,8 +109,9 @@ def _plants(args: argparse.Namespace) -> tuple[list[Any], list[str]]:
         raise InputError("give at least one --plant MODEL (a model document).")
     from optnano.linsys.mimo import load_axis_plant
 
+    # one axis of a coupled document is named plant.json[x]: export and --check find it again
     return ([load_axis_plant(path, args.axis) for path in args.plant],
-            [str(path) for path in args.plant])
+            [f"{path}[{args.axis}]" if args.axis else str(path) for path in args.plant])
 
 
 def _smc_spec(args: argparse.Namespace, plant: Any) -> SmcSpec:

@@ -56,12 +56,23 @@ def _plant_of(G: control.StateSpace):
     return StateSpace(A=np.asarray(G.A), B=np.asarray(G.B), C=np.asarray(G.C), D=np.asarray(G.D))
 
 
-def test_an_integrator_has_no_inverse_to_feed_forward():
-    from optnano.plants.statespace import StateSpace
+@pytest.mark.parametrize("lag", [0.0, 2e-4])
+def test_an_integrating_plant_has_its_inverse_without_a_spring(lag):
+    # G = 1e3 / (s (s + 200)): 1/G = 0.2 s + 1e-3 s^2 exactly; times e^(s lag)
+    G = control.ss(control.tf([1e3], [1.0, 200.0, 0.0]))
+    m, b, k = low_frequency_inverse(mimo_from_plant(_plant_of(G)), "x", lag)
+    assert k == 0.0
+    assert b == pytest.approx(0.2, rel=1e-9)
+    assert m == pytest.approx(1e-3 + 0.2 * lag, rel=1e-9)
+    # a double integrator 1 / (m s^2): the mass
+    m2, b2, k2 = low_frequency_inverse(mimo_from_plant(_plant_of(control.ss(control.tf([4.0], [1.0, 0.0, 0.0])))), "x", 0.0)
+    assert (k2, b2) == (0.0, 0.0) and m2 == pytest.approx(0.25, rel=1e-9)
 
-    plant = StateSpace(A=np.zeros((1, 1)), B=np.ones((1, 1)), C=np.ones((1, 1)), D=np.zeros((1, 1)))
-    with pytest.raises(InputError, match="integrator"):
-        low_frequency_inverse(mimo_from_plant(plant), "x", 0.0)
+
+def test_a_zero_at_the_origin_has_no_inverse_to_feed_forward():
+    G = control.ss(control.tf([1.0, 0.0], [1.0, 3.0, 2.0]))  # s / (s^2 + 3 s + 2)
+    with pytest.raises(InputError, match="s = 0"):
+        low_frequency_inverse(mimo_from_plant(_plant_of(G)), "x", 0.0)
 
 
 def test_the_loop_with_feedforward_is_exact_against_python_control_and_tracks_better():

@@ -8,7 +8,8 @@ document itself allows:
   document's method, sample time and prewarp frequency must have the same frequency response
   as the sections, to :data:`SECTION_RTOL`, from 1e-3 of the Nyquist frequency up to it;
 - the margins, when the plants they name are model documents that can be found (the name as a
-  path, relative to the gains file or the working folder): the tuner's verifier
+  path, relative to the gains file or the working folder; ``plant.json[x]`` for one axis of a
+  coupled document, as ``optnano tune --axis x`` records it): the tuner's verifier
   (:func:`optnano.linsys.verify.verify_controller`) is run again on them and the recorded values
   compared, to :data:`MARGIN_TOL_DB` / :data:`MARGIN_TOL_DEG`.
 
@@ -19,6 +20,7 @@ recorded and were not re-checked.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -92,6 +94,29 @@ def _sections_check(gains: GainsDocument) -> tuple[str, bool | None]:
             "sections.", False)
 
 
+def _split_axis(name: str) -> tuple[str, str | None]:
+    """``plant.json[x]`` (one axis of a coupled document, as ``tune --axis`` names it) ->
+    (``plant.json``, ``x``); any other name -> (name, None)."""
+    m = re.fullmatch(r"(.+\.json)\[([A-Za-z0-9_]+)\]", name)
+    return (m.group(1), m.group(2)) if m else (name, None)
+
+
+def _load(name: str, gains: GainsDocument) -> Any:
+    """The plant a margins entry names, found beside the gains document; None when it cannot
+    be found or is a coupled document without an axis (nothing SISO to re-verify)."""
+    from optnano.linsys.mimo import load_axis_plant
+
+    file, axis = _split_axis(name)
+    path = _find_plant(file, gains)
+    if path is None:
+        return None
+    try:
+        plant = load_axis_plant(path, axis)
+    except (InputError, OSError):
+        return None
+    return plant
+
+
 def _find_plant(name: str, gains: GainsDocument) -> Path | None:
     if not name.endswith(".json"):
         return None
@@ -121,19 +146,14 @@ def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None) -
     were tuned on (what :func:`optnano.pipeline.run_pipeline` passes); other names are looked
     up as model documents beside the gains document.
     """
-    from optnano.plants.document import load_model
-
     given = dict(plants or {})
     text, match = _sections_check(gains)
     warnings = [f"{gains.source or 'the gains document'}: {text}"] if match is False else []
     found, models, missing = [], [], []
     for mg in gains.margins:
         plant = given.get(mg.plant)
-        path = _find_plant(mg.plant, gains) if plant is None else None
-        try:
-            plant = load_model(path) if path is not None else plant
-        except (InputError, OSError):
-            plant = None
+        if plant is None:
+            plant = _load(mg.plant, gains)
         if plant is None:
             missing.append(mg.plant)
             continue

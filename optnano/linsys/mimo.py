@@ -351,7 +351,7 @@ def load_axis_plant(path: str | os.PathLike[str], axis: str | None) -> Plant:
     if axis is None:
         if sysm.n_inputs > 1:
             raise InputError(f"{path}: a coupled plant with axes {', '.join(sysm.axes)}; name the "
-                             "axis to use (axis x or y).")
+                             f"axis to use (optnano tune --axis {sysm.axes[0]}).")
         return plant_from_dict(doc, source=str(path))
     if axis not in sysm.axes:
         raise InputError(f"{path}: has no axis {axis!r} (its axes: {', '.join(sysm.axes)}).")

@@ -114,7 +114,7 @@ def design_mpc(plant: MimoSystem, settings: MpcSettings, source: str = "") -> Mp
     b.check()
     _check_sample_time(plant, settings.ts_s)
     model = discretise(plant, settings.ts_s, settings.compute_delay)
-    y_scale = np.abs(np.diag(plant.dc_gain())) * _u_scale(b)
+    y_scale = _output_scale(plant, settings.ts_s * settings.horizon) * _u_scale(b)
     y_scale = np.where(y_scale > 0, y_scale, 1.0)
     obs = design_observer(model, settings.disturbance, settings.observer_bandwidth_hz,
                           _u_scale(b), y_scale)
@@ -123,6 +123,19 @@ def design_mpc(plant: MimoSystem, settings: MpcSettings, source: str = "") -> Mp
                     source)
     build_condensed(out.prediction(), out.horizon, w, b)  # raises when ill-posed
     return out
+
+
+def _output_scale(plant: MimoSystem, horizon_s: float) -> np.ndarray:
+    """Each output's gain from its own input, for scaling: the static gain, or for a plant that
+    integrates (no static gain) the gain at the horizon's time scale, 1 / horizon rad/s."""
+    try:
+        g = np.abs(np.diag(plant.dc_gain()))
+        if np.all(np.isfinite(g)):
+            return g
+    except np.linalg.LinAlgError:
+        pass
+    f_hz = 1.0 / (2 * np.pi * horizon_s)
+    return np.abs(np.diag(plant.freqresp(f_hz)[0]))
 
 
 def _u_scale(b: Bounds) -> np.ndarray:

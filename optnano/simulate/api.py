@@ -247,6 +247,9 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
+                "feedforward_axes": [a for c, a in zip(ctrls, stage.axes) if c.inverse is not None
+                                     and c.kind is ControllerKind.SOS] if isinstance(ctrls, list)
+                else [],
                 "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
     return res
 
@@ -339,14 +342,24 @@ def _dc_inverse(stage: Stage) -> np.ndarray | None:
 
 
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:
-    """The plant input that holds ``position`` at rest (zero without a static inverse)."""
+    """The plant input that holds ``position`` at rest: the static inverse's; zero for a plant
+    that integrates, when an equilibrium at zero input puts its outputs there (its integrating
+    states carry the position)."""
     if not np.any(position):
         return np.zeros(stage.system.n_inputs)
     inv = _dc_inverse(stage)
-    if inv is None:
-        raise InputError("the trajectory starts away from 0 but the plant has no static "
-                         "inverse (an integrator); start the trajectory at 0.")
-    return inv @ position
+    if inv is not None:
+        return inv @ position
+    from scipy.linalg import null_space
+
+    s = stage.system
+    N = null_space(s.A)  # equilibria at zero input
+    if N.size:
+        alpha = np.linalg.lstsq(s.C @ N, position, rcond=None)[0]
+        if np.allclose(s.C @ N @ alpha, position, rtol=1e-9, atol=1e-12 * np.max(np.abs(position))):
+            return np.zeros(s.n_inputs)
+    raise InputError("the trajectory starts away from 0 but the plant can rest there neither "
+                     "with a static inverse nor at zero input; start the trajectory at 0.")
 
 
 def _command_range(stage: Stage, r: np.ndarray, r0: np.ndarray, W: np.ndarray) -> np.ndarray:
@@ -455,9 +468,12 @@ def _result(stage: Stage, ref: Reference, refs: tuple[np.ndarray, ...],
         circle = _circle(cols[f"r_{ax}"], cols[f"r_{ay}"], rv[:, ix], rv[:, iy])
         if circle is not None:
             keep, center, radius = circle
-            fit = fit_ellipse(ym[keep, ix] + r0[ix], ym[keep, iy] + r0[iy], center, radius)
-            metrics["ellipse"] = {**fit.to_dict(), "reference_radius_m": radius,
-                                  "fitted": "measured path, steady-speed revolutions"}
+            try:
+                fit = fit_ellipse(ym[keep, ix] + r0[ix], ym[keep, iy] + r0[iy], center, radius)
+                metrics["ellipse"] = {**fit.to_dict(), "reference_radius_m": radius,
+                                      "fitted": "measured path, steady-speed revolutions"}
+            except InputError as exc:  # a path that does not go round (axes left free)
+                metrics["ellipse_not_fitted"] = str(exc)
     metrics["controller_time_us"] = timing_metrics(secs)
     metrics["samples"] = int(ref.n)
     return SimResult(cols, metrics, stage.axes)

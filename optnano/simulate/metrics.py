@@ -65,7 +65,11 @@ def _conic(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     D1 = np.column_stack([x * x, x * y, y * y])
     D2 = np.column_stack([x, y, np.ones_like(x)])
     S1, S2, S3 = D1.T @ D1, D1.T @ D2, D2.T @ D2
-    T = -np.linalg.solve(S3, S2.T)
+    try:
+        T = -np.linalg.solve(S3, S2.T)
+    except np.linalg.LinAlgError:
+        raise InputError("the path is not elliptical (it stays on a line or a point): no "
+                         "ellipse fits it.") from None
     M = S1 + S2 @ T
     M = np.array([M[2] / 2.0, -M[1], M[0] / 2.0])
     w, v = np.linalg.eig(M)

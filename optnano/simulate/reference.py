@@ -49,6 +49,13 @@ class Reference:
 
     def extended(self, hold_s: float) -> "Reference":
         """The same references followed by ``hold_s`` seconds at rest at the last point."""
+        from optnano.trajectory.sampling import MAX_SAMPLES
+
+        if not (np.isfinite(hold_s) and hold_s >= 0):
+            raise InputError(f"the hold must be a time >= 0 s (received {hold_s!r}).")
+        if hold_s / self.ts_s + self.n > MAX_SAMPLES:
+            raise InputError(f"a hold of {hold_s:g} s at {self.ts_s:g} s makes more than "
+                             f"{MAX_SAMPLES:,} samples (the trajectories' limit); hold shorter.")
         n_add = int(round(hold_s / self.ts_s))
         if n_add <= 0:
             return self
@@ -77,6 +84,16 @@ def _grid_ts(t: np.ndarray, where: str) -> float:
     k = np.arange(t.size)
     bad = np.nonzero(np.abs(t - (t[0] + k * ts)) > 1e-6 * ts)[0]
     if bad.size:
+        # name the first step that differs from the typical one (a missing or repeated row),
+        # with the typical step, rather than where the drift from the mean step shows
+        dt = np.diff(t)
+        step = float(np.median(dt))
+        odd = np.nonzero(np.abs(dt - step) > 1e-6 * step)[0]
+        if odd.size and step > 0:
+            i = int(odd[0]) + 1
+            raise DataError(f"{where}: row {i + 2} (t = {t[i]:.9g} s) is {dt[i - 1]:.6g} s after "
+                            f"the row before; the other rows are {step:.6g} s apart (a missing or "
+                            "repeated row?).")
         raise DataError(f"{where}: row {bad[0] + 2} (t = {t[bad[0]]:.9g} s) is off the uniform grid "
                         f"of {ts:.6g} s; expected samples at k ts.")
     return ts
