@@ -42,6 +42,7 @@ __all__ = [
     "PlantType",
     "Problem",
     "TunePlant",
+    "bundled_problem_path",
     "default_problem",
     "list_problems",
     "load_problem",
@@ -398,6 +399,15 @@ def _bundled() -> dict[str, Any]:
     root = resources.files("optnano_problems")
     return {entry.name.rsplit(".", 1)[0]: entry for entry in root.iterdir()
             if entry.name.endswith(".yaml")}
+
+
+def bundled_problem_path(name: str) -> Path | None:
+    """The file of a bundled problem's name, when it is one on disk."""
+    entry = _bundled().get(name.replace("-", "_"))
+    try:
+        return Path(str(entry)) if entry is not None and Path(str(entry)).is_file() else None
+    except (TypeError, ValueError):
+        return None
 
 
 def list_problems() -> list[str]:

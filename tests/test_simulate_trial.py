@@ -100,3 +100,17 @@ def test_an_mpc_designs_on_a_plant_that_integrates(files, cli, tmp_path):
     doc.write_text(json.dumps(MimoSystem(A, B, C, np.zeros((2, 2)), 0.0, ("x", "y"), {}).to_dict()))
     r = cli("mpc", "--plant", doc, "--ts", str(TS), "--horizon", "20", "-o", tmp_path / "m.json")
     assert r.code == 0, r
+
+
+def test_paths_are_read_once_while_unchanged_and_again_when_edited(files):
+    from optnano.simulate.filecache import clear
+    from optnano.simulate.resolve import resolve_stage
+
+    clear()
+    a = resolve_stage(files["model"])
+    assert resolve_stage(files["model"]) is a  # kept: the Monte-Carlo case
+    doc = json.loads(files["model"].read_text())
+    doc["parameters"]["k"] = 2 * doc["parameters"]["k"]
+    files["model"].write_text(json.dumps(doc, indent=4))  # another size and time
+    b = resolve_stage(files["model"])
+    assert b is not a and b.system.dc_gain()[0, 0] == pytest.approx(0.5 * a.system.dc_gain()[0, 0])

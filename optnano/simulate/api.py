@@ -23,6 +23,7 @@ from optnano.simulate.controllers import (OPEN_LOOP, AxisController, ControllerK
                                           gains_controller, open_loop_controller, pack_controllers,
                                           zero_controller)
 from optnano.simulate.feedforward import loop_lag_s, low_frequency_inverse
+from optnano.simulate.filecache import by_file
 from optnano.simulate.loopcheck import closed_loop_radius
 from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, reference_masks,
                                       timing_metrics)
@@ -68,7 +69,7 @@ def _reference(trajectory: Any) -> Reference:
     if isinstance(trajectory, Reference):
         return trajectory
     if isinstance(trajectory, (str, os.PathLike)):
-        return read_reference(trajectory)
+        return by_file("trajectory", trajectory, lambda: read_reference(trajectory))
     if hasattr(trajectory, "pos") and hasattr(trajectory, "ts_s"):
         return reference_from_trajectory(trajectory)
     raise InputError("the trajectory must be a trajectory CSV path or a Trajectory "
@@ -85,7 +86,9 @@ def _one_controller(spec: Any, axis: str, stage: Stage, smc_law: bool) -> AxisCo
         return open_loop_controller(*stage.inverse_models[axis])
     if isinstance(spec, str) and spec in ("free", "none", "zero"):
         return zero_controller()
-    if isinstance(spec, (str, os.PathLike, Mapping)):
+    if isinstance(spec, (str, os.PathLike)):
+        return by_file(f"gains smc_law={smc_law}", spec, lambda: gains_controller(spec, smc_law=smc_law))
+    if isinstance(spec, Mapping):
         return gains_controller(spec, smc_law=smc_law)
     raise InputError(f"controller for axis {axis}: expected a gains document, 'open-loop' or "
                      f"an object with reset() and step() (received {type(spec).__name__}).")

@@ -80,8 +80,11 @@ class Stage:
         return self.system.axes
 
     def ideal(self) -> "Stage":
-        """The same plant with every non-ideal effect off (operating point kept)."""
-        return replace(self, settings=self.settings.ideal(), memo={})
+        """The same plant with every non-ideal effect off (operating point kept); kept in the
+        memo, so that its own memo serves repeated runs."""
+        if "ideal" not in self.memo:
+            self.memo["ideal"] = replace(self, settings=self.settings.ideal(), memo={})
+        return self.memo["ideal"]  # type: ignore[no-any-return]
 
     # -- the linear part, creep included -------------------------------------------------
     def augmented_system(self) -> MimoSystem:
@@ -187,6 +190,13 @@ class Stage:
         s = self.system
         if s.n_inputs != 1:
             raise InputError(f"a stage with axes {', '.join(s.axes)} cannot be replicated.")
+        key = ("replicated", tuple(axes))
+        if key not in self.memo:
+            self.memo[key] = self._replicate(axes)
+        return self.memo[key]  # type: ignore[no-any-return]
+
+    def _replicate(self, axes: tuple[str, ...]) -> "Stage":
+        s = self.system
         n = len(axes)
         sysm = MimoSystem(block_diag(*[s.A] * n), block_diag(*[s.B] * n), block_diag(*[s.C] * n),
                           block_diag(*[s.D] * n), s.delay_s, axes, dict(s.units))

@@ -1,0 +1,58 @@
+"""What ``optnano.simulate`` reads from files, kept while the file is unchanged.
+
+A Monte-Carlo or a sweep calls :func:`optnano.simulate.simulate` thousands of times with the
+same paths; reading and building the stage from a problem file each time (YAML, the plant,
+its sampling, the stability check) costs a hundred times the simulation.  Each object read from
+a path is kept under (kind, real path, modification time, size): an edited file is read again.
+A bundled problem's name is resolved to its file first.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any, Callable, TypeVar
+
+__all__ = ["by_file", "clear"]
+
+T = TypeVar("T")
+_MAX = 32
+_CACHE: "OrderedDict[tuple[Any, ...], Any]" = OrderedDict()
+
+
+def _key(kind: str, path: str | os.PathLike[str]) -> tuple[Any, ...] | None:
+    p = Path(path)
+    if not p.is_file():
+        from optnano.problem import bundled_problem_path
+
+        bundled = bundled_problem_path(str(path))
+        if bundled is None:
+            return None  # the loader names what is wrong
+        p = bundled
+    try:
+        st = p.stat()
+        return (kind, os.path.realpath(p), st.st_mtime_ns, st.st_size)
+    except OSError:
+        return None
+
+
+def by_file(kind: str, path: str | os.PathLike[str], load: Callable[[], T]) -> T:
+    """``load()``'s result for ``path``, kept while the file is unchanged (``kind`` tells the
+    readers of one file apart)."""
+    key = _key(kind, path)
+    if key is None:
+        return load()
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]  # type: ignore[no-any-return]
+    value = load()
+    _CACHE[key] = value
+    while len(_CACHE) > _MAX:
+        _CACHE.popitem(last=False)
+    return value
+
+
+def clear() -> None:
+    """Forget everything kept."""
+    _CACHE.clear()
