@@ -94,12 +94,25 @@ def _in_child(parent: int) -> None:
     if os.getppid() != parent:  # the parent ended before prctl: so do we
         os._exit(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _own_streams()
     for fd in list(_CALLER_FDS):
         try:
             os.close(fd)
         except OSError:
             pass
     _CALLER_FDS.clear()
+
+
+def _own_streams() -> None:
+    """The child's ``sys.stdout``/``sys.stderr`` write straight to file descriptors 1 and 2:
+    the caller's stream objects may be redirected (a test's StringIO) or belong to threads that
+    the child does not have (a notebook kernel's), and a warning in a worker must still show."""
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        try:
+            setattr(sys, name, open(fd, "w", buffering=1, closefd=False, encoding="utf-8",
+                                    errors="backslashreplace"))
+        except OSError:
+            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))
 
 
 def _outcome(call: Callable[[], Any]) -> tuple[bool, Any]:
