@@ -385,7 +385,8 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step(f"trajectories at {ts:g} s")
     steps.append(trajectory_step(problem, ts, staging))
     files = [f for f in steps[-1].files if f.endswith(".csv")]
-    step("simulate: open loop, open loop + eq. (10), closed loop")
+    step("simulate: every trajectory on the stage (open loop where the plant has an inverse, "
+         "closed loop)")
     both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
     mpc_section = problem.section("mpc")
     if mpc_section is not None and mpc_section.enabled:

@@ -1,5 +1,5 @@
 """Time-domain figures: trajectories (position to jerk), tracking errors, circles with the
-contour error magnified, and open loop against closed loop against MPC."""
+contour error magnified, and every controller of the run side by side."""
 
 from __future__ import annotations
 
@@ -122,12 +122,16 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400)
         fac, p = si_scale(radius)
         k = np.unique(np.linspace(0, c0["t"].size - 1, min(max_points, c0["t"].size)).astype(int))
         a.plot(fac * c0["r_x"][k], fac * c0["r_y"][k], color="k", lw=0.6, ls="--")
+        mags = []
         for r in rs:
+            assert r.columns is not None
+            # each controller's deviation magnified to about a quarter of the radius
+            worst = float(np.max(contour_error(r.columns)))
+            mags.append(10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0))))
+        # the most magnified first, so that a path shown nearly as it is stays on top
+        for mag, r in sorted(zip(mags, rs), key=lambda mr: -mr[0]):
             c = r.columns
             assert c is not None
-            # each controller's deviation magnified to about a quarter of the radius
-            worst = float(np.max(contour_error(c)))
-            mag = 10 ** np.floor(np.log10(max(0.25 * radius / max(worst, 1e-300), 1.0)))
             x = c["r_x"] + mag * (c["y_x"] - c["r_x"])
             y = c["r_y"] + mag * (c["y_y"] - c["r_y"])
             # each run its own samples: runs of one trajectory may differ in length (a hold)
@@ -145,7 +149,7 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400)
 
 def plot_comparison(runs: Sequence[SimRun], fig: Any = None) -> Any:
     """RMS and maximum tracking error (worst axis) of every simulation, by trajectory and
-    controller, on a log scale: open loop against closed loop against MPC."""
+    controller, on a log scale: every controller of the run side by side."""
     trajs = list(dict.fromkeys(r.trajectory for r in runs))
     ctrls = list(dict.fromkeys(r.label for r in runs))
     fig = new_figure(fig, 3.0)

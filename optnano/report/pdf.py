@@ -255,7 +255,10 @@ def _table(p: _Pager, t: TableBlock) -> None:
         p.y += h
         p.page.add_artist(_rule(p.y - 0.02))
 
-    p.need(len(cap) * _line_h(7.5) + 4 * lh)
+    head_n = max(len(_wrap(h, widths[j])) for j, h in enumerate(t.header))
+    first_n = max([len(_wrap(v, widths[j])) for j, v in enumerate(t.rows[0][:ncol])] or [1]) if t.rows else 1
+    # the caption, the header and at least the first row on one page: no header left alone
+    p.need(len(cap) * _line_h(7.5) + 0.03 + (head_n + first_n) * lh + 0.1)
     p.lines(cap, 7.5, color="0.35")
     p.y += 0.03
     header()

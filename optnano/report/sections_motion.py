@@ -86,7 +86,7 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
     plain = [r for r in runs if not r.variant]
     if len(plain) > 1:
         sec.blocks.append(FigureBlock(
-            "compare", "Open loop against closed loop against MPC: RMS and maximum tracking "
+            "compare", "Every controller of the run side by side: RMS and maximum tracking "
             "error of the worst axis, per trajectory and controller (log scale).",
             partial(ft.plot_comparison, plain), 7.0, 3.0))
     # the figures: the plain runs (variants such as "other axis free" are in the table)

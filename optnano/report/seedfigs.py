@@ -141,6 +141,18 @@ def _near(a: float | None, b: float) -> bool:
     return a is not None and abs(a - b) <= 1e-3 * abs(b)
 
 
+def _xy_noise(run: RunFolder) -> str:
+    """Seed 001 Fig. 9: the RMS error at rest after the move (noise, and what has not settled
+    in the hold), with the model feedforward when the run has it (the loop alone is still
+    settling its integrator 20 ms after a 500 um move)."""
+    for ctrl, what in (("lag-lead+feedforward", "RMS error at rest, with feedforward"),
+                       ("lag-lead", "RMS error at rest (still settling)")):
+        v = _sim(run, ctrl, "*poly*", "steady_rms_m", False, None, False)
+        if v is not None:
+            return _nm(v, what)
+    return _closed(run, "lag-lead", "*poly*", "steady_error_m", "steady error")
+
+
 def _xy_circle(run: RunFolder) -> str:
     """Seed 001 Fig. 11: the tuned loop's contour error, and with the model feedforward when
     the run has that simulation."""
@@ -239,9 +251,8 @@ SEED_FIGURES: dict[str, list[SeedFigure]] = {
         SeedFigure("Fig. 8", "amplifier noise to position, P and T_dx",
                    "area ratio about 4 (closed loop better)", "noise", _noise_ratio),
         SeedFigure("Fig. 9", "distribution of the positioning noise", "< 4 nm RMS closed loop",
-                   "tracking", lambda r: _closed(r, "lag-lead", "*poly*", "steady_error_m",
-                                                 "steady error")),
-        SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "noise",
+                   "tracking", _xy_noise),
+        SeedFigure("Fig. 10", "steps of 500 µm and 20 nm", "(no number given)", "tracking",
                    lambda r: _closed(r, "lag-lead", "*poly*", "max_error_m", "max error (500 µm move)")),
         SeedFigure("Fig. 11", "5 mm diameter circle at 1 Hz", "deviation ≤ 2.25 µm, 12 nm RMS noise",
                    "circles", _xy_circle),

@@ -102,7 +102,7 @@ def run_experiments(problem: Any, gains_path: Path, trajectory_files: list[str],
             other = [a for a in stage.axes if a not in ref.axes]
             r = _one(stage, gains_path, ref, structure, traj, staging,
                      f"{structure.replace('-', '_')}_{other[0]}_free", free_axes=other)
-            r.variant = f"{other[0]} axis free (no controller)"
+            r.variant = f"{other[0]} axis free, no controller"
             r.extra["free_axis"] = other[0]
             free.append(r)
         for name, ctrl in (extra or {}).items():

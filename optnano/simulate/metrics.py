@@ -163,9 +163,9 @@ def steady_mask(vel: np.ndarray, acc: np.ndarray, ts_s: float, settle_s: float) 
 def _axis_stats(e: np.ndarray, u: np.ndarray, steady: np.ndarray, moving: np.ndarray,
                 tail_from: int) -> np.ndarray:
     """(rms e, max |e|, max |e| steady (or from ``tail_from`` without a steady sample), number
-    of those samples, max |e| moving, max |u|) in one pass."""
+    of those samples, max |e| moving, max |u|, rms e over the steady samples) in one pass."""
     n = e.size
-    ss = 0.0
+    ss = sst = 0.0
     emax = st = dyn = umax = 0.0
     nst = 0
     any_steady = False
@@ -180,11 +180,13 @@ def _axis_stats(e: np.ndarray, u: np.ndarray, steady: np.ndarray, moving: np.nda
         umax = max(umax, abs(u[k]))
         if (steady[k] if any_steady else k >= tail_from):
             st = max(st, a)
+            sst += e[k] * e[k]
             nst += 1
         if moving[k]:
             dyn = max(dyn, a)
-    out = np.empty(6)
+    out = np.empty(7)
     out[0], out[1], out[2], out[3], out[4], out[5] = math.sqrt(ss / n), emax, st, nst, dyn, umax
+    out[6] = math.sqrt(sst / nst) if nst > 0 else 0.0
     return out
 
 
@@ -205,6 +207,7 @@ def axis_metrics(e: np.ndarray, u: np.ndarray, saturated: int, steady: np.ndarra
         "rms_error_m": float(v[0]),
         "max_error_m": float(v[1]),
         "steady_error_m": float(v[2]),
+        "steady_rms_m": float(v[6]),
         "steady_samples": int(v[3]),
         "steady_window": "reference at rest and settled" if any_steady else "last 10 % of the run",
         "dynamic_error_m": float(v[4]),
