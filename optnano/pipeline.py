@@ -234,8 +234,10 @@ def simulate_step(problem: Problem, staging: Path, trajectory_files: list[str]) 
     t0 = time.perf_counter()
     runs, free = run_experiments(problem, staging / "gains.json", trajectory_files, staging)
     structure = str(problem.tune.get("structure", "lag-lead"))
-    summary = {"runs": [r.to_dict() for r in [*runs, *free]],  # free ones: "free_axis" says so
+    # runs: one per trajectory and contract controller; the variants in lists of their own
+    summary = {"runs": [r.to_dict() for r in runs if not r.feedforward],
                "other_axis_free": [r.to_dict() for r in free],
+               "feedforward": [r.to_dict() for r in runs if r.feedforward],
                "seed_comparison": seed_comparison(problem, runs, free, structure)}
     files = [r.file for r in [*runs, *free] if r.file]
     return StepResult("simulate", summary, files, time.perf_counter() - t0)

@@ -91,9 +91,11 @@ def _simulate_lines(sim: dict[str, Any]) -> list[str]:
 
     lines = []
     listed = sim.get("runs", [])
-    for r in [*listed, *(f for f in sim.get("other_axis_free", []) if f not in listed)]:
+    others = [*sim.get("other_axis_free", []), *sim.get("feedforward", [])]
+    for r in [*listed, *(f for f in others if f not in listed)]:
         m = r.get("metrics", {})
-        label = r["controller"] + (f" ({r['variant']})" if r.get("variant") else "")
+        label = (r["controller"] + ("+feedforward" if r.get("feedforward") else "")
+                 + (f" ({r['variant']})" if r.get("variant") else ""))
         if m.get("diverged"):
             lines.append(f"  simulate  {r['trajectory']}, {label}: DIVERGED ({m.get('message')})")
             continue

@@ -155,7 +155,8 @@ def test_html_numbers_equal_the_documents(rebuilt):
         assert _num(r[1]) == pytest.approx(md["fn_hz"], rel=1e-3)
         assert _num(r[2]) == pytest.approx(se["fn_hz"], rel=1e-3)
         assert _num(r[3]) == pytest.approx(md["zeta"], rel=1e-3)
-    runs = json.loads((out / "summary.json").read_text())["steps"]["simulate"]["runs"]
+    sim = json.loads((out / "summary.json").read_text())["steps"]["simulate"]
+    runs = [*sim["runs"], *sim.get("other_axis_free", []), *sim.get("feedforward", [])]
     sims = tables["tab-sims"][1:]
     rms = [_num(r[3]) for r in sims]
     want = [a["rms_error_m"] for run in runs for a in run["metrics"]["axes"].values()]

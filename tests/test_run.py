@@ -154,6 +154,14 @@ def test_xy_stage_run_meets_the_seed_margins_on_both_operating_points(tmp_path, 
     for m in gains["margins"]:
         assert m["stable"] and m["gm_db"] >= 12.9 - 1e-6 and abs(m["pm_deg"]) >= 37.2 - 1e-6
     assert (out / "xy_x.h").read_text().count("xy_x_step") >= 1
+    # the seed's 5 mm circle: the loop alone, and with the model feedforward (own list)
+    sim = summary["steps"]["simulate"]
+    circle = [r for r in sim["runs"] if "circle" in r["trajectory"] and r["controller"] == "lag-lead"]
+    ff = [r for r in sim["feedforward"] if "circle" in r["trajectory"]]
+    assert len(circle) == 1 and len(ff) == 1 and ff[0]["controller"] == "lag-lead"
+    alone, fed = circle[0]["metrics"]["ellipse"], ff[0]["metrics"]["ellipse"]
+    assert 10e-6 < alone["max_deviation_m"] < 50e-6  # |T(1 Hz)| = 0.99 of 2.5 mm
+    assert fed["max_deviation_m"] < 1e-7 and fed["residual_rms_m"] < 12e-9  # seed: < 12 nm
 
 
 def test_run_draws_the_fit_and_the_loops(default_run):
@@ -172,8 +180,8 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     assert {r["controller"] for r in runs} >= {"open-loop", "open-loop+compensation", "smc"}
     for r in runs:
         assert r["metrics"]["schema"] == "optnano.sim/1" and (out / r["file"]).is_file()
-    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs
-          if "free_axis" not in r}
+    by = {(r["trajectory"], r["controller"]): r["metrics"]["axes"] for r in runs}
+    assert len(by) == len(runs)  # one run per trajectory and controller (variants: own lists)
     poly = "trajectory_01_poly7.csv"
     ol, olc, cl = (by[(poly, c)] for c in ("open-loop", "open-loop+compensation", "smc"))
     assert cl["x"]["max_error_m"] < ol["x"]["max_error_m"] / 20   # feedback against hysteresis
@@ -181,7 +189,7 @@ def test_default_run_simulates_the_seed_experiments(default_run):
     # the open-loop coupling is the seed's 0.89 % of the 20 um motion, within 5 %
     assert ol["y"]["max_error_m"] == pytest.approx(0.0089 * 20e-6, rel=0.05)
     free = sim["other_axis_free"]
-    assert [r for r in runs if r.get("free_axis") == "y"] == free  # in runs too (contract)
+    assert free and all(r["free_axis"] == "y" and r not in runs for r in free)
     assert free and free[0]["metrics"]["axes"]["y"]["max_error_m"] > 10 * cl["y"]["max_error_m"]
     rows = sim["seed_comparison"]
     assert len(rows) >= 8 and {r["verdict"] for r in rows} <= {"reproduced", "not reproduced"}

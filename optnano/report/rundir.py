@@ -143,7 +143,7 @@ def _sim_runs(folder: Path, summary: dict[str, Any]) -> list[SimRun]:
     sim = (steps.get("simulate") or {}) if isinstance(steps, dict) else {}
     runs: list[SimRun] = []
     listed = sim.get("runs") or []
-    for key in ("runs", "other_axis_free"):
+    for key in ("runs", "other_axis_free", "feedforward"):
         for i, r in enumerate(sim.get(key) or []):
             if key == "other_axis_free" and r in listed:
                 continue  # also in runs (with its free_axis): read once
@@ -152,7 +152,8 @@ def _sim_runs(folder: Path, summary: dict[str, Any]) -> list[SimRun]:
                                  "an object with trajectory, controller and metrics.")
             file = r.get("file") or r.get("sim")
             variant = r.get("variant") or ("other axis free" if key == "other_axis_free" else "")
-            run = SimRun(str(r.get("trajectory", "")), str(r.get("controller", "")),
+            ctrl = str(r.get("controller", "")) + ("+feedforward" if r.get("feedforward") else "")
+            run = SimRun(str(r.get("trajectory", "")), ctrl,
                          dict(r.get("metrics") or {}), str(file) if file else None,
                          variant=str(variant))
             if run.file and (folder / run.file).is_file():

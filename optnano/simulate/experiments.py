@@ -41,9 +41,19 @@ class ExperimentRun:
     variant: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def feedforward(self) -> bool:
+        """A run of the tuned controller with the model feedforward added."""
+        return self.controller.endswith(WITH_FF)
+
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"trajectory": self.trajectory, "controller": self.controller,
+        """The summary's entry: ``controller`` one of the contract's (a feedforward run is the
+        tuned structure's, with ``"feedforward": true``)."""
+        ctrl = self.controller.removesuffix(WITH_FF)
+        d: dict[str, Any] = {"trajectory": self.trajectory, "controller": ctrl,
                              "metrics": self.metrics}
+        if self.feedforward:
+            d["feedforward"] = True
         if self.file:
             d["file"] = self.file
         if self.variant:
