@@ -63,9 +63,11 @@ def _time_v(text: str) -> dict[str, float]:
             "rss_mb": float(field("Maximum resident set size (kbytes)")) / 1024}
 
 
-def run_once(shim: Path, out: Path, workers: bool = True) -> tuple[dict[str, float], dict[str, Any]]:
+def run_once(shim: Path, out: Path, workers: bool = True,
+             nice: int = 0) -> tuple[dict[str, float], dict[str, Any]]:
     """One ``optnano run --out OUT`` with the code of ``shim`` (``workers`` False: in one
-    process, ``OPTNANO_WORKERS=0``): (measures, summary.json)."""
+    process, ``OPTNANO_WORKERS=0``; ``nice``: its niceness increment): (measures,
+    summary.json)."""
     import resource
 
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -79,7 +81,8 @@ def run_once(shim: Path, out: Path, workers: bool = True) -> tuple[dict[str, flo
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run((["/usr/bin/time", "-v"] if timer else []) + cmd, env=env,
-                          cwd=out.parent, capture_output=True, text=True)
+                          cwd=out.parent, capture_output=True, text=True,
+                          preexec_fn=(lambda: os.nice(nice)) if nice else None)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -125,6 +128,10 @@ def main() -> int:
     parser.add_argument("--base", type=Path, default=Path("/tmp/base"),
                         help="a checkout of the baseline (git worktree add /tmp/base 63046dd)")
     parser.add_argument("-n", type=int, default=5, help="runs of each (median)")
+    parser.add_argument("--nice", type=int, default=0,
+                        help="niceness increment of every run, both sides (negative, as root: "
+                        "ahead of the machine's other jobs, to see the runs with the cores "
+                        "nearly to themselves)")
     args = parser.parse_args()
     base = args.base.resolve()
     if not (base / "optnano" / "pipeline.py").is_file():
@@ -138,17 +145,18 @@ def main() -> int:
     try:
         shims = {"base": _shim(base, work / "shim-base"), "now": _shim(ROOT, work / "shim-now")}
         for name, shim in shims.items():  # once each, unmeasured: numba's caches, the OS's files
-            run_once(shim, work / f"warm-{name}" / "result")
+            run_once(shim, work / f"warm-{name}" / "result", nice=args.nice)
         got: dict[str, list[dict[str, float]]] = {"base": [], "now": []}
         summaries: dict[str, Any] = {}
         for i in range(args.n):
             for name, shim in shims.items():
                 out = work / f"{name}-{i}" / "result"
-                measures, summaries[name] = run_once(shim, out)
+                measures, summaries[name] = run_once(shim, out, nice=args.nice)
                 got[name].append(measures)
                 shutil.rmtree(out.parent)
-        _table(got, args.n, rev, here)
-        _, serial = run_once(shims["now"], work / "serial" / "result", workers=False)
+        _table(got, args.n, rev, here, args.nice)
+        _, serial = run_once(shims["now"], work / "serial" / "result", workers=False,
+                             nice=args.nice)
         print("numbers (every summary.json field but the times):")
         for label, a, b in (("now with workers vs now in one process", serial, summaries["now"]),
                             ("now vs base", summaries["base"], summaries["now"])):
@@ -165,9 +173,11 @@ def main() -> int:
     return 0
 
 
-def _table(got: dict[str, list[dict[str, float]]], n: int, rev: str, here: str) -> None:
+def _table(got: dict[str, list[dict[str, float]]], n: int, rev: str, here: str,
+           nice: int) -> None:
     print(f"optnano run (default problem), median of {n} runs each, interleaved; base {rev}, "
-          f"now {here}; load {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
+          f"now {here}; load {', '.join(f'{x:.1f}' for x in os.getloadavg())}"
+          + (f"; nice {nice:+d}" if nice else ""))
     print(f"{'':<32} {'base':>9} {'now':>9} {'now/base':>9}")
     rows = [(f"step {s} time_s [s]", s) for s in STEPS]
     rows += [("wall, /usr/bin/time [s]", "wall"), ("CPU user+sys, all processes [s]", "cpu"),

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from optnano.atomic import atomic_write
+from optnano.atomic import atomic_write_all
 from optnano.errors import InputError, ModelError
 from optnano.frf import FRF
 from optnano.identify import IdentifyResult, identify
@@ -340,6 +340,27 @@ def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
     return out
 
 
+#: the free space /dev/shm needs for the staging folder to go there (the default problem
+#: stages 33 MB)
+SHM_FREE_MIN_BYTES = 1 << 30
+
+
+def _staging_folder() -> Path:
+    """A new staging folder: in /dev/shm (memory: its many small writes and syncs cost
+    nothing, the files are copied out at the end anyway) where that has a GB free and TMPDIR
+    names no other place, else in the temporary folder."""
+    where = None
+    shm = Path("/dev/shm")
+    try:
+        st = os.statvfs(shm)
+        if ("TMPDIR" not in os.environ and shm.is_dir() and os.access(shm, os.W_OK | os.X_OK)
+                and st.f_bavail * st.f_frsize >= SHM_FREE_MIN_BYTES):
+            where = str(shm)
+    except OSError:
+        pass
+    return Path(tempfile.mkdtemp(prefix=".optnano-run-", dir=where))
+
+
 def _earlier_run_files(out: Path) -> list[str]:
     """The files an earlier run wrote into ``out``, from its ``summary.json`` (plain names only)."""
     try:
@@ -438,7 +459,7 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
     """
     out = _prepare_out(out_dir)
     say = progress or (lambda _msg: None)
-    staging = Path(tempfile.mkdtemp(prefix=".optnano-run-"))
+    staging = _staging_folder()
     try:
         mpc = problem.section("mpc")
         step = _Numbered(say, 8 if mpc is not None and mpc.enabled else 7)
@@ -452,8 +473,8 @@ def run_pipeline(problem: Problem, out_dir: str | os.PathLike[str],
         (staging / "summary.json").write_text(json.dumps(to_jsonable(result.to_dict()), indent=2) + "\n")
         (staging / "summary.txt").write_text(summary_text(result) + "\n")
         out.mkdir(parents=True, exist_ok=True)
-        for f in files:  # each file atomically in place (through a link to its target)
-            atomic_write(out / f, (staging / f).read_bytes())
+        # each file atomically in place (through a link to its target), synced together
+        atomic_write_all([(out / f, (staging / f).read_bytes()) for f in files])
         for f in stale:
             (out / f).unlink(missing_ok=True)
         return result
