@@ -41,9 +41,19 @@ class ExperimentRun:
     variant: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def feedforward(self) -> bool:
+        """A run of the tuned controller with the model feedforward added."""
+        return self.controller.endswith(WITH_FF)
+
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"trajectory": self.trajectory, "controller": self.controller,
+        """The summary's entry: ``controller`` one of the contract's (a feedforward run is the
+        tuned structure's, with ``"feedforward": true``)."""
+        ctrl = self.controller.removesuffix(WITH_FF)
+        d: dict[str, Any] = {"trajectory": self.trajectory, "controller": ctrl,
                              "metrics": self.metrics}
+        if self.feedforward:
+            d["feedforward"] = True
         if self.file:
             d["file"] = self.file
         if self.variant:
@@ -102,7 +112,7 @@ def run_experiments(problem: Any, gains_path: Path, trajectory_files: list[str],
             other = [a for a in stage.axes if a not in ref.axes]
             r = _one(stage, gains_path, ref, structure, traj, staging,
                      f"{structure.replace('-', '_')}_{other[0]}_free", free_axes=other)
-            r.variant = f"{other[0]} axis free (no controller)"
+            r.variant = f"{other[0]} axis free, no controller"
             r.extra["free_axis"] = other[0]
             free.append(r)
         for name, ctrl in (extra or {}).items():
