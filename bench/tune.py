@@ -114,8 +114,10 @@ def xy_cases(repeat: int) -> list[dict[str, Any]]:
 
 def print_targets(single: list[dict[str, Any]], xy: list[dict[str, Any]]) -> None:
     """The speed targets (single plant < 1 s, two plants < 2 s) and the XY rows."""
-    print(f"\n{'XY case':>18s} {'plants':>6s} {'objective':>14s} {'crossover':>10s} "
-          f"{'time s':>7s} {'cpu s':>6s} {'1st s':>6s}")
+    print()
+    if xy:
+        print(f"{'XY case':>18s} {'plants':>6s} {'objective':>14s} {'crossover':>10s} "
+              f"{'time s':>7s} {'cpu s':>6s} {'1st s':>6s}")
     for r in xy:
         print(f"{r['name']:>18s} {r['plants']:6d} {r['objective']:>14s} {r['hz']:9.2f}  "
               f"{r['time_s']:7.2f} {r['cpu_s']:6.2f} {r['first_s']:6.2f}")
