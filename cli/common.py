@@ -59,6 +59,18 @@ def positive_float(text: str) -> float:
     return value
 
 
+class Once(argparse.Action):
+    """An option that may be given once: a second value is a conflict (exit 2), not a silent
+    override."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        if getattr(namespace, self.dest, None) not in (None, self.default):
+            parser.error(f"{option_string} given twice ({getattr(namespace, self.dest)} and "
+                         f"{values}); give it once.")
+        setattr(namespace, self.dest, values)
+
+
 def add_common_options(parser: argparse.ArgumentParser, out_help: str | None = None) -> None:
     """Add ``-o/--out``, ``--json`` and ``--debug`` to a command's parser."""
     if out_help is not None:

@@ -20,6 +20,7 @@ from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.structures import make_structure
 from optnano_cli.common import (
     Formatter,
+    Once,
     add_common_options,
     emit_json,
     positive_float,
@@ -56,7 +57,7 @@ def register(sub: Any) -> None:
         epilog=EPILOG, formatter_class=Formatter)
     p.add_argument("--plant", action="append", metavar="MODEL", default=[],
                    help="a model document (model.json, any kind); repeat for several plants")
-    p.add_argument("--axis", default=None, metavar="NAME",
+    p.add_argument("--axis", default=None, metavar="NAME", action=Once,
                    help="the axis to tune of a coupled (multi-axis ss) plant document, e.g. x")
     p.add_argument("--structure", default="lag-lead", choices=[s.value for s in Structure],
                    help="controller structure")
