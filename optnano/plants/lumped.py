@@ -78,14 +78,24 @@ def mck_response(w: Num, M: Any, C: Any, K: Any, f: Any, c: Any) -> tuple[Num, N
         NumPy arrays of the shape of ``w``, or CasADi column vectors.
     """
     if not sym.is_symbolic(w, M, C, K, f, c):
-        wv = np.asarray(w, dtype=float)
-        flat = wv.ravel()
-        Z = (np.asarray(K)[None] - flat[:, None, None] ** 2 * np.asarray(M)[None]
-             + 1j * flat[:, None, None] * np.asarray(C)[None])
-        rhs = np.broadcast_to(np.asarray(f, dtype=complex)[:, None], (flat.size, len(f), 1))
-        X = np.linalg.solve(Z, rhs)[..., 0]
-        g = (X @ np.asarray(c, dtype=float)).reshape(wv.shape)
-        return g.real, g.imag
+        return _mck_numeric(w, M, C, K, f, c)
+    return _mck_symbolic(w, M, C, K, f, c)
+
+
+def _mck_numeric(w: Any, M: Any, C: Any, K: Any, f: Any, c: Any) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mck_response` on numbers: one batched complex solve."""
+    wv = np.asarray(w, dtype=float)
+    flat = wv.ravel()
+    Z = (np.asarray(K)[None] - flat[:, None, None] ** 2 * np.asarray(M)[None]
+         + 1j * flat[:, None, None] * np.asarray(C)[None])
+    rhs = np.broadcast_to(np.asarray(f, dtype=complex)[:, None], (flat.size, len(f), 1))
+    X = np.linalg.solve(Z, rhs)[..., 0]
+    g = (X @ np.asarray(c, dtype=float)).reshape(wv.shape)
+    return g.real, g.imag
+
+
+def _mck_symbolic(w: Any, M: Any, C: Any, K: Any, f: Any, c: Any) -> tuple[Any, Any]:
+    """:func:`mck_response` with a CasADi input: one real 2n x 2n solve mapped over the grid."""
     import casadi as ca
 
     n = int(np.asarray(M).shape[0]) if not sym.is_symbolic(M) else int(M.shape[0])
