@@ -237,45 +237,16 @@ def build_nlp(structure: ControllerStructure, n_rows: int, objective: Objective,
     cphi = ca.cos(ph_c + ph_p)
     g_grid = 0
     for onehot, kind in zip(blocks[5:], kinds):
-        if kind is RowKind.MARGIN:
-            val = margin_region(a, cphi, G, one_m_cos)
-        elif kind is RowKind.MS:
-            val = ca.log(1.0 + 2.0 * ca.exp(a) * cphi + ca.exp(2.0 * a)) + log_ms2
-        elif kind is RowKind.STEP:
-            # a >= floor well below t, a >= -slope (log w - t) well above: |L| may roll off
-            val = a - _GAIN_FLOOR + (_STEP_SLOPE * _STEP_EPS + _GAIN_FLOOR) * _softplus(
-                (logw - y[n]) / _STEP_EPS - _STEP_SHIFT)
-        elif kind is RowKind.BAND:
-            val = a - _GAIN_FLOOR + 1e3 * (1.0 - bmask)
-        else:
-            # the loop has rolled off below -GM at the top of the grid (the Nyquist frequency
-            # of a digital loop): without it IPOPT, whose iterates need not be feasible, can
-            # land on loops with |L| >> 1 everywhere that meet every grid constraint and
-            # encircle -1
-            val = -a
+        val = _row_value(kind, a, cphi, G, one_m_cos, log_ms2, logw, y, n, bmask)
         g_grid = g_grid + onehot * val
     always: list[Any] = []  # other constraints, with their bounds
     lba: list[float] = []
     uba: list[float] = []
     if objective is Objective.MIN_NOISE:
-        eta = y[n]
-        f = eta
+        f = y[n]
         if Nn:
-            o += 3
-            wn_ctrl, logdf = p[o: o + Nn], p[o + Nn: o + 2 * Nn]
-            o += 2 * Nn
-            lm_n, ph_n = structure.logpolar(wn_ctrl, xs, lxs)
-            noise_off = p[o + 3 * Nn * n_plants: o + 3 * Nn * n_plants + n_plants]
-            for j in range(n_plants):
-                base = o + 3 * Nn * j
-                aPn, phPn, aN = (p[base + i * Nn: base + (i + 1) * Nn] for i in range(3))
-                an = lm_n + aPn
-                log_1pl2 = ca.log(1.0 + 2.0 * ca.exp(an) * ca.cos(ph_n + phPn) + ca.exp(2.0 * an))
-                # log sum df |P|^2 / |1 + L|^2, computed with an offset against underflow
-                v = 2.0 * aN - log_1pl2 + logdf - noise_off[j]
-                always.append(eta - (ca.log(ca.sum1(ca.exp(v))) + noise_off[j]))
-                lba.append(0.0)
-                uba.append(np.inf)
+            always = _noise_bounds(structure, p, o + 3, Nn, int(n_plants), xs, lxs, y[n])
+            lba, uba = [0.0] * len(always), [np.inf] * len(always)
     elif objective is Objective.MAX_CROSSOVER:
         f = -y[n]
     else:
@@ -288,6 +259,46 @@ def build_nlp(structure: ControllerStructure, n_rows: int, objective: Objective,
            "g_always": ca.vertcat(*always) if always else ca.MX(0, 1),
            "lba": np.array(lba, dtype=float), "uba": np.array(uba, dtype=float)}
     return out, layout
+
+
+def _row_value(kind: RowKind, a: Any, cphi: Any, G: Any, one_m_cos: Any, log_ms2: Any,
+               logw: Any, y: Any, n: int, bmask: Any) -> Any:
+    """One grid row's constraint (>= 0) of ``kind``: ``a`` = log|L|, ``cphi`` = cos arg L,
+    ``logw`` = log w, ``y[n]`` the log crossover variable (the objectives that have one)."""
+    if kind is RowKind.MARGIN:
+        return margin_region(a, cphi, G, one_m_cos)
+    if kind is RowKind.MS:
+        return ca.log(1.0 + 2.0 * ca.exp(a) * cphi + ca.exp(2.0 * a)) + log_ms2
+    if kind is RowKind.STEP:
+        # a >= floor well below t, a >= -slope (log w - t) well above: |L| may roll off
+        return a - _GAIN_FLOOR + (_STEP_SLOPE * _STEP_EPS + _GAIN_FLOOR) * _softplus(
+            (logw - y[n]) / _STEP_EPS - _STEP_SHIFT)
+    if kind is RowKind.BAND:
+        return a - _GAIN_FLOOR + 1e3 * (1.0 - bmask)
+    # the loop has rolled off below -GM at the top of the grid (the Nyquist frequency of a
+    # digital loop): without it IPOPT, whose iterates need not be feasible, can land on loops
+    # with |L| >> 1 everywhere that meet every grid constraint and encircle -1
+    return -a
+
+
+def _noise_bounds(structure: ControllerStructure, p: Any, o: int, Nn: int, n_plants: int,
+                  xs: list[Any], lxs: list[Any], eta: Any) -> list[Any]:
+    """min-noise: eta >= log of each plant's noise integral (>= 0 each), from the noise grid's
+    parameters starting at ``p[o]``."""
+    wn_ctrl, logdf = p[o: o + Nn], p[o + Nn: o + 2 * Nn]
+    o += 2 * Nn
+    lm_n, ph_n = structure.logpolar(wn_ctrl, xs, lxs)
+    noise_off = p[o + 3 * Nn * n_plants: o + 3 * Nn * n_plants + n_plants]
+    out = []
+    for j in range(n_plants):
+        base = o + 3 * Nn * j
+        aPn, phPn, aN = (p[base + i * Nn: base + (i + 1) * Nn] for i in range(3))
+        an = lm_n + aPn
+        log_1pl2 = ca.log(1.0 + 2.0 * ca.exp(an) * ca.cos(ph_n + phPn) + ca.exp(2.0 * an))
+        # log sum df |P|^2 / |1 + L|^2, computed with an offset against underflow
+        v = 2.0 * aN - log_1pl2 + logdf - noise_off[j]
+        out.append(eta - (ca.log(ca.sum1(ca.exp(v))) + noise_off[j]))
+    return out
 
 
 def full_nlp(built: dict[str, Any]) -> dict[str, Any]:
