@@ -250,11 +250,16 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
-                "feedforward_axes": [a for c, a in zip(ctrls, stage.axes) if c.inverse is not None
-                                     and c.kind is ControllerKind.SOS] if isinstance(ctrls, list)
-                else [],
+                "feedforward_axes": _fed_axes(ctrls, stage.axes),
                 "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
     return res
+
+
+def _fed_axes(ctrls: list[AxisController] | StepController, axes: tuple[str, ...]) -> list[str]:
+    """The axes whose gains controller has the model feedforward added."""
+    if not isinstance(ctrls, list):
+        return []
+    return [a for c, a in zip(ctrls, axes) if c.kind is ControllerKind.SOS and c.inverse is not None]
 
 
 def _with_feedforward(ctrls: list[AxisController] | StepController, stage: Stage, ts: float,
@@ -272,8 +277,15 @@ def _with_feedforward(ctrls: list[AxisController] | StepController, stage: Stage
                          "none of these controllers is one (the sliding-mode law, the open-loop "
                          "inverse and the MPC have model terms of their own).")
     lag = loop_lag_s(stage.system, ts, delay)
-    return [replace(c, inverse=low_frequency_inverse(stage.system, a, lag))
-            if c.kind == ControllerKind.SOS else c for c, a in zip(ctrls, stage.axes)]
+    out = []
+    for c, a in zip(ctrls, stage.axes):
+        if c.kind == ControllerKind.SOS:
+            key = ("feedforward", a, lag)  # kept with the stage: a Monte-Carlo computes it once
+            if key not in stage.memo:
+                stage.memo[key] = low_frequency_inverse(stage.system, a, lag)
+            c = replace(c, inverse=stage.memo[key])
+        out.append(c)
+    return out
 
 
 def _run_until_done(sampled: Any, eff: Any, sens: Any, ctrls: Any, W: np.ndarray,
