@@ -223,9 +223,10 @@ class Evaluator:
 
 
 def dense_check(model: dict[str, Any], ts: float, corners: np.ndarray, log_k: float,
-                n: int = 200000) -> dict[str, Any]:
-    """Every crossing on a far denser grid (the stored figures)."""
-    ev = Evaluator(model, ts, 0.0, 0.0, n=n)
+                n: int = 200000, evaluator: type | None = None) -> dict[str, Any]:
+    """Every crossing on a far denser grid (the stored figures); ``evaluator`` the family's
+    (default this module's lag-lead :class:`Evaluator`)."""
+    ev = (evaluator or Evaluator)(model, ts, 0.0, 0.0, n=n)
     zd, pd, kd = ev.controller(corners)
     k = kd * np.exp(log_k)
     L = k * np.prod(ev.z[:, None] - zd[None], axis=1) / np.prod(ev.z[:, None] - pd[None], axis=1) * ev.P

@@ -151,21 +151,7 @@ def reference(case: dict[str, Any], popsize: int, maxiter: int, seed: int,
 def dense_check(model: dict[str, Any], ts: float, shape: np.ndarray, log_k: float,
                 n: int = 200000) -> dict[str, Any]:
     """Every crossing of the reference design on a far denser grid (the stored figures)."""
-    ev = PidEvaluator(model, ts, 0.0, 0.0, n=n)
-    zd, pd, kd = ev.controller(shape)
-    k = kd * np.exp(log_k)
-    L = k * np.prod(ev.z[:, None] - zd[None], axis=1) / np.prod(ev.z[:, None] - pd[None], axis=1) * ev.P
-    a = np.log(np.abs(L))
-    gc = np.nonzero(np.sign(a[:-1]) != np.sign(a[1:]))[0]
-    pms = [float(np.degrees(abs(np.angle(-L[i])))) for i in gc]
-    im = L.imag
-    pc = np.nonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (L.real[:-1] < 0))[0]
-    gms = [float(-20 * np.log10(abs(L[i]))) for i in pc]
-    if L.real[-1] < 0:
-        gms.append(float(-20 * np.log10(abs(L[-1]))))
-    return {"crossover_hz": float(ev.w[gc[0]] / (2 * np.pi)) if gc.size else None,
-            "gm_db": min(gms, key=abs) if gms else None, "pm_deg": min(pms) if pms else None,
-            "stable": ev.stable(zd, pd, k), "gain_crossings": int(gc.size)}
+    return ref.dense_check(model, ts, shape, log_k, n, evaluator=PidEvaluator)
 
 
 def redo(name: str) -> int:
