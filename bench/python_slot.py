@@ -36,9 +36,10 @@ def former_loop(sp, eff, sens, ctrl, W, noise_u, noise_y, r, rv, ra, bound):
     w = np.zeros(nu)
     padded = np.vstack([r, np.repeat(r[-1:], horizon, axis=0)])
     lag, m = sp.feedthrough_lag, sp.d + 2
+    c_csr = K.csr(sp.C)
     ctrl.reset()
     for k in range(n):
-        K.stage_sense(x, sp.C, sp.D, ring, (k - lag) % m if k >= lag else -1, noise_y, k, sens,
+        K.stage_sense(x, c_csr, sp.D, ring, (k - lag) % m if k >= lag else -1, noise_y, k, sens,
                       y[k], ym[k])
         if not np.all(np.abs(y[k]) <= bound):
             return y, ym, u, sat, secs[:k], k

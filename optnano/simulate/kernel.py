@@ -103,31 +103,14 @@ def _quantise(v: float, lo: float, hi: float, lsb: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def stage_sense(x: np.ndarray, C: np.ndarray, D: np.ndarray, ring: np.ndarray, lag_slot: int,
-                noise: np.ndarray, k: int, sens: np.ndarray, y: np.ndarray, ym: np.ndarray) -> None:
+def stage_sense(z: np.ndarray, out_c: tuple, D: np.ndarray, ring: np.ndarray,  # type: ignore[type-arg]
+                lag_slot: int, noise: np.ndarray, k: int, sens: np.ndarray, y: np.ndarray,
+                ym: np.ndarray) -> None:
     """True and measured outputs at sample ``k`` (writes ``y`` and ``ym``).
 
-    ``ring[lag_slot]`` is the plant input in force at t_k (``lag_slot < 0``: none yet);
-    ``noise[k]`` the sensor noise.  Rows are indexed, not sliced: no array views in the loop.
+    ``out_c`` is C in :func:`csr` form over z = [x, ...]; ``ring[lag_slot]`` is the plant input
+    in force at t_k (``lag_slot < 0``: none yet); ``noise[k]`` the sensor noise.
     """
-    for j in range(C.shape[0]):
-        acc = 0.0
-        for i in range(x.size):
-            acc += C[j, i] * x[i]
-        if lag_slot >= 0:
-            for i in range(ring.shape[1]):
-                acc += D[j, i] * ring[lag_slot, i]
-        y[j] = acc
-        off = sens[j, S_OFFSET]  # the start position: the A/D reads absolute positions
-        ym[j] = _quantise(acc + off + noise[k, j], sens[j, S_ADC_LO], sens[j, S_ADC_HI],
-                          sens[j, S_ADC_LSB]) - off
-
-
-@njit(cache=True, inline="always")
-def _sense(z: np.ndarray, out_c: tuple, D: np.ndarray, ring: np.ndarray,  # type: ignore[type-arg]
-           lag_slot: int, noise: np.ndarray, k: int, sens: np.ndarray, y: np.ndarray,
-           ym: np.ndarray) -> None:
-    """:func:`stage_sense` with C in :func:`csr` form over z = [x, ...]."""
     ptr, idx, val = out_c
     for j in range(y.size):
         acc = 0.0
@@ -335,7 +318,7 @@ def run_loop(step_m: tuple, out_c: tuple, D: np.ndarray,  # type: ignore[type-ar
     slot = 0  # k % m
     for k in range(n_steps):
         lag_slot = -1 if k < lag else (slot - lag if slot >= lag else slot - lag + m)
-        _sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y, ym)
+        stage_sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y, ym)
         for j in range(ny):
             y_out[k, j] = y[j]
             ym_out[k, j] = ym[j]
@@ -385,7 +368,7 @@ def stage_observe(k: int, z: np.ndarray, out_c: tuple, D: np.ndarray,  # type: i
     output left ``div_bound`` (m)."""
     m = ring.shape[0]
     lag_slot = -1 if k < lag else (k - lag) % m
-    _sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y_out[k], ym_out[k])
+    stage_sense(z, out_c, D, ring, lag_slot, noise_y, k, sens, y_out[k], ym_out[k])
     for j in range(y_out.shape[1]):
         if not (abs(y_out[k, j]) <= div_bound):
             return False
