@@ -7,6 +7,8 @@ smooth margin region, Ms, Nyquist count) and the best stable ones (closed-loop p
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from optnano.errors import InfeasibleError, InputError
@@ -51,9 +53,6 @@ def starting_points(problem: TuneProblem, cons: Constraints, objective: Objectiv
     if objective is Objective.MIN_NOISE and cons.bandwidth_hz:
         lo = max(lo, 2 * np.pi * cons.bandwidth_hz)
     wcs = np.geomspace(lo, max(hi, lo * 1.01), N_CROSSOVERS)
-    G = cons.gm_db * np.log(10.0) / 20.0
-    omc = 1.0 - np.cos(np.radians(cons.pm_deg))
-    log_ms2 = 2.0 * np.log(10.0 ** ((cons.ms_db or 0.0) / 20.0))
     aP = [np.log(np.abs(pl)) for pl in problem.p_loop]
     phP = [np.angle(pl) for pl in problem.p_loop]
     scored = []
@@ -67,35 +66,60 @@ def starting_points(problem: TuneProblem, cons: Constraints, objective: Objectiv
             x = problem.structure.scale_gain(x, float(np.exp(shift)))
             # (re-evaluated: a structure may move more than its gain, e.g. smc's lag pole)
             lm, ph = problem.structure.logpolar(cw, x, np.log(x))
-            a = [lm + ap for ap in aP]
-            worst = np.inf
-            cross = np.inf
-            nyq: bool | None = True
-            for j, (ai, pp) in enumerate(zip(a, phP)):
-                c = np.cos(ph + pp)
-                if nyq is not False:
-                    st = nyquist_stable(np.exp(ai + 1j * (ph + pp)),
-                                        problem.n_int_ctrl + problem.n_int_plant[j], problem.n_unstable[j])
-                    nyq = st if st is not True else nyq
-                worst = min(worst, float(np.min(margin_region(ai, c, G, omc))))
-                if cons.ms_db is not None:
-                    l2 = np.log(np.maximum(1.0 + 2.0 * np.exp(ai) * c + np.exp(2 * ai), 1e-300))
-                    worst = min(worst, float(np.min(l2 + log_ms2)))
-                neg = np.nonzero(ai < 0)[0]
-                cross = min(cross, float(problem.w[neg[0]]) if neg.size else float(problem.w[-1]))
-            if objective is Objective.MIN_NOISE and cons.bandwidth_hz:
-                worst = min(worst, 0.0 if cross >= 2 * np.pi * cons.bandwidth_hz * 0.999 else -1.0)
-            if objective is Objective.MAX_INTEGRAL_GAIN:
-                try:
-                    score = float(np.log(abs(problem.structure.controller(x).integral_gain())))
-                except InputError:
-                    continue
-            else:
-                score = float(np.log(cross))
-            # Nyquist-unstable shapes rank last (kept only for the error report)
-            penalty = 0.0 if nyq else (-1e3 if nyq is None else -2e3)
-            scored.append((worst >= 0.0 and nyq is not False, score + penalty,
-                           worst + (penalty if nyq is False else 0.0), x, float(wc)))
+            one = _score(problem, cons, objective, x, [lm + ap for ap in aP], [ph + pp for pp in phP])
+            if one is not None:
+                scored.append((*one, x, float(wc)))
+    return _pick(problem, scored, n_starts)
+
+
+def _score(problem: TuneProblem, cons: Constraints, objective: Objective, x: np.ndarray,
+           a: list[np.ndarray], phase: list[np.ndarray]) -> tuple[bool, float, float] | None:
+    """(feasible and Nyquist-stable, score, worst constraint value) of one shape, from each
+    plant's log|L| ``a`` and arg L ``phase`` on the grid; None when it has no integral gain
+    to score."""
+    G = cons.gm_db * np.log(10.0) / 20.0
+    omc = 1.0 - np.cos(np.radians(cons.pm_deg))
+    log_ms2 = 2.0 * np.log(10.0 ** ((cons.ms_db or 0.0) / 20.0))
+    worst = np.inf
+    cross = np.inf
+    nyq: bool | None = True
+    for j, (ai, ph) in enumerate(zip(a, phase)):
+        c = np.cos(ph)
+        if nyq is not False:
+            st = nyquist_stable(np.exp(ai + 1j * ph),
+                                problem.n_int_ctrl + problem.n_int_plant[j], problem.n_unstable[j])
+            nyq = st if st is not True else nyq
+        worst = min(worst, float(np.min(margin_region(ai, c, G, omc))))
+        if cons.ms_db is not None:
+            l2 = np.log(np.maximum(1.0 + 2.0 * np.exp(ai) * c + np.exp(2 * ai), 1e-300))
+            worst = min(worst, float(np.min(l2 + log_ms2)))
+        neg = np.nonzero(ai < 0)[0]
+        cross = min(cross, float(problem.w[neg[0]]) if neg.size else float(problem.w[-1]))
+    if objective is Objective.MIN_NOISE and cons.bandwidth_hz:
+        worst = min(worst, 0.0 if cross >= 2 * np.pi * cons.bandwidth_hz * 0.999 else -1.0)
+    if objective is Objective.MAX_INTEGRAL_GAIN:
+        try:
+            score = float(np.log(abs(problem.structure.controller(x).integral_gain())))
+        except InputError:
+            return None
+    else:
+        score = float(np.log(cross))
+    # Nyquist-unstable shapes rank last (kept only for the error report)
+    penalty = 0.0 if nyq else (-1e3 if nyq is None else -2e3)
+    return (worst >= 0.0 and nyq is not False, score + penalty,
+            worst + (penalty if nyq is False else 0.0))
+
+
+def _pick(problem: TuneProblem, scored: list[tuple[Any, ...]],
+          n_starts: int) -> list[tuple[np.ndarray, float]]:
+    """The starts from the scored shapes: distinct closed-loop stable ones, feasible by score
+    first, then the least infeasible; without any, the best scored.
+
+    Raises
+    ------
+    InfeasibleError
+        Nothing was scored.
+    """
     feas = sorted((s for s in scored if s[0]), key=lambda s: -s[1])
     infeas = sorted((s for s in scored if not s[0]), key=lambda s: -s[2])
     out: list[tuple[np.ndarray, float]] = []
