@@ -9,18 +9,11 @@ import numpy as np
 
 from optnano.errors import DataError, InfeasibleError
 from optnano.mpc.design import MpcDesign
+from optnano.simulate.reference import parse_rows
 
 __all__ = ["read_reference", "check_reference"]
 
 
-
-def _parse_rows(rows: list[str]) -> np.ndarray:
-    """The comma-separated rows as a float array: numpy's C parser, and where it refuses a row,
-    Python's ``float`` on every value (which raises ValueError on a value that is no number)."""
-    try:
-        return np.loadtxt(rows, delimiter=",", comments=None, dtype=float, ndmin=2)
-    except ValueError:
-        return np.array([[float(v) for v in ln.split(",")] for ln in rows], dtype=float)
 
 def read_reference(path: str | os.PathLike[str], axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(t, R): the times (s) and the positions of ``axes`` (m, one column each) of a trajectory CSV.
@@ -44,7 +37,7 @@ def read_reference(path: str | os.PathLike[str], axes: tuple[str, ...]) -> tuple
         raise DataError(f"{p}: expected the columns t and {' or '.join(axes)} (received "
                         f"{', '.join(header)}).")
     try:
-        data = _parse_rows(lines[1:])
+        data = parse_rows(lines[1:])
     except ValueError:
         raise DataError(f"{p}: every value must be a number.") from None
     if data.ndim != 2 or data.shape[1] != len(header) or not np.all(np.isfinite(data)):

@@ -15,7 +15,7 @@ import numpy as np
 
 from optnano.errors import DataError, InputError
 
-__all__ = ["Reference", "read_reference", "reference_from_trajectory"]
+__all__ = ["Reference", "read_reference", "reference_from_trajectory", "parse_rows"]
 
 AXIS_NAMES = ("x", "y")
 
@@ -67,7 +67,7 @@ class Reference:
 
 
 
-def _parse_rows(rows: list[str]) -> np.ndarray:
+def parse_rows(rows: list[str]) -> np.ndarray:
     """The comma-separated rows as a float array: numpy's C parser, and where it refuses a row,
     Python's ``float`` on every value (which raises ValueError on a value that is no number)."""
     try:
@@ -122,7 +122,7 @@ def read_reference(path: str | os.PathLike[str]) -> Reference:
         raise DataError(f"{where}: missing column(s) {', '.join(missing)}; a trajectory file has "
                         "t, x, vx, ax, jx (and y, vy, ay, jy).")
     try:
-        data = _parse_rows(lines[1:])
+        data = parse_rows(lines[1:])
     except ValueError as exc:
         raise DataError(f"{where}: a value is not a number ({exc}).") from None
     if data.ndim != 2 or data.shape[0] == 0 or data.shape[1] != len(header):
