@@ -26,7 +26,7 @@ from optnano.errors import ModelError
 from optnano.jsonable import read_json
 from optnano.linsys.controller import Controller
 from optnano.linsys.discretise import DiscreteController, DiscreteMethod
-from optnano.linsys.sos import validate_sos
+from optnano.linsys.sos import sos_zpk, validate_sos
 
 __all__ = ["SCHEMA", "GAINS_SCHEMA", "DEFAULT_UNITS", "MARGIN_FIELDS", "Margin",
            "GainsDocument", "load_gains", "gains_from_dict", "save_gains", "controller_dict",
@@ -265,9 +265,7 @@ def _discrete(disc: Any, w: str, source: str | None) -> DiscreteController:
         raise ModelError(f"{w}field discrete.method is {method!r}; expected one of "
                          f"{', '.join(x.value for x in DiscreteMethod)}.") from None
     sos = validate_sos(disc.get("sos"), "discrete.sos", source)
-    from scipy.signal import sos2zpk
-
-    zd, pd, kd = sos2zpk(sos)
+    zd, pd, kd = sos_zpk(sos)
     pw = disc.get("prewarp_hz")
     prewarp = 2 * np.pi * _number(pw, "discrete.prewarp_hz", w) if pw is not None else None
     return DiscreteController(sos, ts, m, prewarp, zd, pd, float(kd))

@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks, medfilt
 
 __all__ = ["ModeGuess", "mbk_guess", "pick_peaks", "residues_ls", "modes_guess",
            "sk_fit"]
@@ -65,6 +64,8 @@ def pick_peaks(f_hz: np.ndarray, H: np.ndarray, n_max: int | None = None,
     mag_db = 20 * np.log10(np.maximum(np.abs(H), 1e-300))
     # a running median removes isolated outliers (spikes) before the peaks are looked for
     k = 5 if f_hz.size >= 50 else 3 if f_hz.size >= 9 else 1
+    from scipy.signal import find_peaks, medfilt  # scipy.signal takes 0.7 s to import
+
     sm = medfilt(mag_db, k) if k > 1 else mag_db
     sm[: k // 2], sm[sm.size - k // 2:] = mag_db[: k // 2], mag_db[sm.size - k // 2:]
     idx, props = find_peaks(sm, prominence=min_prominence_db)

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
-from scipy import signal
 
 from optnano.enums import parse_enum
 from optnano.errors import InputError, ModelError
 from optnano.linsys.controller import Controller
+from optnano.linsys.sos import sos_freqresp, sos_state_space
 from optnano.linsys.statespace import transmission_zeros
 
 __all__ = ["DiscreteMethod", "DiscreteController", "discretise", "tustin_warp"]
@@ -68,29 +68,11 @@ class DiscreteController:
     def freqresp_w(self, w_rad_s: np.ndarray) -> np.ndarray:
         """C_d(exp(j w ts)) at angular frequencies ``w_rad_s`` (rad/s), from the sections."""
         w = np.atleast_1d(np.asarray(w_rad_s, dtype=float))
-        _, h = signal.sosfreqz(self.sos, worN=w * self.ts_s)
-        return h
+        return sos_freqresp(self.sos, w * self.ts_s)
 
     def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """A discrete state-space realisation (A, B, C, D) of the cascade of sections."""
-        A = np.zeros((0, 0))
-        B = np.zeros((0, 1))
-        C = np.zeros((1, 0))
-        D = np.ones((1, 1))
-        for sec in self.sos:
-            a_, b_, c_, d_ = signal.tf2ss(sec[:3], sec[3:])
-            a_, b_, c_, d_ = (np.atleast_2d(v) for v in (a_, b_, c_, d_))
-            # series: previous system's output feeds this section
-            n1, n2 = A.shape[0], a_.shape[0]
-            An = np.zeros((n1 + n2, n1 + n2))
-            An[:n1, :n1] = A
-            An[n1:, :n1] = b_ @ C
-            An[n1:, n1:] = a_
-            Bn = np.vstack([B, b_ @ D])
-            Cn = np.hstack([d_ @ C, c_])
-            Dn = d_ @ D
-            A, B, C, D = An, Bn, Cn, Dn
-        return A, B, C, D
+        return sos_state_space(self.sos)
 
 
 def tustin_warp(w_rad_s: np.ndarray, ts_s: float, prewarp_rad_s: float | None) -> np.ndarray:
@@ -118,6 +100,8 @@ def _zpk_to_sos(z: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
     ``scipy.signal.zpk2sos`` pads missing zeros at the origin, which multiplies the filter by
     z (a one-sample advance) for each; those sections are shifted back here (b0 = 0).
     """
+    from scipy import signal  # here, not at the top: importing scipy.signal takes 0.7 s
+
     r = p.size - z.size
     sos = np.array(signal.zpk2sos(z, p, k), dtype=float)
     if r <= 0:
@@ -155,6 +139,8 @@ def discretise(ctrl: Controller, ts_s: float, method: DiscreteMethod | str = Dis
         If a continuous pole is unstable (other than integrators) or a discrete pole lands
         outside the unit circle.
     """
+    from scipy import signal
+
     m = DiscreteMethod.parse(method)
     if not (np.isfinite(ts_s) and ts_s > 0):
         raise InputError(f"the sample time must be > 0 s (received {ts_s!r}).")

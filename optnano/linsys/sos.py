@@ -22,7 +22,7 @@ import numpy as np
 from optnano.errors import ModelError
 
 __all__ = ["A0_TOL", "INTEGRATOR_TOL", "validate_sos", "section_poles", "check_section_stable",
-           "count_integrators"]
+           "count_integrators", "sos_freqresp", "sos_state_space", "sos_zpk"]
 
 #: how far a0 may be from 1 before a row is rejected (it is then divided out exactly)
 A0_TOL = 1e-12
@@ -159,3 +159,60 @@ def _fmt(p: complex) -> str:
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def sos_freqresp(sos: np.ndarray, w_rad_sample: np.ndarray) -> np.ndarray:
+    """The cascade's response H(exp(j w)) at ``w_rad_sample`` (rad/sample: w ts).
+
+    Each section's numerator and denominator evaluated in z^-1 and the ratios multiplied,
+    as ``scipy.signal.sosfreqz`` does (the same figures to rounding; numpy only, so the
+    processes that draw and simulate need not import scipy.signal, 0.7 s).
+    """
+    sections = np.atleast_2d(np.asarray(sos, dtype=float))
+    zi = np.exp(-1j * np.atleast_1d(np.asarray(w_rad_sample, dtype=float)))
+    h = np.ones(zi.shape, dtype=complex)
+    for b0, b1, b2, a0, a1, a2 in sections:
+        h *= (b0 + zi * (b1 + zi * b2)) / (a0 + zi * (a1 + zi * a2))
+    return h
+
+
+def _section_state_space(sec: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The controllable canonical form of one section (scipy ``tf2ss``'s realisation):
+    A = [[-a1, -a2], [1, 0]], B = [1, 0]^T, C = [b1 - b0 a1, b2 - b0 a2], D = b0, after
+    dividing by a0.  Two states always (a first-order section keeps its pole at z = 0)."""
+    b0, b1, b2, a0, a1, a2 = (float(v) for v in sec)
+    b0, b1, b2, a1, a2 = b0 / a0, b1 / a0, b2 / a0, a1 / a0, a2 / a0
+    return (np.array([[-a1, -a2], [1.0, 0.0]]), np.array([[1.0], [0.0]]),
+            np.array([[b1 - b0 * a1, b2 - b0 * a2]]), np.array([[b0]]))
+
+
+def sos_state_space(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A discrete state-space realisation (A, B, C, D) of the cascade of sections, the first
+    section's output feeding the second's input; two states per section."""
+    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    for sec in np.atleast_2d(np.asarray(sos, dtype=float)):
+        a_, b_, c_, d_ = _section_state_space(sec)
+        n1, n2 = A.shape[0], a_.shape[0]
+        An = np.zeros((n1 + n2, n1 + n2))
+        An[:n1, :n1], An[n1:, :n1], An[n1:, n1:] = A, b_ @ C, a_
+        A, B, C, D = An, np.vstack([B, b_ @ D]), np.hstack([d_ @ C, c_]), d_ @ D
+    return A, B, C, D
+
+
+def sos_zpk(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Zeros, poles (z-plane) and gain of the cascade, two of each per section, as
+    ``scipy.signal.sos2zpk`` gives them: a section's leading zero numerator coefficients are
+    stripped, its gain is its first non-zero b over a0, and the zeros a section lacks are
+    left at z = 0."""
+    sections = np.atleast_2d(np.asarray(sos, dtype=float))
+    z = np.zeros(2 * sections.shape[0], dtype=complex)
+    p = np.zeros(2 * sections.shape[0], dtype=complex)
+    k = 1.0
+    for i, sec in enumerate(sections):
+        b, a = sec[:3] / sec[3], sec[3:] / sec[3]
+        nz = np.flatnonzero(b)
+        b = b[nz[0]:] if nz.size else b[-1:]
+        zi, pi = np.roots(b / b[0]) if b[0] != 0 else np.zeros(0), np.roots(a)
+        z[2 * i:2 * i + zi.size], p[2 * i:2 * i + pi.size] = zi, pi
+        k *= float(b[0])
+    return z, p, k

@@ -19,6 +19,7 @@ from optnano.gains import GainsDocument, gains_from_dict
 from optnano.linsys.loop import LoopSpec
 from optnano.linsys.loop import loop_response as linsys_loop_response
 from optnano.plants import Plant
+from optnano.report.figbase import style_axes
 
 __all__ = ["plot_fit", "plot_loops", "loop_response", "phases_on_one_branch"]
 
@@ -77,7 +78,7 @@ def plot_fit(frf: FRF, plant: Plant, path: str | os.PathLike[str], title: str = 
     a3.set_ylabel("|model/data - 1|")
     a3.set_xlabel("frequency [Hz]")
     for a in (a1, a2, a3):
-        a.grid(True, which="both", lw=0.3)
+        style_axes(a)
     fig.suptitle(title or f"identification: {frf.source}", fontsize=10)
     return _save(fig, path)
 
@@ -159,7 +160,7 @@ def plot_loops(gains: Mapping[str, Any], plants: Sequence[Plant], names: Sequenc
     a2.set_xlabel("frequency [Hz]")
     a1.legend(loc="best", fontsize=7, ncol=2)
     for a in (a1, a2):
-        a.grid(True, which="both", lw=0.3)
+        style_axes(a)
     cons = gains.get("constraints", {})
     head = f"{gains.get('structure', '')} loop" + (
         f", GM >= {cons.get('gm_db')} dB, PM >= {cons.get('pm_deg')} deg" if cons else "")

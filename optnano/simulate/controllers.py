@@ -30,7 +30,7 @@ from optnano.jsonable import read_json
 from optnano.simulate import kernel as K
 
 __all__ = ["ControllerKind", "AxisController", "StepController", "gains_controller",
-           "open_loop_controller", "zero_controller", "pack_controllers", "sos_state_space",
+           "open_loop_controller", "zero_controller", "pack_controllers",
            "smc_parameters",
            "OPEN_LOOP"]
 
@@ -216,15 +216,3 @@ def pack_controllers(ctrls: Sequence[AxisController]) -> tuple[np.ndarray, ...]:
     return kind, sos, nsec, smc, inv
 
 
-def sos_state_space(sos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """A discrete realisation (A, B, C, D) of the cascade of sections (for the stability check)."""
-    from scipy import signal
-
-    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    for sec in sos:
-        a_, b_, c_, d_ = (np.atleast_2d(v) for v in signal.tf2ss(sec[:3], sec[3:]))
-        n1, n2 = A.shape[0], a_.shape[0]
-        An = np.zeros((n1 + n2, n1 + n2))
-        An[:n1, :n1], An[n1:, :n1], An[n1:, n1:] = A, b_ @ C, a_
-        A, B, C, D = An, np.vstack([B, b_ @ D]), np.hstack([d_ @ C, c_]), d_ @ D
-    return A, B, C, D

@@ -13,7 +13,8 @@ import numpy as np
 from scipy.linalg import block_diag
 
 from optnano.linsys.mimo import SampledMimo
-from optnano.simulate.controllers import AxisController, ControllerKind, sos_state_space
+from optnano.linsys.sos import sos_state_space
+from optnano.simulate.controllers import AxisController, ControllerKind
 
 __all__ = ["closed_loop_radius"]
 
