@@ -22,7 +22,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from optnano.atomic import atomic_write_all
 from optnano.errors import InputError, ModelError
@@ -36,6 +36,9 @@ from optnano.pipeline_result import RunResult, StepResult
 from optnano.pipeline_text import summary_text
 from optnano.problem import Problem
 from optnano.workers import Workers
+
+if TYPE_CHECKING:
+    from optnano.report.figrender import RenderedFigure
 
 __all__ = ["StepResult", "RunResult", "MpcDesign", "measure_step", "identify_step", "fit_figure",
            "tune_step", "loop_figure", "export_step", "trajectory_step", "simulate_step",
@@ -303,27 +306,45 @@ def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDe
     return sim, mpc_result(built, runs, seconds + more_s)
 
 
-def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
-                command_line: list[str] | None = None,
-                parallel: bool | None = None) -> StepResult:
-    """The last step: ``report.html`` and ``report.pdf`` from the staged documents (rendered
-    side by side in two processes unless ``parallel`` is False; see
-    :func:`optnano.report.write_report`).
-
-    Also stages ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
-    ``optnano report DIR`` rebuilds the same reports from the folder alone.
-    """
-    from optnano.report import write_report
+def stage_problem(problem: Problem, staging: Path, command_line: list[str] | None = None) -> None:
+    """Stage ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
+    ``optnano report DIR`` rebuilds the same reports from the folder alone."""
     from optnano.report.provenance import provenance_record
 
-    t0 = time.perf_counter()
     text = Path(problem.path).read_text(encoding="utf-8")
     (staging / "problem.yaml").write_text(text, encoding="utf-8")
     record = provenance_record(text, str(problem.path), command_line)
     (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+
+
+def design_figures(problem: Problem, staging: Path, steps: list[StepResult],
+                   out_dir: str) -> dict[str, RenderedFigure]:
+    """The report's figures of the data and fit, the loop and the trajectories, drawn from the
+    staged documents (complete once the trajectories are written; the simulations do not
+    change them): drawn while the simulations run, used by :func:`report_step`."""
+    from optnano.report.build import draw_figures
+
+    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
+    return draw_figures(staging, summary, problem)
+
+
+def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
+                command_line: list[str] | None = None, parallel: bool | None = None,
+                figures: dict[str, RenderedFigure] | None = None) -> StepResult:
+    """The last step: ``report.html`` and ``report.pdf`` from the staged documents (see
+    :func:`optnano.report.write_report`; ``figures``: those drawn already).
+
+    Stages ``problem.yaml`` and ``provenance.json`` first unless they are there
+    (:func:`stage_problem`).
+    """
+    from optnano.report import write_report
+
+    t0 = time.perf_counter()
+    if not (staging / "provenance.json").is_file():
+        stage_problem(problem, staging, command_line)
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
     files = write_report(staging, summary=summary, command_line=command_line, problem=problem,
-                         parallel=parallel)
+                         parallel=parallel, figures=figures)
     return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
                                                   "provenance.json"], time.perf_counter() - t0)
 
@@ -411,6 +432,10 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step("simulate: every trajectory on the stage (open loop where the plant has an inverse, "
          "closed loop)")
     both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
+    stage_problem(problem, staging, command_line)
+    # drawn as the simulations leave CPU (they come first: the last figures need them)
+    early = figures.submit(design_figures, problem, staging, list(steps), out, keep=True,
+                           background=True)
     mpc_section = problem.section("mpc")
     if mpc_section is not None and mpc_section.enabled:
         step("mpc: the coupled stage's MPC, simulated on every trajectory")
@@ -421,7 +446,7 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
         sim.summary.setdefault("runs", []).extend(mpc[1])
     step("report: report.html and report.pdf")
     report = figures.submit(report_step, problem, staging, steps, out, command_line,
-                            pool.parallel)
+                            pool.parallel, early.ref)
     for job in drawn:
         job.result()
     steps.append(report.result())

@@ -87,8 +87,6 @@ def summary_text(result: RunResult) -> str:
 
 def _simulate_lines(sim: dict[str, Any]) -> list[str]:
     """summary.txt lines of the simulate step: one per run, then the seeds' figures beside ours."""
-    from optnano.simulate.experiments import comparison_text
-
     lines = []
     listed = sim.get("runs", [])
     others = [*sim.get("other_axis_free", []), *sim.get("feedforward", [])]
@@ -106,4 +104,17 @@ def _simulate_lines(sim: dict[str, Any]) -> list[str]:
     if rows:
         lines.append("  the seeds' figures beside the simulated ones:")
         lines += comparison_text(rows)
+    return lines
+
+
+def comparison_text(rows: list[dict[str, Any]]) -> list[str]:
+    """The seed comparison (``steps.simulate.seed_comparison``) as aligned text lines."""
+    def f(v: float | None) -> str:
+        return "-" if v is None else f"{v * 1e9:.4g} nm" if abs(v) < 1e-6 else f"{v * 1e6:.4g} um"
+
+    lines = []
+    for r in rows:
+        bound = "<" if r["seed_says"] == "below" else "~"
+        lines.append(f"    {r['experiment'][:70]:70s} seed {bound}{f(r['seed_m']):>10s}  "
+                     f"sim {f(r['simulated_m']):>10s}  {r['verdict']}")
     return lines

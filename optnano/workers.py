@@ -22,6 +22,7 @@ interrupted command.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import shutil
@@ -72,9 +73,19 @@ def _fork() -> int:
             stream.flush()
         except (AttributeError, OSError, ValueError):
             pass
-    with warnings.catch_warnings():  # Python 3.12+ warns about forking with threads alive
-        warnings.simplefilter("ignore", DeprecationWarning)
-        return os.fork()
+    # what exists now goes to the collector's permanent generation, in the child and (until the
+    # fork is made) here: the child's collections then never walk the inherited objects, which
+    # would write to every one of them and copy the whole inherited heap page by page
+    gc.freeze()
+    pid = -1
+    try:
+        with warnings.catch_warnings():  # Python 3.12+ warns about forking with threads alive
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+    finally:
+        if pid != 0:
+            gc.unfreeze()
+    return pid
 
 
 #: prctl(2) option: the signal a process receives when the thread that forked it ends

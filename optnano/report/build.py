@@ -12,19 +12,27 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
 from optnano.atomic import atomic_write, check_writable
 from optnano.errors import InputError, OptnanoError
-from optnano.report.content import Para, Report, Section, TableBlock
+from optnano.report.content import FigureBlock, Para, Report, Section, TableBlock
+from optnano.report.figrender import RenderedFigure, render_figures
 from optnano.report.rundir import RunFolder, load_run
 from optnano.workers import fork_call
 
-__all__ = ["build_report", "write_report", "ReportFiles", "REPORT_FILES"]
+if TYPE_CHECKING:
+    from optnano.report.pdfplace import Placement
+
+__all__ = ["build_report", "write_report", "draw_figures", "ReportFiles", "REPORT_FILES",
+           "DESIGN_SECTIONS"]
 
 REPORT_FILES = ("report.html", "report.pdf")
+#: the sections whose figures show only what exists before the simulations (data and fit, the
+#: loop, the trajectories)
+DESIGN_SECTIONS = ("fit", "loop", "trajectories")
 
 
 @dataclass
@@ -146,13 +154,22 @@ def _has_simulate() -> bool:
 
 def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
                  command_line: Sequence[str] | None = None, problem: Any = None,
-                 parallel: bool | None = None) -> ReportFiles:
+                 parallel: bool | None = None,
+                 figures: Mapping[str, RenderedFigure] | None = None) -> ReportFiles:
     """Build the report of ``folder`` and write ``report.html`` and ``report.pdf`` into it.
 
     Both are rendered in memory first and then written atomically, so a failure leaves any
-    existing reports exactly as they were.  The PDF is rendered in a process forked once the
-    report is built, beside the HTML, unless ``parallel`` is False (default
+    existing reports exactly as they were.  Each figure is drawn once for both reports; once
+    the report is built, a forked process draws the PDF's pages and a share of the figures
+    while this one draws the others, unless ``parallel`` is False (default
     :func:`optnano.workers.parallel_default`).
+
+    Parameters
+    ----------
+    figures : mapping, optional
+        Figures drawn already (figure key -> :class:`RenderedFigure`, e.g. by
+        :func:`draw_figures` while the run was still simulating); the report's other figures
+        are drawn here.
 
     Raises
     ------
@@ -160,7 +177,8 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         The folder is not a run folder, a document is invalid, or it is not writable.
     """
     from optnano.report.html import render_html
-    from optnano.report.pdf import render_pdf
+    from optnano.report.pdf import PAGE_H_IN
+    from optnano.report.pdfplace import place_figures
 
     t0 = time.perf_counter()
     path = Path(folder)
@@ -172,14 +190,66 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     for name in REPORT_FILES:
         check_writable(path / name)
     report = build_report(path, summary, command_line, problem)
-    pdf = fork_call(render_pdf, report, parallel=parallel)  # the child has the built report
+    have = {k: v for k, v in (figures or {}).items() if k in {b.key for b in report.figures()}}
+    mine, theirs = _share([b for b in report.figures() if b.key not in have])
+    job = fork_call(_pages_and, report, theirs, parallel=parallel)  # the child has the report
     try:
-        html_text = render_html(report)
-        pdf_bytes = pdf.result()
+        drawn = {**have, **render_figures(mine)}
+        pages, placements, outline, their_figures = job.result()
     except BaseException:
-        pdf.kill()
+        job.kill()
         raise
+    drawn.update(their_figures)
+    html_text = render_html(report, drawn)
+    pdf_bytes = place_figures(pages, placements, {k: f.pdf for k, f in drawn.items()}, PAGE_H_IN,
+                              outline)
     html_path = atomic_write(path / REPORT_FILES[0], html_text)
     pdf_path = atomic_write(path / REPORT_FILES[1], pdf_bytes)
     return ReportFiles(html_path, pdf_path, len(html_text.encode("utf-8")), len(pdf_bytes),
                        len(report.figures()), float(np.round(time.perf_counter() - t0, 4)))
+
+
+#: the PDF's pages (text and tables, the figures' regions empty) cost about three figures
+_PAGES_WEIGHT = 3.0
+
+
+def _share(blocks: list[FigureBlock]) -> tuple[list[FigureBlock], list[FigureBlock]]:
+    """The figures split between this process and the one that also draws the pages, for about
+    the same work on each: the largest first, each to the side with less to do (a figure's
+    work taken as its area, the pages as three mean figures)."""
+    if not blocks:
+        return [], []
+    area = {id(b): b.width_in * b.height_in for b in blocks}
+    load = [0.0, _PAGES_WEIGHT * sum(area.values()) / len(blocks)]
+    sides: tuple[list[FigureBlock], list[FigureBlock]] = ([], [])
+    for b in sorted(blocks, key=lambda x: -area[id(x)]):
+        i = 0 if load[0] <= load[1] else 1
+        sides[i].append(b)
+        load[i] += area[id(b)]
+    return sides
+
+
+def _pages_and(report: Report, blocks: list[FigureBlock]) -> tuple[bytes, list[Placement],
+                                                                  list[tuple[str, int]],
+                                                                  dict[str, RenderedFigure]]:
+    """The PDF's pages (:func:`optnano.report.pdf.render_pages`) and the figures of
+    ``blocks``, drawn in this process."""
+    from optnano.report.pdf import render_pages
+
+    pages, placements, outline = render_pages(report)
+    return pages, placements, outline, render_figures(blocks)
+
+
+def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
+                 problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS
+                 ) -> dict[str, RenderedFigure]:
+    """The figures of ``sections`` of the report of ``folder`` as it is now, drawn.
+
+    ``optnano run`` draws the design and trajectory figures while the simulations run: the
+    documents they show (the data, the model, the gains, the trajectories) are complete by
+    then and no longer change, so each figure is the one the finished report would draw.
+    """
+    report = build_report(folder, summary, problem=problem)
+    blocks = [b for sec in report.sections if sec.key in sections for b in sec.blocks
+              if isinstance(b, FigureBlock)]
+    return render_figures(blocks)

@@ -22,7 +22,10 @@ FIG_WIDTH_IN = 7.0
 _RC = {"font.size": 8.0, "axes.titlesize": 8.5, "axes.labelsize": 8.0, "legend.fontsize": 7.0,
        "xtick.labelsize": 7.0, "ytick.labelsize": 7.0, "lines.linewidth": 1.0,
        "axes.grid": False, "svg.fonttype": "none", "pdf.fonttype": 3,
-       "axes.prop_cycle": None}
+       "axes.prop_cycle": None,
+       # titles just above their axes (no tick labels go on top): matplotlib's automatic
+       # title position measures every axis's tick labels first, an eighth of a figure's time
+       "axes.titley": 1.0, "axes.titlepad": 4.0}
 
 
 def preload_drawing() -> None:

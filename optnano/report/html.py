@@ -4,14 +4,14 @@ no reference to any other file or server; print CSS for paper."""
 from __future__ import annotations
 
 import html
-import io
-import re
-from typing import Any
+from typing import TYPE_CHECKING, Any, Mapping
 
 from optnano.report.content import Code, FigureBlock, Para, Report, TableBlock
-from optnano.report.figbase import rc
 
-__all__ = ["render_html", "figure_svg", "compact_svg"]
+if TYPE_CHECKING:
+    from optnano.report.figrender import RenderedFigure
+
+__all__ = ["render_html", "figure_svg"]
 
 _CSS = """
 :root { --ink:#1d232b; --muted:#5b6570; --rule:#d5dae0; --flag:#fff3c4; --accent:#1f5fa8; }
@@ -58,30 +58,9 @@ footer { margin-top: 3rem; color: var(--muted); font-size: .8rem; }
 
 def figure_svg(block: FigureBlock) -> str:
     """The figure drawn at its natural size, as an inline ``<svg>`` element (no XML prolog)."""
-    import matplotlib
+    from optnano.report.figrender import render_figure
 
-    params = rc()
-    params["svg.hashsalt"] = f"optnano-fig-{block.number}-{block.key}"  # unique ids per figure
-    with matplotlib.rc_context(params):
-        fig = block.draw(fig=None)
-        buf = io.StringIO()
-        fig.savefig(buf, format="svg")
-    return compact_svg(buf.getvalue())
-
-
-_NUMBER = re.compile(r"(-?\d+\.\d{2})\d+")
-
-
-def compact_svg(text: str) -> str:
-    """matplotlib's SVG without its XML prolog, path coordinates rounded to 1/100 pt (a
-    third of the bytes; 1/7200 inch is far below what a screen or printer shows)."""
-    text = text[text.index("<svg"):]
-
-    def path(m: "re.Match[str]") -> str:
-        return ' d="' + _NUMBER.sub(r"\1", m.group(1)).replace("\n", " ") + '"'
-
-    text = re.sub(r' d="([^"]*)"', path, text)
-    return re.sub(r' (x|y)="(-?\d+\.\d{2})\d+"', r' \1="\2"', text)
+    return render_figure(block).svg
 
 
 def _is_num(cell: str) -> bool:
@@ -110,14 +89,14 @@ def _table(t: TableBlock) -> str:
     return "\n".join(out)
 
 
-def _block(b: Any) -> str:
+def _block(b: Any, svg: Mapping[str, str]) -> str:
     if isinstance(b, Para):
         cls = f' class="{b.kind}"' if b.kind else ""
         return f"<p{cls}>{html.escape(b.text)}</p>"
     if isinstance(b, TableBlock):
         return _table(b)
     if isinstance(b, FigureBlock):
-        return (f'<figure id="fig-{b.number}">{figure_svg(b)}<figcaption><b>Figure {b.number}.</b> '
+        return (f'<figure id="fig-{b.number}">{svg[b.key]}<figcaption><b>Figure {b.number}.</b> '
                 f"{html.escape(b.caption)}</figcaption></figure>")
     if isinstance(b, Code):
         cap = f'<p class="note">{html.escape(b.caption)}</p>' if b.caption else ""
@@ -125,8 +104,20 @@ def _block(b: Any) -> str:
     raise TypeError(f"unknown report block {type(b).__name__}")
 
 
-def render_html(report: Report) -> str:
-    """The whole report as one HTML document (UTF-8 text)."""
+def render_html(report: Report, figures: Mapping[str, RenderedFigure] | None = None) -> str:
+    """The whole report as one HTML document (UTF-8 text).
+
+    Parameters
+    ----------
+    report : Report
+        The report.
+    figures : mapping, optional
+        Its figures already drawn (figure key -> :class:`RenderedFigure`); the others are
+        drawn here.
+    """
+    from optnano.report.figrender import render_figures
+
+    svg = {k: v.svg for k, v in render_figures(report.figures(), figures).items()}
     parts = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
              '<meta name="viewport" content="width=device-width, initial-scale=1">',
              f"<title>{html.escape(report.title)}</title><style>{_CSS}</style></head><body>",
@@ -135,7 +126,7 @@ def render_html(report: Report) -> str:
                                    for s in report.sections) + "</ol></nav>"]
     for i, s in enumerate(report.sections, 1):
         parts.append(f'<section id="sec-{s.key}"><h2>{i}. {html.escape(s.title)}</h2>')
-        parts.extend(_block(b) for b in s.blocks)
+        parts.extend(_block(b, svg) for b in s.blocks)
         parts.append("</section>")
     parts.append("<footer>Written by optnano from the documents of the run folder; every "
                  "figure is drawn from them.</footer></body></html>")

@@ -1,10 +1,12 @@
-"""The report as a paginated A4 PDF, drawn by matplotlib (``PdfPages``).
+"""The report as a paginated A4 PDF: pages drawn by matplotlib (``PdfPages``), figures put in.
 
-Why matplotlib and not HTML-to-PDF: the figures are matplotlib figures already, so each one is
-drawn straight into its region of the page as vector graphics; no browser or extra library is
-needed (a wheel installed anywhere writes the PDF), and it is fast.  Text and tables are laid
-out here: headings keep with what follows, tables split between pages with their header
-repeated, figures never split.
+Why matplotlib and not HTML-to-PDF: the figures are matplotlib figures already, vector
+graphics in both reports; no browser is needed (a wheel installed anywhere writes the PDF), and
+it is fast.  Text and tables are laid out here: headings keep with what follows, tables split
+between pages with their header repeated, figures never split.  A figure's region is left
+empty on its page and the figure, drawn once for both reports
+(:mod:`optnano.report.figrender`), is put into it afterwards (:mod:`optnano.report.pdfplace`);
+the sections are the PDF's bookmarks.
 """
 
 from __future__ import annotations
@@ -13,84 +15,23 @@ import io
 import logging
 import re
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Mapping
 
 from optnano.report.content import Code, FigureBlock, Para, Report, TableBlock
+from optnano.report.corefonts import PDF_RC, core_text
 from optnano.report.figbase import rc
+from optnano.report.pdfplace import Placement, place_figures
 
-__all__ = ["render_pdf", "PAGE_W_IN", "PAGE_H_IN"]
+if TYPE_CHECKING:
+    from optnano.report.figrender import RenderedFigure
+
+__all__ = ["render_pdf", "render_pages", "PAGE_W_IN", "PAGE_H_IN"]
 
 PAGE_W_IN, PAGE_H_IN = 8.27, 11.69
 MARGIN_IN = 0.6
 TEXT_W_IN = PAGE_W_IN - 2 * MARGIN_IN
 _CHAR_EM = 0.54  # mean advance of a Helvetica character (digits 0.556), in em, for wrapping
 _FLAG = "#fff3c4"
-
-
-#: characters of the report outside the core fonts' encoding (cp1252), and their stand-ins
-_CORE_SUBST = str.maketrans({"≥": ">=", "≤": "<=", "−": "-", "→": "->", "ζ": "zeta", "√": "sqrt",
-                             "∫": "int ", "∞": "inf", "⁻": "-", "⁰": "0", "¹": "1", "⁴": "4",
-                             "⁵": "5", "⁶": "6", "⁷": "7", "⁸": "8", "⁹": "9", "Ω": "Ohm",
-                             "λ": "lambda", "τ": "tau", "ω": "omega", "φ": "phi", "Δ": "delta"})
-
-
-def core_text(s: str) -> str:
-    """``s`` in the PDF core fonts' encoding (cp1252): the few mathematical characters the
-    report uses spelled out, anything else unknown as ``?``."""
-    return s.translate(_CORE_SUBST).encode("cp1252", "replace").decode("cp1252")
-
-
-#: the PDF is drawn in the core fonts (no embedding): matplotlib's PDF writer lays out and
-#: embeds TrueType text glyph by glyph, ~5 ms a line of a table, seconds for a report; the core
-#: fonts cost about 1/25 of that.  Text is spelled in their encoding (:func:`core_text`).
-_PDF_RC = {"pdf.use14corefonts": True, "axes.unicode_minus": False, "font.family": "sans-serif",
-           "font.sans-serif": ["Helvetica"], "font.monospace": ["Courier"],
-           "mathtext.default": "regular"}
-
-
-def _core_texts(page: Any) -> None:
-    """Every text of a figure drawn into a page (labels, legends, titles, fixed tick labels) in
-    the core fonts' encoding.
-
-    The texts are visited where a figure keeps them (figure and axes texts, titles, axis
-    labels, legends, the strings of fixed tick formatters), not by ``findobj``: walking every
-    artist makes each axis build its ticks ahead of the drawing, and took a sixth of the PDF's
-    time.  Generated tick labels are ASCII already (``axes.unicode_minus`` is off).
-    """
-    from matplotlib.ticker import FixedFormatter
-
-    for t in _figure_texts(page):
-        s = t.get_text()
-        if s and not s.isascii():
-            t.set_text(core_text(s))
-    for ax in _all_axes(page):
-        for axis in (ax.xaxis, ax.yaxis):
-            for formatter in (axis.get_major_formatter(), axis.get_minor_formatter()):
-                if isinstance(formatter, FixedFormatter):
-                    formatter.seq = [core_text(str(x)) for x in formatter.seq]
-
-
-def _all_axes(fig: Any) -> list[Any]:
-    out = list(fig.axes)
-    for sub in getattr(fig, "subfigs", []):
-        out += _all_axes(sub)
-    return list(dict.fromkeys(out))
-
-
-def _figure_texts(fig: Any) -> list[Any]:
-    """The Text artists of ``fig`` and its sub-figures, axes and legends (ticks aside)."""
-    texts = list(fig.texts)
-    for leg in getattr(fig, "legends", []):
-        texts += [*leg.get_texts(), leg.get_title()]
-    for sub in getattr(fig, "subfigs", []):
-        texts += _figure_texts(sub)
-    for ax in fig.axes:
-        texts += [ax.title, ax._left_title, ax._right_title, ax.xaxis.label, ax.yaxis.label,
-                  *ax.texts]
-        leg = ax.get_legend()
-        if leg is not None:
-            texts += [*leg.get_texts(), leg.get_title()]
-    return texts
 
 
 def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
@@ -113,7 +54,8 @@ class _Pager:
     page: Any = None
     y: float = 0.0  # inches from the top of the page
     n: int = 0
-    outline: list[tuple[str, int]] = field(default_factory=list)
+    outline: list[tuple[str, int]] = field(default_factory=list)  # (title, 0-based page)
+    placements: list[Placement] = field(default_factory=list)
 
     def new_page(self) -> None:
         from matplotlib.figure import Figure
@@ -294,19 +236,13 @@ def _band(y_in: float, h_in: float) -> Any:
 
 
 def _figure(p: _Pager, f: FigureBlock) -> None:
-    from matplotlib.gridspec import GridSpec
-
+    """Room for the figure (scaled to the text width if wider), its caption below; the figure
+    itself is put in afterwards (:func:`optnano.report.pdfplace.place_figures`)."""
     cap = _wrap(f"Figure {f.number}. {f.caption}", _chars(TEXT_W_IN, 7.5))
     w = min(f.width_in, TEXT_W_IN)
     h = f.height_in * w / f.width_in
     p.need(h + len(cap) * _line_h(7.5) + 0.1)
-    left = MARGIN_IN + (TEXT_W_IN - w) / 2
-    # a sub-figure's place follows the grid's width and height ratios (not its margins)
-    gs = GridSpec(3, 3, figure=p.page, width_ratios=[left, w, PAGE_W_IN - left - w],
-                  height_ratios=[p.y, h, max(PAGE_H_IN - p.y - h, 1e-3)])
-    sub = p.page.add_subfigure(gs[1, 1])
-    f.draw(fig=sub)
-    _core_texts(sub)  # the page's own texts are spelled in the core fonts as they are placed
+    p.placements.append(Placement(f.key, p.n - 1, MARGIN_IN + (TEXT_W_IN - w) / 2, p.y, w))
     p.y += h + 0.05
     p.lines(cap, 7.5, color="0.3")
     p.y += 0.15
@@ -334,10 +270,30 @@ def _block(p: _Pager, b: Any) -> None:
         raise TypeError(f"unknown report block {type(b).__name__}")
 
 
-def render_pdf(report: Report) -> bytes:
-    """The whole report as PDF bytes (A4 portrait)."""
+def render_pdf(report: Report, figures: Mapping[str, RenderedFigure] | None = None) -> bytes:
+    """The whole report as PDF bytes (A4 portrait).
+
+    Parameters
+    ----------
+    report : Report
+        The report.
+    figures : mapping, optional
+        Its figures already drawn (figure key -> :class:`RenderedFigure`); the others are
+        drawn here.
+    """
+    from optnano.report.figrender import render_figures
+
+    pages, placements, outline = render_pages(report)
+    drawn = render_figures(report.figures(), figures)
+    return place_figures(pages, placements, {k: v.pdf for k, v in drawn.items()}, PAGE_H_IN,
+                         outline)
+
+
+def render_pages(report: Report) -> tuple[bytes, list[Placement], list[tuple[str, int]]]:
+    """The report's pages with the figures' regions left empty: the PDF, where each figure
+    goes, and the sections' first pages (0-based) for the outline."""
     params = rc()
-    params.update(_PDF_RC)
+    params.update(PDF_RC)
     # font_manager logs that Helvetica's regular weight is named Medium, once per text style
     fm_log = logging.getLogger("matplotlib.font_manager")
     level = fm_log.level
@@ -348,7 +304,7 @@ def render_pdf(report: Report) -> bytes:
         fm_log.setLevel(level)
 
 
-def _render(report: Report, params: Any) -> bytes:
+def _render(report: Report, params: Any) -> tuple[bytes, list[Placement], list[tuple[str, int]]]:
     import matplotlib
     from matplotlib.backends.backend_pdf import PdfPages
 
@@ -364,6 +320,7 @@ def _render(report: Report, params: Any) -> bytes:
         p.y += 0.2
         for i, s in enumerate(report.sections, 1):
             p.need(0.45 + 1.2)
+            p.outline.append((f"{i}. {s.title}", p.n - 1))
             p.text(MARGIN_IN, p.y, f"{i}. {s.title}", 12.5, weight="bold")
             p.y += 0.3
             p.page.add_artist(_rule(p.y - 0.04))
@@ -371,4 +328,4 @@ def _render(report: Report, params: Any) -> bytes:
             for b in s.blocks:
                 _block(p, b)
         p.flush()
-    return buf.getvalue()
+    return buf.getvalue(), p.placements, p.outline

@@ -21,7 +21,7 @@ from optnano.simulate.feedforward import low_frequency_inverse
 from optnano.simulate.reference import read_reference
 from optnano.simulate.stage import Stage, stage_from_problem
 
-__all__ = ["ExperimentRun", "run_experiments", "seed_comparison", "comparison_text", "HOLD_S"]
+__all__ = ["ExperimentRun", "run_experiments", "seed_comparison", "HOLD_S"]
 
 #: seconds at rest appended to every trajectory, so that a steady error exists to measure
 HOLD_S = 0.05
@@ -237,17 +237,3 @@ def _ellipse_rows(problem: Any, runs: list[ExperimentRun], structure: str) -> li
                                  float(e["residual_rms_m"]), "below",
                                  "amplifier noise (90 dB SINAD) and the 5 nm encoder step"))
     return rows
-
-
-def comparison_text(rows: list[dict[str, Any]]) -> list[str]:
-    """The comparison as aligned text lines for summary.txt."""
-    def f(v: float | None) -> str:
-        return "-" if v is None else f"{v * 1e9:.4g} nm" if abs(v) < 1e-6 else f"{v * 1e6:.4g} um"
-
-    lines = []
-    for r in rows:
-        bound = "<" if r["seed_says"] == "below" else "~"
-        lines.append(f"    {r['experiment'][:70]:70s} seed {bound}{f(r['seed_m']):>10s}  "
-                     f"sim {f(r['simulated_m']):>10s}  {r['verdict']}")
-    return lines
-

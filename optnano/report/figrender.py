@@ -1,0 +1,101 @@
+"""Each report figure drawn once, for both reports: SVG for the HTML, PDF for the PDF.
+
+A figure is built once (its axes, ticks and texts: most of its cost) and saved twice, first as
+SVG in the report's settings, then, its texts spelled in the PDF core fonts' encoding, as a
+one-page PDF that :mod:`optnano.report.pdfplace` puts into its region of a page.  Building it
+once instead of once per report takes about a third less time, and a :class:`RenderedFigure` is
+plain text and bytes: it can be drawn in any process, as soon as its data exist (``optnano run``
+draws the design and trajectory figures while the simulations run) and sent where the reports
+are written.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import re
+from dataclasses import dataclass
+from typing import Iterable, Mapping
+
+from optnano.report.content import FigureBlock
+from optnano.report.corefonts import PDF_RC, core_texts
+
+__all__ = ["RenderedFigure", "render_figure", "render_figures", "compact_svg"]
+
+
+@dataclass(frozen=True)
+class RenderedFigure:
+    """One figure in both forms.
+
+    Attributes
+    ----------
+    key : str
+        The figure's key (:attr:`FigureBlock.key`).
+    svg : str
+        An inline ``<svg>`` element (no XML prolog), coordinates rounded to 1/100 pt.
+    pdf : bytes
+        A one-page PDF of the figure at its natural size (core fonts, not embedded).
+    width_in, height_in : float
+        Its natural size, inches.
+    """
+
+    key: str
+    svg: str
+    pdf: bytes
+    width_in: float
+    height_in: float
+
+
+def render_figure(block: FigureBlock) -> RenderedFigure:
+    """Draw ``block`` once and save it as SVG and as PDF."""
+    import matplotlib
+
+    from optnano.report.figbase import rc
+
+    svg_rc = rc()
+    svg_rc["svg.hashsalt"] = f"optnano-fig-{block.key}"  # ids unique to each inline figure
+    pdf_rc = rc()
+    pdf_rc.update(PDF_RC)
+    # font_manager logs that Helvetica's regular weight is named Medium, once per text style
+    fm_log = logging.getLogger("matplotlib.font_manager")
+    level = fm_log.level
+    fm_log.setLevel(logging.ERROR)
+    try:
+        with matplotlib.rc_context(svg_rc):
+            fig = block.draw(fig=None)
+            text = io.StringIO()
+            fig.savefig(text, format="svg")
+        with matplotlib.rc_context(pdf_rc):  # the same artists, drawn again by the PDF writer
+            core_texts(fig)
+            data = io.BytesIO()
+            fig.savefig(data, format="pdf")
+    finally:
+        fm_log.setLevel(level)
+    width, height = (float(v) for v in fig.get_size_inches())
+    return RenderedFigure(block.key, compact_svg(text.getvalue()), data.getvalue(), width, height)
+
+
+def render_figures(blocks: Iterable[FigureBlock],
+                   done: Mapping[str, RenderedFigure] | None = None) -> dict[str, RenderedFigure]:
+    """Every figure of ``blocks`` not already in ``done`` (by key), drawn now; with those of
+    ``done`` that ``blocks`` name."""
+    have = dict(done or {})
+    out: dict[str, RenderedFigure] = {}
+    for b in blocks:
+        out[b.key] = have[b.key] if b.key in have else render_figure(b)
+    return out
+
+
+_NUMBER = re.compile(r"(-?\d+\.\d{2})\d+")
+
+
+def compact_svg(text: str) -> str:
+    """matplotlib's SVG without its XML prolog, path coordinates rounded to 1/100 pt (a
+    third of the bytes; 1/7200 inch is far below what a screen or printer shows)."""
+    text = text[text.index("<svg"):]
+
+    def path(m: "re.Match[str]") -> str:
+        return ' d="' + _NUMBER.sub(r"\1", m.group(1)).replace("\n", " ") + '"'
+
+    text = re.sub(r' d="([^"]*)"', path, text)
+    return re.sub(r' (x|y)="(-?\d+\.\d{2})\d+"', r' \1="\2"', text)
