@@ -32,7 +32,8 @@ def xy_run(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("report") / "xy"
     run_pipeline(load_problem("xy_stage"), out, command_line=["optnano", "run", "xy_stage"])
-    first = {n: (out / n).stat().st_size for n in ("report.html", "report.pdf")}
+    first: dict = {n: (out / n).stat().st_size for n in ("report.html", "report.pdf")}
+    first["html"] = (out / "report.html").read_text()
     summary = json.loads((out / "summary.json").read_text())
     runs = (summary["steps"].get("simulate") or {}).get("runs")
     if not runs:  # an optnano without a simulate step: simulations in the contract's format
@@ -125,6 +126,17 @@ def test_report_command_rebuilds_with_simulations(rebuilt):
     contour = max(r["metrics"]["contour"]["max_error_m"] for r in runs
                   if r["controller"] == "lag-lead" and "contour" in r["metrics"])
     assert fig11[3].startswith("Figure ") and f"{contour * 1e9:.4g} nm" in fig11[4]
+
+
+def test_figures_drawn_during_the_run_are_those_of_the_finished_folder(rebuilt, xy_run):
+    """optnano run draws the design and trajectory figures while it simulates; optnano report,
+    drawing every figure from the finished folder, draws the same ones."""
+    _, first = xy_run
+    _, _, out = rebuilt
+    svg = re.compile(r"<svg.*?</svg>", re.S)
+    during, after = svg.findall(first["html"]), svg.findall((out / "report.html").read_text())
+    assert len(during) == len(after) >= 8
+    assert during == after
 
 
 def test_html_is_self_contained(rebuilt):

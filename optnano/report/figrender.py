@@ -64,11 +64,11 @@ def render_figure(block: FigureBlock) -> RenderedFigure:
         with matplotlib.rc_context(svg_rc):
             fig = block.draw(fig=None)
             text = io.StringIO()
-            fig.savefig(text, format="svg")
+            fig.savefig(text, format="svg", metadata={"Date": None})
         with matplotlib.rc_context(pdf_rc):  # the same artists, drawn again by the PDF writer
             core_texts(fig)
             data = io.BytesIO()
-            fig.savefig(data, format="pdf")
+            fig.savefig(data, format="pdf", metadata={"CreationDate": None})
     finally:
         fm_log.setLevel(level)
     width, height = (float(v) for v in fig.get_size_inches())
@@ -90,9 +90,11 @@ _NUMBER = re.compile(r"(-?\d+\.\d{2})\d+")
 
 
 def compact_svg(text: str) -> str:
-    """matplotlib's SVG without its XML prolog, path coordinates rounded to 1/100 pt (a
-    third of the bytes; 1/7200 inch is far below what a screen or printer shows)."""
+    """matplotlib's SVG without its XML prolog and metadata, path coordinates rounded to
+    1/100 pt (a third of the bytes; 1/7200 inch is far below what a screen or printer
+    shows)."""
     text = text[text.index("<svg"):]
+    text = re.sub(r"\s*<metadata>.*?</metadata>", "", text, count=1, flags=re.S)
 
     def path(m: "re.Match[str]") -> str:
         return ' d="' + _NUMBER.sub(r"\1", m.group(1)).replace("\n", " ") + '"'
