@@ -22,7 +22,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 from optnano.atomic import atomic_write_all
 from optnano.errors import InputError, ModelError
@@ -32,13 +32,11 @@ from optnano.jsonable import to_jsonable
 from optnano.plants import MBK, Plant
 from optnano.pipeline_mpc import (MpcDesign, mpc_design_step, mpc_result, mpc_runs,
                                   mpc_simulations, mpc_step)
+from optnano.pipeline_report import design_figures, report_step, stage_problem
 from optnano.pipeline_result import RunResult, StepResult
 from optnano.pipeline_text import summary_text
 from optnano.problem import Problem
 from optnano.workers import Workers
-
-if TYPE_CHECKING:
-    from optnano.report.figrender import RenderedFigure
 
 __all__ = ["StepResult", "RunResult", "MpcDesign", "measure_step", "identify_step", "fit_figure",
            "tune_step", "loop_figure", "export_step", "trajectory_step", "simulate_step",
@@ -304,49 +302,6 @@ def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDe
         raise
     runs = sorted(runs + more, key=lambda r: files.index(r["trajectory"]))
     return sim, mpc_result(built, runs, seconds + more_s)
-
-
-def stage_problem(problem: Problem, staging: Path, command_line: list[str] | None = None) -> None:
-    """Stage ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
-    ``optnano report DIR`` rebuilds the same reports from the folder alone."""
-    from optnano.report.provenance import provenance_record
-
-    text = Path(problem.path).read_text(encoding="utf-8")
-    (staging / "problem.yaml").write_text(text, encoding="utf-8")
-    record = provenance_record(text, str(problem.path), command_line)
-    (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
-
-
-def design_figures(problem: Problem, staging: Path, steps: list[StepResult],
-                   out_dir: str) -> dict[str, RenderedFigure]:
-    """The report's figures of the data and fit, the loop and the trajectories, drawn from the
-    staged documents (complete once the trajectories are written; the simulations do not
-    change them): drawn while the simulations run, used by :func:`report_step`."""
-    from optnano.report.build import draw_figures
-
-    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    return draw_figures(staging, summary, problem)
-
-
-def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
-                command_line: list[str] | None = None, parallel: bool | None = None,
-                figures: dict[str, RenderedFigure] | None = None) -> StepResult:
-    """The last step: ``report.html`` and ``report.pdf`` from the staged documents (see
-    :func:`optnano.report.write_report`; ``figures``: those drawn already).
-
-    Stages ``problem.yaml`` and ``provenance.json`` first unless they are there
-    (:func:`stage_problem`).
-    """
-    from optnano.report import write_report
-
-    t0 = time.perf_counter()
-    if not (staging / "provenance.json").is_file():
-        stage_problem(problem, staging, command_line)
-    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    files = write_report(staging, summary=summary, command_line=command_line, problem=problem,
-                         parallel=parallel, figures=figures)
-    return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
-                                                  "provenance.json"], time.perf_counter() - t0)
 
 
 # -- the pipeline -------------------------------------------------------------------------------
