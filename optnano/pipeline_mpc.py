@@ -61,17 +61,19 @@ def mpc_simulations(problem: Problem, built: MpcDesign, trajectories: list[str],
     every effect on); writes ``sim_NN_KIND_mpc.csv``.  Returns the runs (controller ``mpc``,
     for ``steps.simulate.runs``) and their time, s."""
     from optnano.mpc import MpcController
-    from optnano.mpc.reference import check_reference, read_reference
+    from optnano.mpc.reference import check_reference, reference_positions
     from optnano.simulate import simulate
+    from optnano.simulate.reference import read_reference
 
     t0 = time.perf_counter()
     design = built.design
     runs = []
     for traj in trajectories:
-        t, R = read_reference(staging / traj, design.axes)
-        check_reference(design, R - R[0], t, source=f"{problem.path}: mpc, {traj}")
+        ref = read_reference(staging / traj)  # read once: checked here, simulated below
+        R = reference_positions(ref, design.axes)
+        check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
         run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
-        res = simulate(problem, run_ctrl, staging / traj)
+        res = simulate(problem, run_ctrl, ref)
         out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
         res.to_csv(staging / out)
         runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,

@@ -3,7 +3,9 @@
 Every step: the observer's correction from the measured outputs, the QP's vectors from the
 estimate and the preview (one matrix-vector product, the matrices composed once), the QP solve
 (warm-started), the command clipped onto the bounds (so that a solver tolerance never shows as
-a violated bound), then the observer's prediction.  A step whose QP is infeasible or failed
+a violated bound), then the observer's prediction.  With DAQP (exact), a step whose QP's
+unconstrained optimum meets every bound applies that optimum (it is the QP's solution) from one
+composed product, without the solver (:mod:`optnano.mpc.shortcut`).  A step whose QP is infeasible or failed
 holds the last command and is counted; one that stops at the iteration bound applies its
 (clipped) iterate and is counted as inexact.
 """
@@ -22,6 +24,7 @@ from optnano.mpc.design import MpcDesign
 from optnano.mpc.observer import state_scales
 from optnano.mpc.qp import QpForm, from_condensed
 from optnano.mpc.settings import SolverName
+from optnano.mpc.shortcut import MARGIN, build_shortcut
 from optnano.mpc.solvers import INF, QpBackend, QpStatus, make_backend
 from optnano.mpc.sparse import build_sparse
 
@@ -37,12 +40,17 @@ class MpcStats:
     """Steps whose QP was infeasible or failed: the last command was held."""
     inexact: int = 0
     """Steps that stopped at the iteration bound or solved inaccurately."""
+    unconstrained: int = 0
+    """Steps whose QP's unconstrained optimum met every bound: that optimum (the QP's solution)
+    was applied without calling the solver (counted in ``statuses`` as solved, zero
+    iterations)."""
     max_iterations: int = 0
+    """The most iterations of one solver call (steps that called the solver)."""
     statuses: Counter = field(default_factory=Counter)
 
     def to_dict(self) -> dict[str, object]:
         return {"steps": self.steps, "held": self.held, "inexact": self.inexact,
-                "max_iterations": self.max_iterations,
+                "unconstrained": self.unconstrained, "max_iterations": self.max_iterations,
                 "statuses": {k.value: v for k, v in self.statuses.items()}}
 
 
@@ -112,9 +120,14 @@ class MpcController:
     design : MpcDesign
     solver : SolverName, optional
         Override the design's backend.
+    shortcut : bool, optional
+        With an exact solver (daqp), apply the QP's unconstrained optimum when it meets every
+        bound, without calling the solver (:mod:`optnano.mpc.shortcut`; the same plan to
+        rounding).  False: the solver on every step.
     """
 
-    def __init__(self, design: MpcDesign, solver: SolverName | None = None) -> None:
+    def __init__(self, design: MpcDesign, solver: SolverName | None = None,
+                 shortcut: bool = True) -> None:
         self.design = design
         self.solver_name = solver or design.solver
         self.form = build_form(design, self.solver_name)
@@ -124,6 +137,7 @@ class MpcController:
         pred = design.prediction()
         self.nu, self.ny, self.nb = pred.nu, pred.ny, pred.n_buffer * pred.nu
         self._compose(design)
+        self._shortcut_setup(shortcut and self.solver_name is SolverName.DAQP)
         self._gi: tuple | None = (self._gi_setup(design) if self.solver_name is SolverName.GI
                                   else None)
         self.stats = MpcStats()
@@ -141,6 +155,17 @@ class MpcController:
                        sl["u"].start, sl["r"].start)
         return (gi_step(), F, I, M)
 
+    def _shortcut_setup(self, on: bool) -> None:
+        """The composed unconstrained step (:mod:`optnano.mpc.shortcut`), when ``on``."""
+        fast = (build_shortcut(self.form, self._W, self._Nu, self._nq, self._ns,
+                               self._sl["xo"].stop, self.nb) if on else None)
+        self._fast = fast
+        self._fast_G = np.zeros((0, 0)) if fast is None else fast.G
+        self._fast_rows = slice(0) if fast is None else fast.check
+        self._fast_ns = 0 if fast is None else fast.n_state
+        self._fast_check = fast is not None and fast.check.stop > fast.check.start
+        self._cold = False  # the last step took the shortcut: no active set to warm-start from
+
     @property
     def ts_s(self) -> float:
         return self.design.ts_s
@@ -149,7 +174,10 @@ class MpcController:
         sm = step_matrices(design, self.form)
         self._W, self._Nu, self._nq, self._ns = sm.W, sm.Nu, sm.nq, sm.ns
         self._sl = sm.slices
-        self._z = np.zeros(sm.W.shape[1])
+        nz = sm.W.shape[1]
+        self._z = np.zeros(nz + 1)  # [z; 1]: the shortcut's product takes the constant
+        self._z[nz] = 1.0
+        self._zw = self._z[:nz]
         self._umin, self._umax = design.bounds.umin, design.bounds.umax
         self._dumax = design.bounds.dumax
         self._umin_l, self._umax_l = self._umin.tolist(), self._umax.tolist()
@@ -174,7 +202,7 @@ class MpcController:
         """The compiled step: observer, QP, clipping and bookkeeping in one call."""
         assert self._gi is not None  # only called when set up (not input validation)
         kernel, F, I, M = self._gi
-        st, its = kernel(y, R, self._z, self._u_out, self._x, F, I, M)
+        st, its = kernel(y, R, self._zw, self._u_out, self._x, F, I, M)
         status = self._GI_STATUS[st]
         s = self.stats
         s.steps += 1
@@ -205,7 +233,8 @@ class MpcController:
         clipped onto the bounds)."""
         u = np.zeros(self.nu) if u0 is None else np.asarray(u0, dtype=float).reshape(self.nu)
         u = np.clip(u, self._umin, self._umax)
-        self._z[:] = 0.0
+        self._z[:-1] = 0.0
+        self._cold = True  # no active set carried over from before the reset
         self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
         self._z[self._sl["u"]] = u
         if self._gi is not None:  # the compiled step's warm start: none after a reset (as the C)
@@ -223,10 +252,32 @@ class MpcController:
                              f"references (received {np.size(y)} and {R.size} values).")
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
-        z = self._z
         self._zy[:] = y
         self._zr[:] = R
-        w = self._W @ z
+        if self._fast is not None:
+            g = self._fast_G @ self._z
+            if not self._fast_check or g[self._fast_rows].max() <= -MARGIN:
+                return self._take_shortcut(g)
+        return self._step_solver()
+
+    def _take_shortcut(self, g: np.ndarray) -> np.ndarray:
+        """Apply the unconstrained optimum (feasible: it is the QP's solution): the command
+        and the next state from the product ``g`` (:mod:`optnano.mpc.shortcut`)."""
+        nu = self.nu
+        self._z[:self._fast_ns] = g[nu:nu + self._fast_ns]
+        u = g[:nu]
+        self._zu[:] = u
+        st = self.stats
+        st.steps += 1
+        st.unconstrained += 1
+        st.statuses[QpStatus.SOLVED] += 1
+        self.last_status = QpStatus.SOLVED
+        self._cold = True
+        return u
+
+    def _step_solver(self) -> np.ndarray:
+        """The step through the QP solver (z holds y and the preview already)."""
+        w = self._W @ self._zw
         nq, ns = self._nq, self._ns
         if ns:
             sh = w[nq:nq + ns]
@@ -236,6 +287,9 @@ class MpcController:
             else:
                 self._lo[self._rows] = self._l0r + sh
                 self._hi[self._rows] = self._u0r + sh
+        if self._cold:  # warm start as after a solve with no active constraint
+            self._cold = False
+            self.backend.clear_warm_start()
         res = self.backend.solve(w[:nq], self._lo, self._hi)
         u_prev = self._zu
         st = self.stats

@@ -9,10 +9,9 @@ import numpy as np
 
 from optnano.errors import DataError, InfeasibleError
 from optnano.mpc.design import MpcDesign
-from optnano.simulate.reference import parse_rows
+from optnano.simulate.reference import Reference, parse_rows
 
-__all__ = ["read_reference", "check_reference"]
-
+__all__ = ["read_reference", "reference_positions", "check_reference"]
 
 
 def read_reference(path: str | os.PathLike[str], axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -48,6 +47,16 @@ def read_reference(path: str | os.PathLike[str], axes: tuple[str, ...]) -> tuple
         if a in header:
             R[:, j] = data[:, header.index(a)]
     return t, R
+
+
+def reference_positions(ref: Reference, axes: tuple[str, ...]) -> np.ndarray:
+    """The positions of ``axes`` (m, one column each) of the simulator's references; an axis
+    the references do not name stays at 0."""
+    R = np.zeros((ref.n, len(axes)))
+    for j, a in enumerate(axes):
+        if a in ref.axes:
+            R[:, j] = ref.pos[:, ref.axes.index(a)]
+    return R
 
 
 def check_reference(design: MpcDesign, R: np.ndarray, t: np.ndarray | None = None,

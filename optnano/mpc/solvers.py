@@ -62,6 +62,10 @@ class QpBackend(Protocol):
     def settings_dict(self) -> dict[str, Any]:
         """The settings in use (JSON-able), for the MPC document."""
 
+    def clear_warm_start(self) -> None:
+        """Start the next solve as after a solution with no active constraint (the controller
+        applied the unconstrained optimum without the solver)."""
+
 
 #: OSQP 1.x status *names* (osqp.SolverStatus member names) -> ours; any other is FAILED
 OSQP_STATUS: dict[str, QpStatus] = {
@@ -140,6 +144,9 @@ class OsqpBackend:
     def settings_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.settings.items() if k != "verbose"}
 
+    def clear_warm_start(self) -> None:
+        """Nothing: the controller takes the shortcut only with daqp (OSQP is not exact)."""
+
 
 class DaqpBackend:
     """DAQP (dual active-set, exact) on a QP whose first rows are simple bounds.
@@ -169,15 +176,24 @@ class DaqpBackend:
             raise InputError(f"DAQP could not set the QP up (exit flag {flag}): the Hessian is "
                              "not positive definite.")
         self._model.settings = self.settings
+        self._no_active = np.zeros(l.size, dtype=np.int32)
+        self._cold = False
 
     def solve(self, q: np.ndarray, l: np.ndarray, u: np.ndarray) -> QpResult:
-        self._model.update(f=q, bupper=u, blower=l)  # finite: the controller clips once
+        if self._cold:  # no active constraint to start from (DAQP's sense flags cleared)
+            self._cold = False
+            self._model.update(f=q, bupper=u, blower=l, sense=self._no_active)
+        else:  # finite: the controller clips once
+            self._model.update(f=q, bupper=u, blower=l)
         x, _fval, flag, info = self._model.solve()
         status = DAQP_EXITFLAG.get(flag, _FAILED)[1]
         return QpResult(x, status, info["iterations"])  # finiteness: checked by the caller
 
     def settings_dict(self) -> dict[str, Any]:
         return dict(self.settings)
+
+    def clear_warm_start(self) -> None:
+        self._cold = True
 
 
 class GiBackend:
@@ -211,6 +227,10 @@ class GiBackend:
 
     def settings_dict(self) -> dict[str, Any]:
         return dict(self.settings)
+
+    def clear_warm_start(self) -> None:
+        """Nothing: the controller takes the shortcut only with daqp (gi's step starts from the
+        unconstrained minimum itself, compiled)."""
 
 
 def make_backend(name: SolverName, form: QpForm, tolerance: float, max_iter: int) -> QpBackend:
