@@ -13,6 +13,7 @@ from typing import Any
 from optnano.jsonable import to_jsonable
 from optnano.pipeline_result import StepResult
 from optnano.problem import Problem
+from optnano.threads import one_blas_thread
 
 __all__ = ["MpcDesign", "mpc_design_step", "mpc_simulations", "mpc_result", "mpc_runs",
            "mpc_step"]
@@ -60,25 +61,28 @@ def mpc_simulations(problem: Problem, built: MpcDesign, trajectories: list[str],
     """The designed MPC simulated on each of ``trajectories`` (the stage the problem describes,
     every effect on); writes ``sim_NN_KIND_mpc.csv``.  Returns the runs (controller ``mpc``,
     for ``steps.simulate.runs``) and their time, s."""
+    t0 = time.perf_counter()
+    with one_blas_thread():  # small matrices: a second BLAS thread costs ms per LAPACK call here
+        runs = [_mpc_run(problem, built.design, traj, staging) for traj in trajectories]
+    return runs, time.perf_counter() - t0
+
+
+def _mpc_run(problem: Problem, design: Any, traj: str, staging: Path) -> dict[str, Any]:
+    """The designed MPC simulated on one trajectory file; writes its ``sim_NN_KIND_mpc.csv``."""
     from optnano.mpc import MpcController
     from optnano.mpc.reference import check_reference, reference_positions
     from optnano.simulate import simulate
     from optnano.simulate.reference import read_reference
 
-    t0 = time.perf_counter()
-    design = built.design
-    runs = []
-    for traj in trajectories:
-        ref = read_reference(staging / traj)  # read once: checked here, simulated below
-        R = reference_positions(ref, design.axes)
-        check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
-        run_ctrl = MpcController(design)  # an object, so that its QP counts can be read after
-        res = simulate(problem, run_ctrl, ref)
-        out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
-        res.to_csv(staging / out)
-        runs.append({"trajectory": traj, "controller": "mpc", "metrics": res.metrics,
-                     "file": out, "qp": run_ctrl.stats.to_dict()})
-    return runs, time.perf_counter() - t0
+    ref = read_reference(staging / traj)  # read once: checked here, simulated below
+    R = reference_positions(ref, design.axes)
+    check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
+    ctrl = MpcController(design)  # an object, so that its QP counts can be read after
+    res = simulate(problem, ctrl, ref)
+    out = traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv")
+    res.to_csv(staging / out)
+    return {"trajectory": traj, "controller": "mpc", "metrics": res.metrics, "file": out,
+            "qp": ctrl.stats.to_dict()}
 
 
 def mpc_result(built: MpcDesign, runs: list[dict[str, Any]],

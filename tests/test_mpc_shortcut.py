@@ -130,3 +130,16 @@ def test_only_exact_solvers_take_the_shortcut():
         ctrl = MpcController(design)
         ctrl.step(np.zeros(2), np.full((N, 2), 1e-9))
         assert (ctrl.stats.unconstrained == 1) is expected, solver
+
+
+def test_without_bounds_every_step_takes_it_and_a_nan_measurement_is_held():
+    design = design_mpc(PLANT, MpcSettings(horizon=N, umin=-np.inf, umax=np.inf))
+    T = 100
+    fast, plain, _, out = _lockstep(design, _refs(T, "binding"), T, np.zeros(2))
+    assert fast.stats.unconstrained == T
+    assert max(np.max(np.abs(a - b)) for a, b, _ in out) < 1e-9 * max(np.max(np.abs(b)) for _, b, _ in out)
+    bounded = MpcController(design_mpc(PLANT, MpcSettings(horizon=N, dumax=0.2)))
+    for ctrl in (fast, bounded):  # a NaN reaches the solver's path, which holds the command
+        u1 = ctrl.step(np.zeros(2), np.zeros((N, 2))).copy()
+        u2 = ctrl.step(np.array([np.nan, 0.0]), np.zeros((N, 2)))
+        assert np.array_equal(u1, u2) and ctrl.stats.held == 1

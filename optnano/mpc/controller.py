@@ -30,6 +30,9 @@ from optnano.mpc.sparse import build_sparse
 
 __all__ = ["MpcController", "MpcStats", "StepMatrices", "build_form", "step_matrices"]
 
+_SOLVED = QpStatus.SOLVED
+_MAX = np.maximum.reduce
+
 
 @dataclass
 class MpcStats:
@@ -42,11 +45,19 @@ class MpcStats:
     """Steps that stopped at the iteration bound or solved inaccurately."""
     unconstrained: int = 0
     """Steps whose QP's unconstrained optimum met every bound: that optimum (the QP's solution)
-    was applied without calling the solver (counted in ``statuses`` as solved, zero
-    iterations)."""
+    was applied without calling the solver (solved, zero iterations)."""
     max_iterations: int = 0
-    """The most iterations of one solver call (steps that called the solver)."""
-    statuses: Counter = field(default_factory=Counter)
+    """The most iterations of one solver call (0 when no step called the solver)."""
+    solver_statuses: Counter = field(default_factory=Counter)
+    """The statuses of the steps that called the solver."""
+
+    @property
+    def statuses(self) -> Counter:
+        """Every step's status: the solver's, and solved for the unconstrained steps."""
+        out = Counter(self.solver_statuses)
+        if self.unconstrained:
+            out[QpStatus.SOLVED] += self.unconstrained
+        return out
 
     def to_dict(self) -> dict[str, object]:
         return {"steps": self.steps, "held": self.held, "inexact": self.inexact,
@@ -135,6 +146,7 @@ class MpcController:
                                                design.max_iter)
         self.horizon = design.horizon
         pred = design.prediction()
+        self._nr = self.horizon * pred.ny
         self.nu, self.ny, self.nb = pred.nu, pred.ny, pred.n_buffer * pred.nu
         self._compose(design)
         self._shortcut_setup(shortcut and self.solver_name is SolverName.DAQP)
@@ -163,7 +175,6 @@ class MpcController:
         self._fast_G = np.zeros((0, 0)) if fast is None else fast.G
         self._fast_rows = slice(0) if fast is None else fast.check
         self._fast_ns = 0 if fast is None else fast.n_state
-        self._fast_check = fast is not None and fast.check.stop > fast.check.start
         self._cold = False  # the last step took the shortcut: no active set to warm-start from
 
     @property
@@ -206,7 +217,7 @@ class MpcController:
         status = self._GI_STATUS[st]
         s = self.stats
         s.steps += 1
-        s.statuses[status] += 1
+        s.solver_statuses[status] += 1
         if its > s.max_iterations:
             s.max_iterations = its
         if st == 1:
@@ -247,31 +258,27 @@ class MpcController:
         """One sample: measured outputs y (ny, m) and the preview r_(k+1) ... r_(k+N) (N x ny, m)
         -> the command u_k (nu, V), to be applied after the computation delay."""
         R = np.asarray(r_preview, dtype=float).reshape(-1)
-        if R.size != self.horizon * self.ny or np.size(y) != self.ny:
+        if R.size != self._nr or (y.size if type(y) is np.ndarray else np.size(y)) != self.ny:
             raise InputError(f"step takes {self.ny} outputs and {self.horizon} x {self.ny} "
                              f"references (received {np.size(y)} and {R.size} values).")
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
         self._zy[:] = y
         self._zr[:] = R
-        if self._fast is not None:
-            g = self._fast_G @ self._z
-            if not self._fast_check or g[self._fast_rows].max() <= -MARGIN:
-                return self._take_shortcut(g)
-        return self._step_solver()
-
-    def _take_shortcut(self, g: np.ndarray) -> np.ndarray:
-        """Apply the unconstrained optimum (feasible: it is the QP's solution): the command
-        and the next state from the product ``g`` (:mod:`optnano.mpc.shortcut`)."""
+        if self._fast is None:
+            return self._step_solver()
+        g = self._fast_G @ self._z
+        if not _MAX(g[self._fast_rows]) <= -MARGIN:  # a bound would bind
+            return self._step_solver()  # (or not finite: the solver's path holds the command)
+        # the unconstrained optimum meets every bound: it is the QP's solution (see shortcut)
         nu = self.nu
-        self._z[:self._fast_ns] = g[nu:nu + self._fast_ns]
+        self._z[:self._fast_ns] = g[nu:nu + self._fast_ns]  # next [xo; b]
         u = g[:nu]
         self._zu[:] = u
         st = self.stats
         st.steps += 1
         st.unconstrained += 1
-        st.statuses[QpStatus.SOLVED] += 1
-        self.last_status = QpStatus.SOLVED
+        self.last_status = _SOLVED
         self._cold = True
         return u
 
@@ -295,7 +302,7 @@ class MpcController:
         st = self.stats
         status = res.status
         st.steps += 1
-        st.statuses[status] += 1
+        st.solver_statuses[status] += 1
         if res.iterations > st.max_iterations:
             st.max_iterations = res.iterations
         self.last_status = status
@@ -306,8 +313,8 @@ class MpcController:
                 st.inexact += 1
         if u is None:  # infeasible, failed or not finite: hold the last command
             if status is QpStatus.SOLVED:
-                st.statuses[QpStatus.SOLVED] -= 1
-                st.statuses[QpStatus.FAILED] += 1
+                st.solver_statuses[QpStatus.SOLVED] -= 1
+                st.solver_statuses[QpStatus.FAILED] += 1
                 self.last_status = QpStatus.FAILED
             st.held += 1
             u = u_prev.copy()

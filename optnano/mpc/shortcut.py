@@ -12,7 +12,8 @@ next state of the controller.  :func:`build_shortcut` composes them once into on
 * the controller's next [xo; b] (the observer's prediction and the shifted command buffer),
 * one row per finite bound, ``(A_r v* - bound_r) / w_r`` for upper bounds and
   ``(bound_r - A_r v*) / w_r`` for lower ones (w_r: the half-width of the row's interval), all
-  <= 0 exactly when v* is feasible.
+  <= 0 exactly when v* is feasible (NaN when z is not finite: then the solver's path runs,
+  which holds the last command; without any bound, rows that are -1 for a finite command).
 
 The controller applies the product when its largest check row is at most ``-MARGIN`` (v* lies
 inside every bound by 1e-9 of the interval's half-width, far above the rounding of the product,
@@ -99,6 +100,8 @@ def build_shortcut(form: QpForm, W: np.ndarray, Nu: np.ndarray, nq: int, ns: int
         state[n_obs + nu:, n_obs:n_obs + n_buffer - nu] = np.eye(n_buffer - nu)
     shift = np.zeros((form.rows.size, nz)) if ns == 0 else W[nq:nq + ns]
     checks = _check_rows(form, V, shift)
+    if checks.shape[0] == 0:  # no bound at all: rows that are -1 for a finite command only
+        checks = np.hstack([1e-300 * U, -np.ones((nu, 1))])
     top = np.hstack([np.vstack([U, state]), np.zeros((nu + state.shape[0], 1))])
     G = np.ascontiguousarray(np.vstack([top, checks]))
     n0 = nu + state.shape[0]
