@@ -11,7 +11,9 @@ references; the times are per step, measured in that loop.
   plus warm starting: update(q, l, u) and solve() each step, nothing else.
 * cvxpy: the same QP written with cvxpy Parameters, re-solved each step (OSQP through cvxpy).
 * optnano mpc: ``MpcController.step`` (observer update, QP, clipping, bookkeeping) with each
-  backend; daqp is the default, gi the whole step compiled by numba (the exported C's algorithm).
+  backend; daqp is the default (with the shortcut: the QP's unconstrained optimum applied when
+  it meets every bound, DAQP otherwise; and without it, DAQP on every step), gi the whole step
+  compiled by numba (the exported C's algorithm).
 * C: the exported sources compiled with ``cc -O2``, the same loop closed in C
   (``clock_gettime`` around each step).
 * tracking: ``optnano.simulate`` on the problem's stage (hysteresis, creep, amplifier range,
@@ -142,6 +144,9 @@ def main():
     for s, dz in designs.items():
         run = run_python(MpcController(dz), model, R, None, T)
         rows.append((f"optnano mpc step, {s}" + (" (default)" if s == "daqp" else ""), run.step_s))
+        if s == "daqp":  # the path before the shortcut: the solver on every step
+            run = run_python(MpcController(dz, shortcut=False), model, R, None, T)
+            rows.append(("optnano mpc step, daqp on every step (no shortcut)", run.step_s))
     crun = run_c(render_c(d0, "bench_mpc"), "bench_mpc", model, R, None, T)
     rows.append(("optnano mpc exported C step (cc -O2)", crun.step_s))
     base = np.median(t_plain)
@@ -176,10 +181,11 @@ def saturated(designs, model, T=3000):
     R[t > 0.01, 0], R[t > 0.1, 1], R[t > 0.2, 0] = 90e-6, -90e-6, -30e-6
     print(f"\nSaturated: 90 um steps, box and slew bounds active ({T} steps)\n")
     print(f"{'controller':58s} {'median us':>10s} {'p99 us':>9s} {'max iters':>10s}")
-    for s in ("daqp", "gi", "osqp-condensed"):
-        ctrl = MpcController(designs[s])
+    for s, shortcut in (("daqp", True), ("daqp", False), ("gi", True), ("osqp-condensed", True)):
+        ctrl = MpcController(designs[s], shortcut=shortcut)
         run = run_python(ctrl, model, R, None, T)
-        print(f"{'optnano mpc step, ' + s:58s} {pct(run.step_s, 50):10.2f} {pct(run.step_s, 99):9.2f} "
+        name = f"optnano mpc step, {s}" + ("" if shortcut else " on every step (no shortcut)")
+        print(f"{name:58s} {pct(run.step_s, 50):10.2f} {pct(run.step_s, 99):9.2f} "
               f"{ctrl.stats.max_iterations:10d}")
     crun = run_c(render_c(designs["daqp"], "bench_sat"), "bench_sat", model, R, None, T)
     print(f"{'optnano mpc exported C step (cc -O2)':58s} {pct(crun.step_s, 50):10.2f} "

@@ -98,8 +98,13 @@ def test_shortcut_gives_the_qp_solution_and_switches_when_a_bound_binds(kind):
     assert np.max(np.abs(fast.estimate()["x"] - plain.estimate()["x"])) <= 1e-9 * np.max(
         np.abs(plain.estimate()["x"]))
     slack = np.array([_unconstrained_slack(plain.form, *qp) for qp in qps])
+    feasible = slack > 0
     clear = np.abs(slack) > 1e-7  # the decision is exact except within the margin (1e-9)
-    assert np.array_equal(taken[clear], slack[clear] > 0)  # taken exactly when feasible
+    assert not np.any(taken & ~feasible & clear)  # never when a bound would bind
+    # taken whenever feasible, except right after a step whose QP had an active bound (that
+    # step goes to the solver first)
+    after_free = np.concatenate([[True], feasible[:-1]]) & np.concatenate([[True], clear[:-1]])
+    assert np.array_equal(taken[clear & after_free], feasible[clear & after_free])
     s = fast.stats
     assert s.steps == T and s.unconstrained == int(taken.sum())
     assert s.statuses[QpStatus.SOLVED] == T and s.held == 0 and s.inexact == 0

@@ -176,6 +176,7 @@ class MpcController:
         self._fast_rows = slice(0) if fast is None else fast.check
         self._fast_ns = 0 if fast is None else fast.n_state
         self._cold = False  # the last step took the shortcut: no active set to warm-start from
+        self._binding = False  # the last solve had an active bound: try the solver first
 
     @property
     def ts_s(self) -> float:
@@ -246,6 +247,7 @@ class MpcController:
         u = np.clip(u, self._umin, self._umax)
         self._z[:-1] = 0.0
         self._cold = True  # no active set carried over from before the reset
+        self._binding = False
         self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
         self._z[self._sl["u"]] = u
         if self._gi is not None:  # the compiled step's warm start: none after a reset (as the C)
@@ -265,7 +267,7 @@ class MpcController:
             return self._step_gi(np.asarray(y, dtype=float), R)
         self._zy[:] = y
         self._zr[:] = R
-        if self._fast is None:
+        if self._fast is None or self._binding:
             return self._step_solver()
         g = self._fast_G @ self._z
         if not _MAX(g[self._fast_rows]) <= -MARGIN:  # a bound would bind
@@ -298,6 +300,9 @@ class MpcController:
             self._cold = False
             self.backend.clear_warm_start()
         res = self.backend.solve(w[:nq], self._lo, self._hi)
+        # a bound active now: the next step's QP most likely has one too, so it goes straight
+        # to the solver (skipping the shortcut's product saves its time; either path is exact)
+        self._binding = res.active > 0
         u_prev = self._zu
         st = self.stats
         status = res.status

@@ -49,6 +49,9 @@ class QpResult:
     z: np.ndarray
     status: QpStatus
     iterations: int
+    active: int = -1
+    """Constraints active at the solution (nonzero multipliers); -1 when the solver does not
+    say."""
 
 
 class QpBackend(Protocol):
@@ -187,7 +190,8 @@ class DaqpBackend:
             self._model.update(f=q, bupper=u, blower=l)
         x, _fval, flag, info = self._model.solve()
         status = DAQP_EXITFLAG.get(flag, _FAILED)[1]
-        return QpResult(x, status, info["iterations"])  # finiteness: checked by the caller
+        # finiteness: checked by the caller
+        return QpResult(x, status, info["iterations"], int(np.count_nonzero(info["lam"])))
 
     def settings_dict(self) -> dict[str, Any]:
         return dict(self.settings)
