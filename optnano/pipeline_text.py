@@ -35,7 +35,8 @@ def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
         out.append(f"            {r['trajectory']}: max error {errs}"
                    + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
                    + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
-                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
+                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else "")
+                   + (f", unconstrained {qp['unconstrained']}" if "unconstrained" in qp else ""))
     return out
 
 
