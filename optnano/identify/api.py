@@ -375,20 +375,12 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
     meth = Method.parse(method)
     if meth is Method.RESONANCE and spec.kind is not ModelKind.MBK:
         raise ModelError(f"the resonance method gives an m-b-k model only (received --model {spec}).")
-    frf_all = load_data(data, quantity)
-    frf = frf_all.band(fmin_hz, fmax_hz).to_receptance()
-    need = 2 * spec.n_parameters() + 2
-    if len(frf) * 2 < need:
-        raise DataError(f"{frf.source}: {len(frf)} points in the band, too few for model {spec} "
-                        f"({spec.n_parameters()} parameters); at least {need // 2 + 1} are needed.")
-    weight = coherence_weights(frf.coherence if use_coherence else None, len(frf))
-
+    frf_all, frf, weight = _band_data(data, spec, quantity, fmin_hz, fmax_hz, use_coherence)
     candidates: list[dict[str, Any]] = []
     if spec.auto:
         spec, sol, w0, delta = _auto_order(spec, frf, weight, seed, n_starts, candidates)
     else:
         sol, w0, delta = _fit_fixed(spec, frf, weight, seed, n_starts)
-
     fitted = families.plant_from_solution(spec, sol, w0)
     fitted.units = dict(frf_all.units)
     nrmse, robust = _nrmse(fitted, frf)
@@ -403,17 +395,35 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
         fit["warnings"] = warnings
     if meth is Method.RESONANCE:
         assert res is not None
-        plant: Plant = res.plant
-        plant.units = dict(frf_all.units)
-        r_nrmse, r_rob = _nrmse(plant, frf)
-        fit.update({"method": "resonance", "nrmse": r_nrmse, "robust_nrmse": r_rob,
-                    "fitted_nrmse": nrmse})
-        out_stderr: dict[str, Any] = {}
-    else:
-        plant, out_stderr = fitted, stderr
+        return _resonance_result(spec, res, fit, fitted, stderr, frf, candidates, t0)
     fit["time_s"] = time.perf_counter() - t0
-    result = IdentifyResult(spec, meth, plant, out_stderr, fit, fitted, res, candidates)
-    if meth is Method.RESONANCE:
-        result.fit["fitted_parameters"] = fitted.parameters_dict()
-        result.fit["fitted_stderr"] = stderr
+    return IdentifyResult(spec, meth, fitted, stderr, fit, fitted, res, candidates)
+
+
+def _band_data(data: Any, spec: ModelSpec, quantity: str | Quantity | None,
+               fmin_hz: float | None, fmax_hz: float | None,
+               use_coherence: bool) -> tuple[FRF, FRF, np.ndarray]:
+    """The data as read, their band as receptance, and the fit's weights (coherence)."""
+    frf_all = load_data(data, quantity)
+    frf = frf_all.band(fmin_hz, fmax_hz).to_receptance()
+    need = 2 * spec.n_parameters() + 2
+    if len(frf) * 2 < need:
+        raise DataError(f"{frf.source}: {len(frf)} points in the band, too few for model {spec} "
+                        f"({spec.n_parameters()} parameters); at least {need // 2 + 1} are needed.")
+    return frf_all, frf, coherence_weights(frf.coherence if use_coherence else None, len(frf))
+
+
+def _resonance_result(spec: ModelSpec, res: Any, fit: dict[str, Any], fitted: Plant,
+                      stderr: dict[str, Any], frf: FRF, candidates: list[dict[str, Any]],
+                      t0: float) -> IdentifyResult:
+    """The result of ``method=resonance``: the eq. (8) plant, the fit's figures beside it."""
+    plant: Plant = res.plant
+    plant.units = dict(fitted.units)
+    r_nrmse, r_rob = _nrmse(plant, frf)
+    fit.update({"method": "resonance", "nrmse": r_nrmse, "robust_nrmse": r_rob,
+                "fitted_nrmse": fit["nrmse"]})
+    fit["time_s"] = time.perf_counter() - t0
+    result = IdentifyResult(spec, Method.RESONANCE, plant, {}, fit, fitted, res, candidates)
+    result.fit["fitted_parameters"] = fitted.parameters_dict()
+    result.fit["fitted_stderr"] = stderr
     return result

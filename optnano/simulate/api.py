@@ -19,16 +19,14 @@ from optnano.atomic import atomic_write
 from optnano.errors import InputError, SolveError
 from optnano.simulate import SCHEMA
 from optnano.simulate import kernel as K
-from optnano.simulate.controllers import (OPEN_LOOP, AxisController, ControllerKind, StepController,
-                                          gains_controller, open_loop_controller, pack_controllers,
-                                          zero_controller)
+from optnano.simulate.controllers import AxisController, ControllerKind, StepController, pack_controllers
 from optnano.simulate.feedforward import loop_lag_s, low_frequency_inverse
 from optnano.simulate.filecache import by_file
 from optnano.simulate.loopcheck import closed_loop_radius
 from optnano.simulate.metrics import (axis_metrics, contour_metrics, fit_ellipse, reference_masks,
                                       timing_metrics)
 from optnano.simulate.reference import Reference, read_reference, reference_from_trajectory
-from optnano.simulate.resolve import resolve_stage
+from optnano.simulate.resolve import resolve_controllers, resolve_stage
 from optnano.simulate.stage import Stage
 
 __all__ = ["SCHEMA", "SimResult", "DivergedError", "simulate"]
@@ -74,60 +72,6 @@ def _reference(trajectory: Any) -> Reference:
         return reference_from_trajectory(trajectory)
     raise InputError("the trajectory must be a trajectory CSV path or a Trajectory "
                      f"(received {type(trajectory).__name__}).")
-
-
-def _one_controller(spec: Any, axis: str, stage: Stage, smc_law: bool) -> AxisController:
-    if isinstance(spec, AxisController):
-        return spec
-    if isinstance(spec, str) and spec == OPEN_LOOP:
-        if axis not in stage.inverse_models:
-            raise InputError(f"the open-loop inverse (eq. 9) needs an mbk model of axis {axis}; "
-                             "the plant's channel is not one.")
-        return open_loop_controller(*stage.inverse_models[axis])
-    if isinstance(spec, str) and spec in ("free", "none", "zero"):
-        return zero_controller()
-    if isinstance(spec, (str, os.PathLike)):
-        return by_file(f"gains smc_law={smc_law}", spec, lambda: gains_controller(spec, smc_law=smc_law))
-    if isinstance(spec, Mapping):
-        return gains_controller(spec, smc_law=smc_law)
-    raise InputError(f"controller for axis {axis}: expected a gains document, 'open-loop' or "
-                     f"an object with reset() and step() (received {type(spec).__name__}).")
-
-
-def _is_mpc_document(spec: Any) -> bool:
-    if not isinstance(spec, (str, os.PathLike)) or str(spec) == OPEN_LOOP:
-        return False
-    try:
-        from optnano.jsonable import read_json
-
-        doc = read_json(spec, "a controller document")
-    except InputError:
-        return False
-    return isinstance(doc, dict) and doc.get("schema") == "optnano.mpc/1"
-
-
-def _controllers(controller: Any, stage: Stage, smc_law: bool,
-                 free_axes: Sequence[str]) -> list[AxisController] | StepController:
-    if _is_mpc_document(controller):
-        from optnano import mpc
-
-        return mpc.load(controller)  # type: ignore[no-any-return]
-    if isinstance(controller, StepController) and not isinstance(controller, (str, Mapping)):
-        return controller
-    axes = stage.axes
-    if isinstance(controller, Mapping) and not ("schema" in controller):
-        unknown = [a for a in controller if a not in axes]
-        if unknown:
-            raise InputError(f"controller for axis {unknown[0]!r}: the plant's axes are "
-                             f"{', '.join(axes)}.")
-        specs = {a: controller.get(a, "free") for a in axes}
-    else:
-        specs = {a: controller for a in axes}
-    for a in free_axes:
-        if a not in axes:
-            raise InputError(f"free axis {a!r}: the plant's axes are {', '.join(axes)}.")
-        specs[a] = "free"
-    return [_one_controller(specs[a], a, stage, smc_law) for a in axes]
 
 
 def _timing(ctrls: list[AxisController] | StepController, ref: Reference,
@@ -223,13 +167,9 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
         The loop is unstable.
     """
     t_start = time.perf_counter()
-    stage = resolve_stage(plant)
-    if ideal:
-        stage = stage.ideal()
     ref = _reference(trajectory)
-    if stage.system.n_inputs == 1 and len(ref.axes) > 1:
-        stage = stage.replicated(ref.axes)
-    ctrls = _controllers(controller, stage, smc_law, free_axes)
+    stage = _stage_for(plant, ideal, ref.axes)
+    ctrls = resolve_controllers(controller, stage, smc_law, free_axes)
     ts, delay = _timing(ctrls, ref, compute_delay_samples)
     if feedforward:
         ctrls = _with_feedforward(ctrls, stage, ts, delay)
@@ -250,9 +190,23 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
-                "feedforward_axes": _fed_axes(ctrls, stage.axes),
-                "controllers": [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]}
+                "feedforward_axes": _fed_axes(ctrls, stage.axes), "controllers": _names(ctrls)}
     return res
+
+
+def _stage_for(plant: Any, ideal: bool, axes: Sequence[str]) -> Stage:
+    """The stage of ``plant`` (every non-ideal effect off if ``ideal``); a one-axis plant on a
+    trajectory of several axes as identical copies, one per axis."""
+    stage = resolve_stage(plant)
+    if ideal:
+        stage = stage.ideal()
+    if stage.system.n_inputs == 1 and len(axes) > 1:
+        stage = stage.replicated(tuple(axes))
+    return stage
+
+
+def _names(ctrls: list[AxisController] | StepController) -> list[str]:
+    return [c.name for c in ctrls] if isinstance(ctrls, list) else ["python"]
 
 
 def _fed_axes(ctrls: list[AxisController] | StepController, axes: tuple[str, ...]) -> list[str]:

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 from optnano.errors import InputError
 from optnano.linsys.mimo import MimoSystem, load_mimo, mimo_from_plant
+from optnano.simulate.controllers import (OPEN_LOOP, AxisController, StepController,
+                                          gains_controller, open_loop_controller, zero_controller)
 from optnano.simulate.filecache import by_file
 from optnano.simulate.stage import Stage, stage_from_problem, stage_from_system
 
-__all__ = ["resolve_stage", "is_problem_path"]
+__all__ = ["resolve_stage", "resolve_controllers", "is_problem_path"]
 
 
 def is_problem_path(path: str | os.PathLike[str]) -> bool:
@@ -58,3 +60,61 @@ def resolve_stage(plant: Any) -> Stage:
         return stage_from_system(mimo_from_plant(plant))
     raise InputError("the plant must be a model document, a problem file, or a plant object "
                      f"(received {type(plant).__name__}).")
+
+
+def _one_controller(spec: Any, axis: str, stage: Stage, smc_law: bool) -> AxisController:
+    if isinstance(spec, AxisController):
+        return spec
+    if isinstance(spec, str) and spec == OPEN_LOOP:
+        if axis not in stage.inverse_models:
+            raise InputError(f"the open-loop inverse (eq. 9) needs an mbk model of axis {axis}; "
+                             "the plant's channel is not one.")
+        return open_loop_controller(*stage.inverse_models[axis])
+    if isinstance(spec, str) and spec in ("free", "none", "zero"):
+        return zero_controller()
+    if isinstance(spec, (str, os.PathLike)):
+        return by_file(f"gains smc_law={smc_law}", spec, lambda: gains_controller(spec, smc_law=smc_law))
+    if isinstance(spec, Mapping):
+        return gains_controller(spec, smc_law=smc_law)
+    raise InputError(f"controller for axis {axis}: expected a gains document, 'open-loop' or "
+                     f"an object with reset() and step() (received {type(spec).__name__}).")
+
+
+def _is_mpc_document(spec: Any) -> bool:
+    if not isinstance(spec, (str, os.PathLike)) or str(spec) == OPEN_LOOP:
+        return False
+    try:
+        from optnano.jsonable import read_json
+
+        doc = read_json(spec, "a controller document")
+    except InputError:
+        return False
+    return isinstance(doc, dict) and doc.get("schema") == "optnano.mpc/1"
+
+
+def resolve_controllers(controller: Any, stage: Stage, smc_law: bool,
+                        free_axes: Sequence[str]) -> list[AxisController] | StepController:
+    """What ``controller`` may be in :func:`optnano.simulate.simulate` (a gains document or
+    its path, ``{"x": ..., "y": ...}``, ``"open-loop"``, an MPC document, an object with
+    ``reset()`` and ``step()``), as one controller per axis of ``stage`` or a step controller;
+    the ``free_axes`` get a zero command."""
+    if _is_mpc_document(controller):
+        from optnano import mpc
+
+        return mpc.load(controller)  # type: ignore[no-any-return]
+    if isinstance(controller, StepController) and not isinstance(controller, (str, Mapping)):
+        return controller
+    axes = stage.axes
+    if isinstance(controller, Mapping) and not ("schema" in controller):
+        unknown = [a for a in controller if a not in axes]
+        if unknown:
+            raise InputError(f"controller for axis {unknown[0]!r}: the plant's axes are "
+                             f"{', '.join(axes)}.")
+        specs = {a: controller.get(a, "free") for a in axes}
+    else:
+        specs = {a: controller for a in axes}
+    for a in free_axes:
+        if a not in axes:
+            raise InputError(f"free axis {a!r}: the plant's axes are {', '.join(axes)}.")
+        specs[a] = "free"
+    return [_one_controller(specs[a], a, stage, smc_law) for a in axes]
