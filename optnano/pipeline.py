@@ -388,6 +388,7 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
          "closed loop)")
     both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
     stage_problem(problem, staging, command_line)
+    built.result()  # the MPC's documents (read by the report) are written: designed by now
     # drawn as the simulations leave CPU (they come first: the last figures need them)
     early = figures.submit(design_figures, problem, staging, list(steps), out, keep=True,
                            background=True)
