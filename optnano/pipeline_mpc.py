@@ -46,12 +46,13 @@ def mpc_design_step(problem: Problem, ts_s: float, staging: Path) -> MpcDesign |
     if section is None or not section.enabled:
         return None
     t0 = time.perf_counter()
-    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
-    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
-    ctrl = MpcController(design)
-    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
-    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
-    exported = export_c(design, section.name, staging)
+    with one_blas_thread():  # the observer's Riccati equations and the QP: small matrices
+        plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
+        design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
+        ctrl = MpcController(design)
+        doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
+        (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
+        exported = export_c(design, section.name, staging)
     files = ["mpc.json"] + [Path(f).name for f in exported.files]
     return MpcDesign(design, doc, section.name, files, time.perf_counter() - t0)
 
