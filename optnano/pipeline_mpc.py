@@ -73,9 +73,11 @@ def _mpc_run(problem: Problem, design: Any, traj: str, staging: Path) -> dict[st
     from optnano.mpc import MpcController
     from optnano.mpc.reference import check_reference, reference_positions
     from optnano.simulate import simulate
+    from optnano.simulate.filecache import by_file
     from optnano.simulate.reference import read_reference
 
-    ref = read_reference(staging / traj)  # read once: checked here, simulated below
+    path = staging / traj  # read once (kept as simulate keeps it): checked here, simulated below
+    ref = by_file("trajectory", path, lambda: read_reference(path))
     R = reference_positions(ref, design.axes)
     check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
     ctrl = MpcController(design)  # an object, so that its QP counts can be read after

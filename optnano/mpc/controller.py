@@ -174,9 +174,12 @@ class MpcController:
         self._fast = fast
         self._fast_G = np.zeros((0, 0)) if fast is None else fast.G
         self._fast_rows = slice(0) if fast is None else fast.check
-        self._fast_ns = 0 if fast is None else fast.n_state
+        ns = 0 if fast is None else fast.n_state
+        self._z_state, self._g_state, self._g_u = self._z[:ns], slice(self.nu, self.nu + ns), slice(
+            0, self.nu)
         self._cold = False  # the last step took the shortcut: no active set to warm-start from
-        self._binding = False  # the last solve had an active bound: try the solver first
+        self._try_fast = fast is not None  # False after a solve with an active bound: then the
+        # next step goes to the solver first (its QP most likely has one too)
 
     @property
     def ts_s(self) -> float:
@@ -247,7 +250,7 @@ class MpcController:
         u = np.clip(u, self._umin, self._umax)
         self._z[:-1] = 0.0
         self._cold = True  # no active set carried over from before the reset
-        self._binding = False
+        self._try_fast = self._fast is not None
         self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
         self._z[self._sl["u"]] = u
         if self._gi is not None:  # the compiled step's warm start: none after a reset (as the C)
@@ -263,26 +266,27 @@ class MpcController:
         if R.size != self._nr or (y.size if type(y) is np.ndarray else np.size(y)) != self.ny:
             raise InputError(f"step takes {self.ny} outputs and {self.horizon} x {self.ny} "
                              f"references (received {np.size(y)} and {R.size} values).")
+        if self._try_fast:  # the shortcut: one product, one maximum (see optnano.mpc.shortcut)
+            self._zy[:] = y
+            self._zr[:] = R
+            g = self._fast_G @ self._z
+            if not _MAX(g[self._fast_rows]) <= -MARGIN:  # a bound would bind (or not finite:
+                return self._step_solver()  # the solver's path holds the command)
+            # the unconstrained optimum meets every bound: it is the QP's solution
+            self._z_state[:] = g[self._g_state]  # next [xo; b]
+            u = g[self._g_u]
+            self._zu[:] = u
+            st = self.stats
+            st.steps += 1
+            st.unconstrained += 1
+            self.last_status = _SOLVED
+            self._cold = True
+            return u
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
         self._zy[:] = y
         self._zr[:] = R
-        if self._fast is None or self._binding:
-            return self._step_solver()
-        g = self._fast_G @ self._z
-        if not _MAX(g[self._fast_rows]) <= -MARGIN:  # a bound would bind
-            return self._step_solver()  # (or not finite: the solver's path holds the command)
-        # the unconstrained optimum meets every bound: it is the QP's solution (see shortcut)
-        nu = self.nu
-        self._z[:self._fast_ns] = g[nu:nu + self._fast_ns]  # next [xo; b]
-        u = g[:nu]
-        self._zu[:] = u
-        st = self.stats
-        st.steps += 1
-        st.unconstrained += 1
-        self.last_status = _SOLVED
-        self._cold = True
-        return u
+        return self._step_solver()
 
     def _step_solver(self) -> np.ndarray:
         """The step through the QP solver (z holds y and the preview already)."""
@@ -302,7 +306,7 @@ class MpcController:
         res = self.backend.solve(w[:nq], self._lo, self._hi)
         # a bound active now: the next step's QP most likely has one too, so it goes straight
         # to the solver (skipping the shortcut's product saves its time; either path is exact)
-        self._binding = res.active > 0
+        self._try_fast = self._fast is not None and res.active <= 0
         u_prev = self._zu
         st = self.stats
         status = res.status
