@@ -3,18 +3,17 @@ optimum applied when it meets every bound, DAQP only when a bound binds) against
 before it (DAQP on every step, each trajectory read twice), in one run.
 
 The bundled piezo_2dof problem: its ``mpc:`` design, its five trajectories (36,005 samples) on
-its stage with every effect on, in the simulator's Python controller slot.  Rows:
+its stage with every effect on, in the simulator's Python controller slot.  Like the ``optnano``
+command, the benchmark runs the BLAS libraries on one thread (it imports ``optnano_cli`` first,
+which sets that before NumPy loads).  Rows:
 
 * the controller's step (the median of the five runs' medians, the simulator's
   ``controller_time_us``), and ``simulate``'s CPU time per sample (the stage's compiled step,
-  the slot's copies and clock reads, the run's set-up and metrics included), both paths with
-  one BLAS thread (as ``mpc_simulations`` now runs);
+  the slot's copies and clock reads, the run's set-up and metrics included);
 * ``pipeline_mpc.mpc_simulations`` as ``optnano run`` calls it (reading, checking, simulating,
   writing sim_NN_KIND_mpc.csv), CPU seconds (process time), median of the repeats, the two
   paths alternated so that the machine's load falls on both; "before" is the former code
-  (copied below), which ran with the BLAS libraries' default two threads;
-* ``pipeline_mpc.mpc_design_step`` (the design, mpc.json and the C export), which now runs on
-  one BLAS thread too (the same calls; "before" with the default threads);
+  (copied below);
 * the agreement of the positions and commands (every column at full precision) and the QP
   counts.
 
@@ -22,6 +21,8 @@ its stage with every effect on, in the simulator's Python controller slot.  Rows
 """
 
 from __future__ import annotations
+
+import optnano_cli  # noqa: F401  (first: one BLAS thread before NumPy loads, as `optnano` runs)
 
 import argparse
 import shutil
@@ -37,7 +38,6 @@ from optnano.pipeline import trajectory_step
 from optnano.pipeline_mpc import mpc_design_step, mpc_simulations
 from optnano.problem import default_problem
 from optnano.simulate import filecache, simulate
-from optnano.threads import one_blas_thread
 
 
 def former_simulations(problem, built, trajectories, staging):
@@ -52,21 +52,6 @@ def former_simulations(problem, built, trajectories, staging):
         res.to_csv(staging / traj.replace("trajectory_", "sim_").replace(".csv", "_mpc.csv"))
         runs.append({"metrics": res.metrics, "qp": ctrl.stats.to_dict()})
     return runs
-
-
-def former_design(problem, staging):
-    """``mpc_design_step`` as it was: the same calls, BLAS on its default threads."""
-    from optnano.linsys.mimo import mimo_from_plant
-    from optnano.mpc import design_mpc, design_to_dict
-    from optnano.mpc.export_c import export_c
-    from optnano.mpc.model import check_coupled
-
-    section = problem.section("mpc")
-    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
-    design = design_mpc(plant, section.settings(1e-4), source=str(problem.path))
-    ctrl = MpcController(design)
-    design_to_dict(design, ctrl.backend.settings_dict())
-    export_c(design, section.name, staging)
 
 
 def _cpu(fn) -> float:
@@ -123,15 +108,12 @@ def main() -> None:
         assert built is not None
         design = built.design
         mpc_simulations(problem, built, files, staging)  # warm: kernels loaded, caches filled
-        before, now, design_b, design_n = [], [], [], []
+        before, now = [], []
         for _ in range(args.repeats):
             before.append(_cpu(lambda: former_simulations(problem, built, files, staging)))
             now.append(_cpu(lambda: mpc_simulations(problem, built, files, staging)))
-            design_b.append(_cpu(lambda: former_design(problem, staging)))
-            design_n.append(_cpu(lambda: mpc_design_step(problem, 1e-4, staging)))
-        with one_blas_thread():  # both paths as mpc_simulations now runs them
-            step_b, slot_b = _per_sample(problem, design, staging, files, False)
-            step_n, slot_n = _per_sample(problem, design, staging, files, True)
+        step_b, slot_b = _per_sample(problem, design, staging, files, False)
+        step_n, slot_n = _per_sample(problem, design, staging, files, True)
         dy, du, qb, qn = _agreement(problem, design, staging, files)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -143,8 +125,6 @@ def main() -> None:
     print(f"{'simulate() per sample, all included (us)':44s} {slot_b:10.2f} {slot_n:10.2f} "
           f"{slot_b / slot_n:7.2f}")
     print(f"{'mpc_simulations, 5 runs (CPU s)':44s} {mb:10.3f} {mn:10.3f} {mb / mn:7.2f}")
-    db, dn = float(np.median(design_b)), float(np.median(design_n))
-    print(f"{'mpc_design_step: design, mpc.json, C (CPU s)':44s} {db:10.3f} {dn:10.3f} {db / dn:7.2f}")
     print(f"\nagreement: max |position difference| {dy:.3g} m, max |command difference| {du:.3g} V")
     print(f"QP (before): {qb}\nQP (now):    {qn}")
 

@@ -13,7 +13,6 @@ from typing import Any
 from optnano.jsonable import to_jsonable
 from optnano.pipeline_result import StepResult
 from optnano.problem import Problem
-from optnano.threads import one_blas_thread
 
 __all__ = ["MpcDesign", "mpc_design_step", "mpc_simulations", "mpc_result", "mpc_runs",
            "mpc_step"]
@@ -46,13 +45,12 @@ def mpc_design_step(problem: Problem, ts_s: float, staging: Path) -> MpcDesign |
     if section is None or not section.enabled:
         return None
     t0 = time.perf_counter()
-    with one_blas_thread():  # the observer's Riccati equations and the QP: small matrices
-        plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
-        design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
-        ctrl = MpcController(design)
-        doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
-        (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
-        exported = export_c(design, section.name, staging)
+    plant = check_coupled(mimo_from_plant(problem.system()), str(problem.path))
+    design = design_mpc(plant, section.settings(ts_s), source=str(problem.path))
+    ctrl = MpcController(design)
+    doc = to_jsonable(design_to_dict(design, ctrl.backend.settings_dict()))
+    (staging / "mpc.json").write_text(json.dumps(doc, indent=2) + "\n")
+    exported = export_c(design, section.name, staging)
     files = ["mpc.json"] + [Path(f).name for f in exported.files]
     return MpcDesign(design, doc, section.name, files, time.perf_counter() - t0)
 
@@ -63,8 +61,7 @@ def mpc_simulations(problem: Problem, built: MpcDesign, trajectories: list[str],
     every effect on); writes ``sim_NN_KIND_mpc.csv``.  Returns the runs (controller ``mpc``,
     for ``steps.simulate.runs``) and their time, s."""
     t0 = time.perf_counter()
-    with one_blas_thread():  # small matrices: a second BLAS thread costs ms per LAPACK call here
-        runs = [_mpc_run(problem, built.design, traj, staging) for traj in trajectories]
+    runs = [_mpc_run(problem, built.design, traj, staging) for traj in trajectories]
     return runs, time.perf_counter() - t0
 
 

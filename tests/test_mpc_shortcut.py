@@ -83,9 +83,15 @@ def _clarabel_first_move(form, q, lo, hi):
     return form.u_scale * v.value[form.first]
 
 
+VARIANTS = {"default": {}, "delay 2, r, output disturbance": {
+    "compute_delay": 2.0, "r": 1e-3, "disturbance": "output"}, "no delay": {"compute_delay": 0.0}}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
 @pytest.mark.parametrize("kind", ["inside", "binding"])
-def test_shortcut_gives_the_qp_solution_and_switches_when_a_bound_binds(kind):
-    design = design_mpc(PLANT, MpcSettings(horizon=N, umin=-3.0, umax=3.0, dumax=0.2))
+def test_shortcut_gives_the_qp_solution_and_switches_when_a_bound_binds(kind, variant):
+    design = design_mpc(PLANT, MpcSettings(horizon=N, umin=-3.0, umax=3.0, dumax=0.2,
+                                           **VARIANTS[variant]))
     T = 200
     d = np.zeros(2) if kind == "inside" else np.array([0.1, -0.1])  # V, at the input
     fast, plain, qps, out = _lockstep(design, _refs(T, kind), T, d)
