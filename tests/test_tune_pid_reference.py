@@ -21,13 +21,7 @@ from optnano.tune import Constraints, tune
 from test_tune_reference import _recheck
 
 DATA = json.loads((Path(__file__).parent / "data" / "tune_reference_pid.json").read_text())
-#: test-split cases where the tuner's PID is known to stop short of 0.97 of the reference
-#: (strict: the test fails once the tuner reaches it, so the list cannot go stale)
-SHORT = {"mbk-5": "804.2 of 849.9 Hz (0.946): the zero pair settles 2 % below the reference's",
-         "3modes-11": "21.4 of 22.6 Hz (0.950): IPOPT leaves the start for encircling loops"}
-TEST_CASES = [pytest.param(c, id=c["name"], marks=pytest.mark.xfail(strict=True, reason=SHORT[c["name"]]))
-              if c["name"] in SHORT else pytest.param(c, id=c["name"])
-              for c in DATA["cases"] if c["split"] == "test"]
+TEST_CASES = [pytest.param(c, id=c["name"]) for c in DATA["cases"] if c["split"] == "test"]
 
 
 def test_pid_reference_file_is_what_it_says():

@@ -54,7 +54,7 @@ def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: C
         named = getattr(st, "named_gains", None)
         if callable(named):  # e.g. smc: the named gains must exist for this C(s)
             named(x)
-        dc = problem.discrete(ctrl, problem.grid_crossover(x))
+        dc = problem.discrete(ctrl, prewarp if prewarp > 0 else problem.grid_crossover(x))
     except InputError:
         return None
     margins = verify_controller(ctrl, problem.plants, problem.names, problem.loop, dc,

@@ -42,6 +42,8 @@ __all__ = ["tune", "Tuner"]
 
 #: global-stage starts below which the scan's starts are added
 _MIN_GLOBAL = 3
+#: starts verified as they stand (gain eased) until one verifies
+_EASED_STARTS = 3
 #: starts solved from before a verified candidate ends the multi-start
 _LOCAL_STARTS = 2
 #: the local NLP runs on up to this many plants (beyond, its rows make each solve cost
@@ -194,17 +196,20 @@ class Tuner:
         return out
 
     def _multistart(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
-        """The best start verified as it stands (its gain eased until it verifies), then free
+        """The best start that verifies as it stands (its gain eased until it does; the first
+        of :data:`_EASED_STARTS`: a coarse optimum can cross a margin between grid points by
+        more than easing its gain recovers), then free
         solves from the starts until two agree on a verified optimum, or :data:`_LOCAL_STARTS`
         were solved from and one verified.  If the free solve from the best start improves on
         nothing verified (IPOPT jumped to an encircling loop, or fell back), the verified best
         start is climbed from by trust regions instead."""
         out: list[Candidate] = []
         near = None
-        if starts:
-            x, wc = starts[0]
+        for x, wc in starts[:_EASED_STARTS]:
             near = eased_gain(self.problem, x, wc, local.cons, local.objective)
-            out += [near] if near is not None else []
+            if near is not None:
+                out.append(near)
+                break
         misses = 0
         for i, (x, wc) in enumerate(starts):
             if (i >= _LOCAL_STARTS or misses >= _LOCAL_MISSES) and any(c.feasible for c in out):

@@ -118,6 +118,11 @@ class ControllerStructure(ABC):
 
     #: parameters that only scale the response (re-found per shape by the global stage)
     gain_params: tuple[int, ...] = (0,)
+    #: the global stage ends with the ridge-following sampling search
+    #: (:mod:`optnano.tune.sharpen`): for families whose best designs put a lightly damped pair
+    #: of their own on a plant mode, where the crossover peaks on ridges narrower than the
+    #: design grid and beyond the local NLP's smooth margin region
+    sharpen: bool = False
 
     def neighbours(self, x: np.ndarray, factor: float) -> np.ndarray:
         """Shapes around ``x`` for the global stage's refinement, one per row: every
@@ -136,6 +141,19 @@ class ControllerStructure(ABC):
         out = np.repeat(x[None], len(mult), axis=0)
         out[:, free] *= mult
         return out
+
+    def shape_coordinates(self, x: np.ndarray) -> np.ndarray:
+        """Coordinates of unit-gain shapes (rows) for the global stage's sampling search
+        (:mod:`optnano.tune.sharpen`): by default the log of every parameter but the first
+        gain parameter."""
+        x = np.atleast_2d(np.asarray(x, float))
+        return np.log(np.delete(x, self.gain_params[0], axis=1))
+
+    def from_shape_coordinates(self, y: np.ndarray) -> np.ndarray:
+        """Unit-gain shapes (rows) of :meth:`shape_coordinates` ``y`` (rows); NaN rows where
+        ``y`` lies outside the family."""
+        y = np.atleast_2d(np.asarray(y, float))
+        return np.insert(np.exp(y), self.gain_params[0], 1.0, axis=1)
 
     def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
         """Parameters of C(s / c) (every corner times ``c``), or None if the family has no

@@ -19,6 +19,8 @@ __all__ = ['PID', 'PID_PAIR_DAMPING']
 PID_PAIR_DAMPING = (0.15, 0.5)
 #: zero pairs placed on a lightly damped plant pole: frequency and damping relative to the pole's
 PID_ON_MODE_FREQ, PID_ON_MODE_DAMPING = (0.97, 1.0, 1.03), (0.5, 1.0, 2.0)
+#: the sampling search's damping coordinate is linear below this damping ratio, log above
+PID_ZETA_SCALE = 0.1
 
 
 class PID(ControllerStructure):
@@ -64,6 +66,8 @@ class PID(ControllerStructure):
 
     #: kp, ki and kd scale together
     gain_params = (0, 1, 2)
+    #: the zero pair's best place is on a lightly damped mode, a little above it
+    sharpen = True
 
     @staticmethod
     def from_zeros(a: np.ndarray, b: np.ndarray, wd: np.ndarray) -> np.ndarray:
@@ -79,6 +83,28 @@ class PID(ControllerStructure):
         kd = (1.0 - kp) / wd
         out = np.column_stack([kp, ki, kd, wd])
         return out[(kp > 0) & (kd > 0)]
+
+    def shape_coordinates(self, x: np.ndarray) -> np.ndarray:
+        # (log wz, zeta, log wd) of (s^2 + 2 zeta wz s + wz^2) / (s (s + wd)), zeta linear
+        # below PID_ZETA_SCALE (log above): the zero pair's place in the s-plane relative to
+        # wz, where a ridge of the crossover (a pair near a mode) runs diagonally
+        kp, ki, kd, wd = np.atleast_2d(np.asarray(x, float)).T
+        g = kp + kd * wd
+        s1, s0 = (kp * wd + ki) / g, ki * wd / g
+        wz = np.sqrt(s0)
+        u = PID_ZETA_SCALE * np.arcsinh(s1 / (2 * wz) / PID_ZETA_SCALE)
+        return np.column_stack([np.log(wz), u, np.log(wd)])
+
+    def from_shape_coordinates(self, y: np.ndarray) -> np.ndarray:
+        lwz, u, lwd = np.atleast_2d(np.asarray(y, float)).T
+        wz, wd = np.exp(lwz), np.exp(lwd)
+        zeta = PID_ZETA_SCALE * np.sinh(u / PID_ZETA_SCALE)
+        ki = wz * wz / wd
+        kp = (2 * zeta * wz - ki) / wd
+        kd = (1.0 - kp) / wd
+        out = np.column_stack([kp, ki, kd, wd])
+        out[(kp <= 0) | (kd <= 0) | (zeta <= 0)] = np.nan  # kp, kd > 0: outside the family
+        return out
 
     def shape_grid(self, ctx: StructureContext) -> np.ndarray:
         # real zeros a <= b and a lightly to well damped pair, the filter pole anywhere

@@ -1,0 +1,311 @@
+"""The exact best gain of many shapes at once: forbidden gain levels on a frequency grid.
+
+Each shape is evaluated at unit gain on a frequency grid, L0 = C0 P for every plant.  With
+L = k L0 the margins constrain the gain level t = -log k alone, and exactly:
+
+* a gain crossing (|L| = 1, i.e. log |L0| = t) inside a grid segment where the phase of L0
+  lies within PM of -180 deg forbids the levels of that part of the segment;
+* a phase crossing (L0 on the negative real axis, at log |L0| = a) forbids (a - G, a + G);
+* an Ms bound forbids, at each point, the levels where k L0 falls inside the circle of radius
+  1 / Ms around -1.
+
+The largest gain allowed (the smallest free level, found for all shapes at once by sorting the
+forbidden intervals) that gives a stable loop (the Nyquist count, in closed form per level)
+gives each shape's crossover.  Nothing is approximated but the grid: every crossing between
+grid points is linearly interpolated, in log magnitude and phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from optnano.errors import InputError
+from optnano.tune.setup import TuneProblem
+from optnano.tune.spec import Constraints, Objective
+
+__all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
+           "nyquist_stable_levels"]
+
+#: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
+_CHUNK_ELEMENTS = 4_000_000
+#: how far inside the free set the chosen level lies (nats: 0.2 % of gain), and the free
+#: components per shape whose stability is counted (the first stable one is taken)
+_INSIDE, _COMPONENTS = 2e-3, 4
+
+
+@dataclass
+class LevelGrid:
+    """A frequency grid (rad/s) with the controller's evaluation frequencies (Tustin-warped)
+    and every plant's log |P| and arg P on it ((P, N) arrays)."""
+
+    w: np.ndarray
+    w_ctrl: np.ndarray
+    aP: np.ndarray
+    phP: np.ndarray
+
+
+def grid_of(problem: TuneProblem, w: np.ndarray, p_loop: np.ndarray | None = None,
+            prewarp: float | None = None) -> LevelGrid:
+    """The :class:`LevelGrid` of ``w`` (rad/s); ``p_loop`` the plants' loop responses on it
+    (computed if not given)."""
+    p = np.array(problem.responses(w)[0]) if p_loop is None else np.asarray(p_loop)
+    return LevelGrid(w, problem.warp(prewarp, w), np.log(np.abs(p)), np.angle(p))
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - x, 2 * np.pi)
+
+
+@dataclass
+class _Segments:
+    """The grid segments of S shapes x P plants whose phase comes near -180 deg (|psi| < 90 deg
+    at an end): the only ones where a margin can bind.  Flat arrays, one entry per segment."""
+
+    row: np.ndarray
+    plant: np.ndarray
+    a0: np.ndarray
+    da: np.ndarray
+    p0: np.ndarray
+    dp: np.ndarray
+
+    @classmethod
+    def of(cls, a: np.ndarray, phase: np.ndarray) -> "_Segments":
+        """From log |L0| and psi = arg L0 + pi (any branch), both (S, P, N)."""
+        c = np.cos(phase)
+        near = (c[..., :-1] > 0.0) | (c[..., 1:] > 0.0)  # |psi| < 90 deg at an end
+        srow, splant, sidx = np.nonzero(near)
+        p0 = _wrap(phase[srow, splant, sidx])
+        dp = _wrap(phase[srow, splant, sidx + 1] - phase[srow, splant, sidx])
+        a0 = a[srow, splant, sidx]
+        return cls(srow, splant, a0, a[srow, splant, sidx + 1] - a0, p0, dp)
+
+    def phase_crossings(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mask of segments where psi changes sign, their interpolated log |L0|)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u0 = -self.p0 / self.dp
+        cross = (np.abs(self.dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(self.p0) < 0.5 * np.pi)
+        return cross, self.a0 + np.where(cross, u0, 0.0) * self.da
+
+
+def forbidden_levels(a: np.ndarray, phase: np.ndarray, gm_nat: float, pm_rad: float,
+                     ms_inv: float | None, nyquist_real: bool,
+                     seg: _Segments | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Forbidden gain levels t = -log k of each shape: (lo, hi) arrays of shape (S, K).
+
+    Parameters
+    ----------
+    a, phase : numpy.ndarray
+        (S, P, N): log |L0| and psi = arg L0 + pi (the phase distance of L0 from -180 deg, any
+        branch) of S shapes on P plants at N increasing frequencies.
+    gm_nat, pm_rad : float
+        Gain margin (natural log) and phase margin (rad).
+    ms_inv : float or None
+        1 / Ms (the radius around -1 that |1 + L| must stay out of), or None.
+    nyquist_real : bool
+        The last point is the Nyquist frequency of a digital loop (L real there).
+
+    Returns
+    -------
+    (lo, hi) : numpy.ndarray
+        Open intervals per row (padded with (inf, inf)).
+    """
+    S = a.shape[0]
+    seg = _Segments.of(a, phase) if seg is None else seg
+    # PM: the part u of each segment where |p0 + u dp| < PM, mapped to levels a0 + u da
+    flat = np.abs(seg.dp) < 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u1 = (-pm_rad - seg.p0) / seg.dp
+        u2 = (pm_rad - seg.p0) / seg.dp
+    inside = np.abs(seg.p0) < pm_rad
+    ulo = np.where(flat, np.where(inside, 0.0, 1.0), np.clip(np.minimum(u1, u2), 0.0, 1.0))
+    uhi = np.where(flat, np.where(inside, 1.0, 0.0), np.clip(np.maximum(u1, u2), 0.0, 1.0))
+    has = uhi > ulo
+    la, lb = seg.a0[has] + ulo[has] * seg.da[has], seg.a0[has] + uhi[has] * seg.da[has]
+    rows, los, his = [seg.row[has]], [np.minimum(la, lb)], [np.maximum(la, lb)]
+    # GM: phase crossings at the interpolated level
+    cross, apc = seg.phase_crossings()
+    rows.append(seg.row[cross])
+    los.append(apc[cross] - gm_nat)
+    his.append(apc[cross] + gm_nat)
+    if nyquist_real:
+        end = np.cos(phase[..., -1]) > 0.0  # L real and negative at the Nyquist frequency
+        r_, p_ = np.nonzero(end)
+        rows.append(r_)
+        los.append(a[r_, p_, -1] - gm_nat)
+        his.append(a[r_, p_, -1] + gm_nat)
+    if ms_inv is not None:
+        # |1 + m e^{j(pi + psi)}| < r with m = |L| = exp(a - t): m^2 - 2 m cos psi + 1 - r^2 < 0
+        c = np.cos(phase)
+        r_, p_, i_ = np.nonzero(c * c - 1.0 + ms_inv ** 2 > 0)
+        cc = c[r_, p_, i_]
+        sq = np.sqrt(cc * cc - 1.0 + ms_inv ** 2)
+        m_lo, m_hi = cc - sq, cc + sq
+        ok = m_hi > 0
+        av = a[r_, p_, i_][ok]
+        rows.append(r_[ok])
+        los.append(av - np.log(m_hi[ok]))
+        with np.errstate(divide="ignore"):
+            his.append(av - np.log(np.where(m_lo[ok] > 0, m_lo[ok], 0.0)))
+    return _compact(S, np.concatenate(rows), np.concatenate(los), np.concatenate(his))
+
+
+def _compact(S: int, row: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-row interval lists as (S, K) arrays padded with inf (K the longest list)."""
+    order = np.argsort(row, kind="stable")
+    row, lo, hi = row[order], lo[order], hi[order]
+    counts = np.bincount(row, minlength=S)
+    K = max(int(counts.max()) if counts.size else 0, 1)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    pos = np.arange(row.size) - start[row]
+    out_lo, out_hi = np.full((S, K), np.inf), np.full((S, K), np.inf)
+    out_lo[row, pos], out_hi[row, pos] = lo, hi
+    return out_lo, out_hi
+
+
+def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np.ndarray:
+    """Per row, the left ends (ascending, >= t_min) of the first ``n`` components of the set
+    covered by no open interval (lo, hi) of that row; (S, n), inf where there are fewer."""
+    S = lo.shape[0]
+    order = np.argsort(lo, axis=1)
+    lo_s = np.take_along_axis(lo, order, axis=1)
+    hi_s = np.take_along_axis(hi, order, axis=1)
+    # the frontier of contiguous coverage from t_min: an interval starting beyond it leaves a
+    # free component [frontier, its start)
+    front = np.maximum(np.maximum.accumulate(hi_s, axis=1), t_min[:, None])
+    prev = np.concatenate([t_min[:, None], front[:, :-1]], axis=1)
+    gap = lo_s > prev
+    first = np.argsort(~gap, axis=1, kind="stable")[:, :n]
+    rows = np.arange(S)[:, None]
+    ends = np.where(gap[rows, first], prev[rows, first], np.inf)
+    ends = np.concatenate([ends, front[:, -1:]], axis=1)  # free above the last interval
+    return np.sort(ends, axis=1)[:, :n]
+
+
+def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int: np.ndarray,
+                          n_unstable: np.ndarray, seg: _Segments | None = None) -> np.ndarray:
+    """Closed-loop stability of k L0 at the levels t = -log k (the Nyquist count on the grid).
+
+    The count of :func:`optnano.linsys.margins.nyquist_stable`, in closed form for many levels:
+    the unwrapped phase change of 1 + L along the grid is its principal change plus 2 pi per
+    counter-clockwise crossing of the negative real axis left of -1 (a phase crossing of L0
+    with log |L0| > t).
+
+    Parameters
+    ----------
+    a, phase : numpy.ndarray
+        (S, P, N): log |L0| and psi = arg L0 + pi (any branch).
+    t : numpy.ndarray
+        (S, K) levels.
+    n_int, n_unstable : numpy.ndarray
+        (P,) integrators of the loop and open-loop poles outside the stability region.
+
+    Returns
+    -------
+    numpy.ndarray of bool, (S, K): stable on every plant.
+    """
+    S, P = a.shape[:2]
+    K = t.shape[1]
+    seg = _Segments.of(a, phase) if seg is None else seg
+    cross, apc = seg.phase_crossings()
+    r, p, ac = seg.row[cross], seg.plant[cross], apc[cross]
+    sgn = np.sign(seg.dp[cross])  # +1: L crosses the negative real axis counter-clockwise
+    n_ccw = np.zeros((S, K, P))
+    for k in range(K):
+        np.add.at(n_ccw[:, k, :], (r, p), sgn * (ac > t[r, k]))
+
+    def principal(i: int) -> np.ndarray:
+        m = np.exp(a[:, None, :, i] - t[:, :, None])
+        return np.angle(1.0 - m * np.exp(1j * phase[:, None, :, i]))  # 1 + L, L = -|L0| e^{j psi}
+
+    phi0, phi1 = principal(0), principal(-1)
+    delta = (phi1 - phi0) + 2 * np.pi * n_ccw
+    kk = np.round((2 * phi0 + n_int[None, None] * np.pi) / (2 * np.pi))
+    arc = 2 * phi0 - 2 * np.pi * kk
+    winding = (2 * delta + arc) / (2 * np.pi)
+    ok = (np.abs(winding - np.round(winding)) < 0.1) & (np.round(winding) == n_unstable[None, None])
+    return np.all(ok, axis=2)
+
+
+def _crossover(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Worst-case (over plants) lowest crossover, rad/s, of each shape at level t; (S,)."""
+    below = a < t[:, None, None]
+    idx = np.argmax(below, axis=2)  # (S, P)
+    none = ~below.any(axis=2)
+    i = np.clip(idx, 1, w.size - 1)
+    S, P = idx.shape
+    ss, pp = np.meshgrid(np.arange(S), np.arange(P), indexing="ij")
+    a_prev, a_here = a[ss, pp, i - 1], a[ss, pp, i]
+    tt = t[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.clip((a_prev - tt) / (a_prev - a_here), 0.0, 1.0)
+    wc = np.exp(np.log(w[i - 1]) + f * np.log(w[i] / w[i - 1]))
+    wc = np.where(none, w[-1], np.where(idx == 0, w[0], wc))
+    return np.min(wc, axis=1)
+
+
+def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
+                    aP: np.ndarray, phP: np.ndarray, cons: Constraints,
+                    t_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(level t, coarse crossover rad/s) of each shape; t = inf where no level is free."""
+    st = problem.structure
+    cols = [shapes[:, j:j + 1] for j in range(shapes.shape[1])]
+    lm, ph = st.logpolar(w_ctrl[None, :], cols, [np.log(c) for c in cols])
+    a = lm[:, None, :] + aP[None]
+    phase = ph[:, None, :] + phP[None] + np.pi
+    G = cons.gm_db * np.log(10.0) / 20.0
+    ms_inv = None if cons.ms_db is None else 10.0 ** (-cons.ms_db / 20.0)
+    seg = _Segments.of(a, phase)
+    lo, hi = forbidden_levels(a, phase, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital,
+                              seg)
+    # a crossover inside the grid on every plant: t above each plant's lowest log |L0|
+    t_min = np.max(np.min(a, axis=2), axis=1)
+    cand = free_levels(lo, hi, t_min, _COMPONENTS) + _INSIDE
+    # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
+    t_max = np.minimum(np.min(a[:, :, 0], axis=1), t_cap)
+    ok = np.isfinite(cand) & (cand < t_max[:, None])
+    ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
+                                + np.array(problem.n_int_plant), np.array(problem.n_unstable), seg)
+    first = np.argmax(ok, axis=1)
+    t = np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
+    wc = np.where(np.isfinite(t), _crossover(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
+    return t, wc
+
+
+def levels(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid,
+            cons: Constraints) -> tuple[np.ndarray, np.ndarray]:
+    """(level t, coarse crossover rad/s) of every shape (unit-gain rows) on ``grid``, in
+    chunks; t = inf where no gain meets the margins with a stable loop."""
+    st = problem.structure
+    if len(shapes) == 0:
+        return np.zeros(0), np.zeros(0)
+    t_cap = np.array([-np.log(f) if f > 0 else np.inf
+                      for f in (st.min_gain_factor(x) for x in shapes)])
+    chunk = max(1, _CHUNK_ELEMENTS // (3 * grid.aP.shape[0] * grid.w.size))
+    t_all, wc_all = [], []
+    for i in range(0, len(shapes), chunk):
+        t, wc = _evaluate_chunk(problem, shapes[i:i + chunk], grid.w, grid.w_ctrl, grid.aP,
+                                grid.phP, cons, t_cap[i:i + chunk])
+        t_all.append(t)
+        wc_all.append(wc)
+    return np.concatenate(t_all), np.concatenate(wc_all)
+
+
+def scores(problem: TuneProblem, shapes: np.ndarray, t: np.ndarray, wc: np.ndarray,
+            cons: Constraints, objective: Objective) -> np.ndarray:
+    """What the stage ranks by (higher is better; -inf where no level is free)."""
+    ok = np.isfinite(t)
+    if objective is Objective.MIN_NOISE and cons.bandwidth_hz:
+        ok &= wc >= 2 * np.pi * cons.bandwidth_hz
+    score = np.log(np.maximum(wc, 1e-300))
+    if objective is Objective.MAX_INTEGRAL_GAIN:
+        st = problem.structure
+        lig = []
+        for x in shapes:
+            try:
+                lig.append(float(st.log_integral_gain(np.log(x))))
+            except InputError:
+                lig.append(-np.inf)
+        score = np.array(lig) - t
+    return np.where(ok, score, -np.inf)
