@@ -35,7 +35,8 @@ def _mpc_lines(m: dict[str, Any] | None) -> list[str]:
         out.append(f"            {r['trajectory']}: max error {errs}"
                    + (f", RMS contour {1e9 * contour:.3g} nm" if contour is not None else "")
                    + (f", step {ctime:.3g} us (median)" if ctime is not None else "")
-                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else ""))
+                   + (f", QP held {qp.get('held', 0)}, inexact {qp.get('inexact', 0)}" if qp else "")
+                   + (f", unconstrained {qp['unconstrained']}" if "unconstrained" in qp else ""))
     return out
 
 
@@ -87,8 +88,6 @@ def summary_text(result: RunResult) -> str:
 
 def _simulate_lines(sim: dict[str, Any]) -> list[str]:
     """summary.txt lines of the simulate step: one per run, then the seeds' figures beside ours."""
-    from optnano.simulate.experiments import comparison_text
-
     lines = []
     listed = sim.get("runs", [])
     others = [*sim.get("other_axis_free", []), *sim.get("feedforward", [])]
@@ -106,4 +105,17 @@ def _simulate_lines(sim: dict[str, Any]) -> list[str]:
     if rows:
         lines.append("  the seeds' figures beside the simulated ones:")
         lines += comparison_text(rows)
+    return lines
+
+
+def comparison_text(rows: list[dict[str, Any]]) -> list[str]:
+    """The seed comparison (``steps.simulate.seed_comparison``) as aligned text lines."""
+    def f(v: float | None) -> str:
+        return "-" if v is None else f"{v * 1e9:.4g} nm" if abs(v) < 1e-6 else f"{v * 1e6:.4g} um"
+
+    lines = []
+    for r in rows:
+        bound = "<" if r["seed_says"] == "below" else "~"
+        lines.append(f"    {r['experiment'][:70]:70s} seed {bound}{f(r['seed_m']):>10s}  "
+                     f"sim {f(r['simulated_m']):>10s}  {r['verdict']}")
     return lines

@@ -3,7 +3,9 @@
 Every step: the observer's correction from the measured outputs, the QP's vectors from the
 estimate and the preview (one matrix-vector product, the matrices composed once), the QP solve
 (warm-started), the command clipped onto the bounds (so that a solver tolerance never shows as
-a violated bound), then the observer's prediction.  A step whose QP is infeasible or failed
+a violated bound), then the observer's prediction.  With DAQP (exact), a step whose QP's
+unconstrained optimum meets every bound applies that optimum (it is the QP's solution) from one
+composed product, without the solver (:mod:`optnano.mpc.shortcut`).  A step whose QP is infeasible or failed
 holds the last command and is counted; one that stops at the iteration bound applies its
 (clipped) iterate and is counted as inexact.
 """
@@ -22,10 +24,14 @@ from optnano.mpc.design import MpcDesign
 from optnano.mpc.observer import state_scales
 from optnano.mpc.qp import QpForm, from_condensed
 from optnano.mpc.settings import SolverName
+from optnano.mpc.shortcut import MARGIN, build_shortcut
 from optnano.mpc.solvers import INF, QpBackend, QpStatus, make_backend
 from optnano.mpc.sparse import build_sparse
 
 __all__ = ["MpcController", "MpcStats", "StepMatrices", "build_form", "step_matrices"]
+
+_SOLVED = QpStatus.SOLVED
+_MAX = np.maximum.reduce
 
 
 @dataclass
@@ -37,12 +43,25 @@ class MpcStats:
     """Steps whose QP was infeasible or failed: the last command was held."""
     inexact: int = 0
     """Steps that stopped at the iteration bound or solved inaccurately."""
+    unconstrained: int = 0
+    """Steps whose QP's unconstrained optimum met every bound: that optimum (the QP's solution)
+    was applied without calling the solver (solved, zero iterations)."""
     max_iterations: int = 0
-    statuses: Counter = field(default_factory=Counter)
+    """The most iterations of one solver call (0 when no step called the solver)."""
+    solver_statuses: Counter = field(default_factory=Counter)
+    """The statuses of the steps that called the solver."""
+
+    @property
+    def statuses(self) -> Counter:
+        """Every step's status: the solver's, and solved for the unconstrained steps."""
+        out = Counter(self.solver_statuses)
+        if self.unconstrained:
+            out[QpStatus.SOLVED] += self.unconstrained
+        return out
 
     def to_dict(self) -> dict[str, object]:
         return {"steps": self.steps, "held": self.held, "inexact": self.inexact,
-                "max_iterations": self.max_iterations,
+                "unconstrained": self.unconstrained, "max_iterations": self.max_iterations,
                 "statuses": {k.value: v for k, v in self.statuses.items()}}
 
 
@@ -112,9 +131,14 @@ class MpcController:
     design : MpcDesign
     solver : SolverName, optional
         Override the design's backend.
+    shortcut : bool, optional
+        With an exact solver (daqp), apply the QP's unconstrained optimum when it meets every
+        bound, without calling the solver (:mod:`optnano.mpc.shortcut`; the same plan to
+        rounding).  False: the solver on every step.
     """
 
-    def __init__(self, design: MpcDesign, solver: SolverName | None = None) -> None:
+    def __init__(self, design: MpcDesign, solver: SolverName | None = None,
+                 shortcut: bool = True) -> None:
         self.design = design
         self.solver_name = solver or design.solver
         self.form = build_form(design, self.solver_name)
@@ -122,8 +146,10 @@ class MpcController:
                                                design.max_iter)
         self.horizon = design.horizon
         pred = design.prediction()
+        self._nr = self.horizon * pred.ny
         self.nu, self.ny, self.nb = pred.nu, pred.ny, pred.n_buffer * pred.nu
         self._compose(design)
+        self._shortcut_setup(shortcut and self.solver_name is SolverName.DAQP)
         self._gi: tuple | None = (self._gi_setup(design) if self.solver_name is SolverName.GI
                                   else None)
         self.stats = MpcStats()
@@ -141,6 +167,17 @@ class MpcController:
                        sl["u"].start, sl["r"].start)
         return (gi_step(), F, I, M)
 
+    def _shortcut_setup(self, on: bool) -> None:
+        """The composed unconstrained step (:mod:`optnano.mpc.shortcut`), when ``on``."""
+        fast = (build_shortcut(self.form, self._W, self._Nu, self._nq, self._ns,
+                               self._sl["xo"].stop, self.nb) if on else None)
+        self._fast = fast
+        self._fast_G = np.zeros((0, 0)) if fast is None else fast.G
+        self._fast_rows = slice(0) if fast is None else fast.check
+        self._fast_ns = 0 if fast is None else fast.n_state
+        self._cold = False  # the last step took the shortcut: no active set to warm-start from
+        self._binding = False  # the last solve had an active bound: try the solver first
+
     @property
     def ts_s(self) -> float:
         return self.design.ts_s
@@ -149,7 +186,10 @@ class MpcController:
         sm = step_matrices(design, self.form)
         self._W, self._Nu, self._nq, self._ns = sm.W, sm.Nu, sm.nq, sm.ns
         self._sl = sm.slices
-        self._z = np.zeros(sm.W.shape[1])
+        nz = sm.W.shape[1]
+        self._z = np.zeros(nz + 1)  # [z; 1]: the shortcut's product takes the constant
+        self._z[nz] = 1.0
+        self._zw = self._z[:nz]
         self._umin, self._umax = design.bounds.umin, design.bounds.umax
         self._dumax = design.bounds.dumax
         self._umin_l, self._umax_l = self._umin.tolist(), self._umax.tolist()
@@ -174,11 +214,11 @@ class MpcController:
         """The compiled step: observer, QP, clipping and bookkeeping in one call."""
         assert self._gi is not None  # only called when set up (not input validation)
         kernel, F, I, M = self._gi
-        st, its = kernel(y, R, self._z, self._u_out, self._x, F, I, M)
+        st, its = kernel(y, R, self._zw, self._u_out, self._x, F, I, M)
         status = self._GI_STATUS[st]
         s = self.stats
         s.steps += 1
-        s.statuses[status] += 1
+        s.solver_statuses[status] += 1
         if its > s.max_iterations:
             s.max_iterations = its
         if st == 1:
@@ -205,7 +245,9 @@ class MpcController:
         clipped onto the bounds)."""
         u = np.zeros(self.nu) if u0 is None else np.asarray(u0, dtype=float).reshape(self.nu)
         u = np.clip(u, self._umin, self._umax)
-        self._z[:] = 0.0
+        self._z[:-1] = 0.0
+        self._cold = True  # no active set carried over from before the reset
+        self._binding = False
         self._z[self._sl["b"]] = np.tile(u, self.nb // self.nu) if self.nb else 0.0
         self._z[self._sl["u"]] = u
         if self._gi is not None:  # the compiled step's warm start: none after a reset (as the C)
@@ -218,15 +260,33 @@ class MpcController:
         """One sample: measured outputs y (ny, m) and the preview r_(k+1) ... r_(k+N) (N x ny, m)
         -> the command u_k (nu, V), to be applied after the computation delay."""
         R = np.asarray(r_preview, dtype=float).reshape(-1)
-        if R.size != self.horizon * self.ny or np.size(y) != self.ny:
+        if R.size != self._nr or (y.size if type(y) is np.ndarray else np.size(y)) != self.ny:
             raise InputError(f"step takes {self.ny} outputs and {self.horizon} x {self.ny} "
                              f"references (received {np.size(y)} and {R.size} values).")
         if self._gi is not None:
             return self._step_gi(np.asarray(y, dtype=float), R)
-        z = self._z
         self._zy[:] = y
         self._zr[:] = R
-        w = self._W @ z
+        if self._fast is None or self._binding:
+            return self._step_solver()
+        g = self._fast_G @ self._z
+        if not _MAX(g[self._fast_rows]) <= -MARGIN:  # a bound would bind
+            return self._step_solver()  # (or not finite: the solver's path holds the command)
+        # the unconstrained optimum meets every bound: it is the QP's solution (see shortcut)
+        nu = self.nu
+        self._z[:self._fast_ns] = g[nu:nu + self._fast_ns]  # next [xo; b]
+        u = g[:nu]
+        self._zu[:] = u
+        st = self.stats
+        st.steps += 1
+        st.unconstrained += 1
+        self.last_status = _SOLVED
+        self._cold = True
+        return u
+
+    def _step_solver(self) -> np.ndarray:
+        """The step through the QP solver (z holds y and the preview already)."""
+        w = self._W @ self._zw
         nq, ns = self._nq, self._ns
         if ns:
             sh = w[nq:nq + ns]
@@ -236,12 +296,18 @@ class MpcController:
             else:
                 self._lo[self._rows] = self._l0r + sh
                 self._hi[self._rows] = self._u0r + sh
+        if self._cold:  # warm start as after a solve with no active constraint
+            self._cold = False
+            self.backend.clear_warm_start()
         res = self.backend.solve(w[:nq], self._lo, self._hi)
+        # a bound active now: the next step's QP most likely has one too, so it goes straight
+        # to the solver (skipping the shortcut's product saves its time; either path is exact)
+        self._binding = res.active > 0
         u_prev = self._zu
         st = self.stats
         status = res.status
         st.steps += 1
-        st.statuses[status] += 1
+        st.solver_statuses[status] += 1
         if res.iterations > st.max_iterations:
             st.max_iterations = res.iterations
         self.last_status = status
@@ -252,8 +318,8 @@ class MpcController:
                 st.inexact += 1
         if u is None:  # infeasible, failed or not finite: hold the last command
             if status is QpStatus.SOLVED:
-                st.statuses[QpStatus.SOLVED] -= 1
-                st.statuses[QpStatus.FAILED] += 1
+                st.solver_statuses[QpStatus.SOLVED] -= 1
+                st.solver_statuses[QpStatus.FAILED] += 1
                 self.last_status = QpStatus.FAILED
             st.held += 1
             u = u_prev.copy()
