@@ -32,6 +32,7 @@ from optnano.jsonable import to_jsonable
 from optnano.plants import MBK, Plant
 from optnano.pipeline_mpc import (MpcDesign, mpc_design_step, mpc_result, mpc_runs,
                                   mpc_simulations, mpc_step)
+from optnano.pipeline_report import design_figures, report_step, stage_problem
 from optnano.pipeline_result import RunResult, StepResult
 from optnano.pipeline_text import summary_text
 from optnano.problem import Problem
@@ -303,31 +304,6 @@ def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDe
     return sim, mpc_result(built, runs, seconds + more_s)
 
 
-def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,
-                command_line: list[str] | None = None,
-                parallel: bool | None = None) -> StepResult:
-    """The last step: ``report.html`` and ``report.pdf`` from the staged documents (rendered
-    side by side in two processes unless ``parallel`` is False; see
-    :func:`optnano.report.write_report`).
-
-    Also stages ``problem.yaml`` (the problem file, verbatim) and ``provenance.json``, so that
-    ``optnano report DIR`` rebuilds the same reports from the folder alone.
-    """
-    from optnano.report import write_report
-    from optnano.report.provenance import provenance_record
-
-    t0 = time.perf_counter()
-    text = Path(problem.path).read_text(encoding="utf-8")
-    (staging / "problem.yaml").write_text(text, encoding="utf-8")
-    record = provenance_record(text, str(problem.path), command_line)
-    (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
-    summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    files = write_report(staging, summary=summary, command_line=command_line, problem=problem,
-                         parallel=parallel)
-    return StepResult("report", files.to_dict(), ["report.html", "report.pdf", "problem.yaml",
-                                                  "provenance.json"], time.perf_counter() - t0)
-
-
 # -- the pipeline -------------------------------------------------------------------------------
 
 def _prepare_out(out_dir: str | os.PathLike[str]) -> Path:
@@ -411,6 +387,10 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step("simulate: every trajectory on the stage (open loop where the plant has an inverse, "
          "closed loop)")
     both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
+    stage_problem(problem, staging, command_line)
+    # drawn as the simulations leave CPU (they come first: the last figures need them)
+    early = figures.submit(design_figures, problem, staging, list(steps), out, keep=True,
+                           background=True)
     mpc_section = problem.section("mpc")
     if mpc_section is not None and mpc_section.enabled:
         step("mpc: the coupled stage's MPC, simulated on every trajectory")
@@ -421,7 +401,7 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
         sim.summary.setdefault("runs", []).extend(mpc[1])
     step("report: report.html and report.pdf")
     report = figures.submit(report_step, problem, staging, steps, out, command_line,
-                            pool.parallel)
+                            pool.parallel, early.ref)
     for job in drawn:
         job.result()
     steps.append(report.result())
