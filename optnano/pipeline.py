@@ -94,13 +94,6 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
     return res, StepResult("identify", summary, ["model.json", "fit.png"], time.perf_counter() - t0)
 
 
-def fit_figure(problem: Problem, frf: FRF, plant: Plant, spec: str, staging: Path) -> None:
-    """``fit.png``: the data against the identified model ``plant`` (model ``spec``)."""
-    from optnano.report import plot_fit
-
-    plot_fit(frf, plant, staging / "fit.png", f"{problem.name}: {spec} fitted to {len(frf)} points")
-
-
 def _tune_plants(problem: Problem, identified: Plant) -> tuple[list[Plant], list[str]]:
     wanted = list((problem.tune or {}).get("plants", ["identified"]))
     plants: list[Plant] = []
@@ -171,17 +164,6 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
     models = dict(zip(margin_names, tuned_on)) if len(margin_names) == len(tuned_on) else {}
     return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0,
                            models, list(zip(names, plants)))
-
-
-def loop_figure(problem: Problem, gains: dict[str, Any], loops: list[tuple[str, Plant]],
-                staging: Path) -> None:
-    """``loop.png``: the tuned loop on every plant of ``loops`` (the tune step's ``loops``)."""
-    from optnano.report import plot_loops
-
-    structure = str((problem.tune or {}).get("structure", "lag-lead"))
-    plot_loops(gains, [p for _, p in loops], [n for n, _ in loops], staging / "loop.png",
-               fmin_hz=max(0.1, float(problem.frf.get("synth", {}).get("fmin_hz", 1.0))),
-               title=f"{problem.name}: {structure} loop on every plant")
 
 
 def export_step(problem: Problem, staging: Path,
@@ -356,9 +338,10 @@ def _earlier_run_files(out: Path) -> list[str]:
 def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numbered,
            command_line: list[str] | None) -> list[StepResult]:
     """Every step into ``staging``.  This process runs the chain identify -> tune -> export ->
-    trajectories; a ``figures`` worker loads matplotlib, draws fit.png and loop.png as their
-    data come and then the reports; a ``simulate`` worker loads numba's kernels and designs the
-    MPC (it needs no tuning), then simulates every loop once the trajectories are there."""
+    trajectories; a ``figures`` worker loads matplotlib, draws the report's figures of the
+    design (with fit.png and loop.png) while the loops are simulated, then the reports; a
+    ``simulate`` worker loads numba's kernels and designs the MPC (it needs no tuning), then
+    simulates every loop once the trajectories are there."""
     ts = float(problem.tune.get("ts_s") or 1e-4)
     figures, sims = pool.start("figures"), pool.start("simulate")
     from optnano.report.figbase import preload_drawing
@@ -373,12 +356,9 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
     ident, st = identify_step(problem, frf, staging)
     steps.append(st)
-    drawn.append(figures.submit(fit_figure, problem, frf, ident.plant, str(ident.spec), staging,
-                                background=True))
     step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
-    gains, st = tune_step(problem, ident, staging)
+    _, st = tune_step(problem, ident, staging)
     steps.append(st)
-    drawn.append(figures.submit(loop_figure, problem, gains, st.loops, staging, background=True))
     step("export")
     steps.append(export_step(problem, staging, st.models))
     step(f"trajectories at {ts:g} s")

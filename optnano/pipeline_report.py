@@ -8,13 +8,14 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from optnano.errors import ModelError
 from optnano.pipeline_result import RunResult, StepResult
 from optnano.problem import Problem
 
 if TYPE_CHECKING:
     from optnano.report.figrender import RenderedFigure
 
-__all__ = ["stage_problem", "design_figures", "report_step"]
+__all__ = ["stage_problem", "design_figures", "report_step", "PNG_FIGURES"]
 
 
 def stage_problem(problem: Problem, staging: Path, command_line: list[str] | None = None) -> None:
@@ -28,15 +29,28 @@ def stage_problem(problem: Problem, staging: Path, command_line: list[str] | Non
     (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
 
 
+#: the run's figures as PNG: each file, the report's figure it shows and its dots per inch
+PNG_FIGURES = {"fit.png": ("fit", 130.0), "loop.png": ("bode", 130.0)}
+
+
 def design_figures(problem: Problem, staging: Path, steps: list[StepResult],
                    out_dir: str) -> dict[str, RenderedFigure]:
     """The report's figures of the data and fit, the loop and the trajectories, drawn from the
     staged documents (complete once the trajectories are written; the simulations do not
-    change them): drawn while the simulations run, used by :func:`report_step`."""
+    change them): drawn while the simulations run, used by :func:`report_step`.  Also stages
+    ``fit.png`` (the data against the model) and ``loop.png`` (the loop on every plant), the
+    same figures as PNG (:data:`PNG_FIGURES`)."""
     from optnano.report.build import draw_figures
 
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    return draw_figures(staging, summary, problem)
+    drawn = draw_figures(staging, summary, problem, png=dict(PNG_FIGURES.values()))
+    for name, (key, _) in PNG_FIGURES.items():
+        fig = drawn.get(key)
+        if fig is None or fig.png is None:
+            raise ModelError(f"{name}: the report of this run has no {key} figure to draw it "
+                             "from (the run's documents are incomplete).")
+        (staging / name).write_bytes(fig.png)
+    return drawn
 
 
 def report_step(problem: Problem, staging: Path, steps: list[StepResult], out_dir: str,

@@ -241,9 +241,10 @@ def _pages_and(report: Report, blocks: list[FigureBlock]) -> tuple[bytes, list[P
 
 
 def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
-                 problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS
-                 ) -> dict[str, RenderedFigure]:
-    """The figures of ``sections`` of the report of ``folder`` as it is now, drawn.
+                 problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS,
+                 png: Mapping[str, float] | None = None) -> dict[str, RenderedFigure]:
+    """The figures of ``sections`` of the report of ``folder`` as it is now, drawn (those
+    named in ``png``, figure key -> dots per inch, also as PNG).
 
     ``optnano run`` draws the design and trajectory figures while the simulations run: the
     documents they show (the data, the model, the gains, the trajectories) are complete by
@@ -252,4 +253,4 @@ def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
     report = build_report(folder, summary, problem=problem)
     blocks = [b for sec in report.sections if sec.key in sections for b in sec.blocks
               if isinstance(b, FigureBlock)]
-    return render_figures(blocks)
+    return render_figures(blocks, png=png)

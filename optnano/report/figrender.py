@@ -37,6 +37,8 @@ class RenderedFigure:
         A one-page PDF of the figure at its natural size (core fonts, not embedded).
     width_in, height_in : float
         Its natural size, inches.
+    png : bytes or None
+        The figure as PNG, when asked for (``optnano run``'s ``fit.png`` and ``loop.png``).
     """
 
     key: str
@@ -44,10 +46,12 @@ class RenderedFigure:
     pdf: bytes
     width_in: float
     height_in: float
+    png: bytes | None = None
 
 
-def render_figure(block: FigureBlock) -> RenderedFigure:
-    """Draw ``block`` once and save it as SVG and as PDF."""
+def render_figure(block: FigureBlock, png_dpi: float | None = None) -> RenderedFigure:
+    """Draw ``block`` once and save it as SVG and as PDF (and as PNG at ``png_dpi`` dots per
+    inch if given)."""
     import matplotlib
 
     from optnano.report.figbase import rc
@@ -65,6 +69,11 @@ def render_figure(block: FigureBlock) -> RenderedFigure:
             fig = block.draw(fig=None)
             text = io.StringIO()
             fig.savefig(text, format="svg", metadata={"Date": None})
+            png = None
+            if png_dpi is not None:
+                raster = io.BytesIO()
+                fig.savefig(raster, format="png", dpi=png_dpi)
+                png = raster.getvalue()
         with matplotlib.rc_context(pdf_rc):  # the same artists, drawn again by the PDF writer
             core_texts(fig)
             data = io.BytesIO()
@@ -72,17 +81,21 @@ def render_figure(block: FigureBlock) -> RenderedFigure:
     finally:
         fm_log.setLevel(level)
     width, height = (float(v) for v in fig.get_size_inches())
-    return RenderedFigure(block.key, compact_svg(text.getvalue()), data.getvalue(), width, height)
+    return RenderedFigure(block.key, compact_svg(text.getvalue()), data.getvalue(), width, height,
+                          png)
 
 
 def render_figures(blocks: Iterable[FigureBlock],
-                   done: Mapping[str, RenderedFigure] | None = None) -> dict[str, RenderedFigure]:
+                   done: Mapping[str, RenderedFigure] | None = None,
+                   png: Mapping[str, float] | None = None) -> dict[str, RenderedFigure]:
     """Every figure of ``blocks`` not already in ``done`` (by key), drawn now; with those of
-    ``done`` that ``blocks`` name."""
+    ``done`` that ``blocks`` name.  ``png``: figure key -> dots per inch of the figures also
+    wanted as PNG."""
     have = dict(done or {})
+    dpi = dict(png or {})
     out: dict[str, RenderedFigure] = {}
     for b in blocks:
-        out[b.key] = have[b.key] if b.key in have else render_figure(b)
+        out[b.key] = have[b.key] if b.key in have else render_figure(b, dpi.get(b.key))
     return out
 
 
