@@ -123,36 +123,46 @@ def render_c_header(gains: GainsDocument, name: str = DEFAULT_NAME,
         The header, ending with a newline.
     """
     validate_c_name(name)
-    n = gains.n_sections
     guard = f"{name}_H_INCLUDED"
-    doc = describe_lines(gains, name, check)
-    doc += ["", f"Usage: call {name}_step once per sample period, at a fixed rate.",
-            f"    {name}_state s;",
-            f"    {name}_reset(&s);            -- once, before the loop starts",
-            f"    u = {name}_step(&s, r - y);  -- each sample: error in, command out"]
-    rows = []
-    for i, sec in enumerate(gains.sos):
-        vals = ", ".join(c_double(sec[j]) for j in (0, 1, 2, 4, 5))
-        rows.append(f"        {{{vals}}}{',' if i < n - 1 else ''}")
-    coefficient_rows = "\n".join(rows)
-    err_unit = _comment_safe(gains.units["error"])
-    cmd_unit = _comment_safe(gains.units["command"])
-    return f"""{_comment(doc)}
-#ifndef {guard}
-#define {guard}
+    return "\n".join([
+        _comment(_header_comment(gains, name, check)),
+        f"#ifndef {guard}\n#define {guard}\n",
+        _declarations(name, gains.ts_s, gains.n_sections),
+        _reset_function(name),
+        _step_function(name, gains),
+        f"#endif /* {guard} */\n",
+    ])
 
-/* sample time, s */
-#define {name}_TS_S {c_double(gains.ts_s)}
+
+def _header_comment(gains: GainsDocument, name: str, check: ExportCheck | None) -> list[str]:
+    """The lines of the header's opening comment: what the controller is (from
+    :func:`describe_lines`) and how to call it."""
+    doc = describe_lines(gains, name, check)
+    return doc + ["", f"Usage: call {name}_step once per sample period, at a fixed rate.",
+                  f"    {name}_state s;",
+                  f"    {name}_reset(&s);            -- once, before the loop starts",
+                  f"    u = {name}_step(&s, r - y);  -- each sample: error in, command out"]
+
+
+def _declarations(name: str, ts_s: float, n_sections: int) -> str:
+    """The macros ``NAME_TS_S`` (sample time ``ts_s``, s) and ``NAME_N_SECTIONS``, and the
+    state struct ``NAME_state``."""
+    return f"""/* sample time, s */
+#define {name}_TS_S {c_double(ts_s)}
 /* number of second-order sections */
-#define {name}_N_SECTIONS {n}
+#define {name}_N_SECTIONS {n_sections}
 
 /* filter state: the two delay registers of each section (transposed direct form II) */
 typedef struct {{
     double z1[{name}_N_SECTIONS];
     double z2[{name}_N_SECTIONS];
 }} {name}_state;
+"""
 
-/* clear the state: the controller's output is 0 until its input is nonzero */
+
+def _reset_function(name: str) -> str:
+    """``NAME_reset``: every delay register 0."""
+    return f"""/* clear the state: the controller's output is 0 until its input is nonzero */
 static inline void {name}_reset({name}_state *s)
 {{
     int i;
@@ -161,13 +171,30 @@ static inline void {name}_reset({name}_state *s)
         s->z2[i] = 0.0;
     }}
 }}
+"""
 
-/* one sample: error in ({err_unit}), command out ({cmd_unit}) */
+
+def _coefficient_rows(gains: GainsDocument) -> str:
+    """The initialiser rows ``{b0, b1, b2, a1, a2}`` of the sections, ``%.17g`` each."""
+    n = gains.n_sections
+    rows = []
+    for i, sec in enumerate(gains.sos):
+        vals = ", ".join(c_double(sec[j]) for j in (0, 1, 2, 4, 5))
+        rows.append(f"        {{{vals}}}{',' if i < n - 1 else ''}")
+    return "\n".join(rows)
+
+
+def _step_function(name: str, gains: GainsDocument) -> str:
+    """``NAME_step``: one sample through the sections (transposed direct form II), the
+    coefficients as a static table; the units of error and command in its comment."""
+    err_unit = _comment_safe(gains.units["error"])
+    cmd_unit = _comment_safe(gains.units["command"])
+    return f"""/* one sample: error in ({err_unit}), command out ({cmd_unit}) */
 static inline double {name}_step({name}_state *s, double error)
 {{
     /* per section: b0, b1, b2, a1, a2 (a0 = 1) */
     static const double c[{name}_N_SECTIONS][5] = {{
-{coefficient_rows}
+{_coefficient_rows(gains)}
     }};
     double x = error;
     int i;
@@ -179,6 +206,4 @@ static inline double {name}_step({name}_state *s, double error)
     }}
     return x;
 }}
-
-#endif /* {guard} */
 """

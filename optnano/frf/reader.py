@@ -215,8 +215,32 @@ def parse_frf_csv(text: str, source: str = "<csv>") -> tuple[dict[str, np.ndarra
         non-finite cells, bad frequencies or coherence; the message names the row.
     """
     lines = text.split("\n")
+    head, comments = _header_line(lines, source)
+    names, form = _header(lines[head], head + 1, source)
+    data, rows, later = _data_lines(lines, head)
+    comments += later
+    if not data:
+        raise DataError(f"{source}: a header row but no data rows; expected one row per "
+                        "frequency after the header.")
+    if '"' in text:
+        data = [s.replace('"', "") for s in data]
+    table = _read_table(data, rows, names, source)
+    columns = {name: table[:, j] for j, name in enumerate(names)}
+    where = Locator(source, rows)
+    check_values(columns, where)
+    return columns, names, form, comments, where
+
+
+def _header_line(lines: list[str], source: str) -> tuple[int, list[str]]:
+    """The index of the header (the first line neither blank nor a comment) and the comment
+    lines before it, without ``#``.
+
+    Raises
+    ------
+    DataError
+        If there is no such line.
+    """
     comments: list[str] = []
-    head = -1
     for k, line in enumerate(lines):
         s = line.strip()
         if not s:
@@ -224,26 +248,32 @@ def parse_frf_csv(text: str, source: str = "<csv>") -> tuple[dict[str, np.ndarra
         if s.startswith("#"):
             comments.append(s[1:].strip())
             continue
-        head = k
-        break
-    if head < 0:
-        raise DataError(f"{source}: only comments, no header row; expected a header ({_EXAMPLE}) "
-                        "and data rows.")
-    names, form = _header(lines[head], head + 1, source)
+        return k, comments
+    raise DataError(f"{source}: only comments, no header row; expected a header ({_EXAMPLE}) "
+                    "and data rows.")
+
+
+def _data_lines(lines: list[str], head: int) -> tuple[list[str], Sequence[int], list[str]]:
+    """The data rows after the header line ``head`` (stripped; blank and comment lines
+    skipped), their 1-based line numbers, and the comment lines among them without ``#``."""
     stripped = [line.strip() for line in lines[head + 1:]]
     first = head + 2
     data = [s for s in stripped if s and s[0] != "#"]
-    rows: Sequence[int]
     if len(data) == len(stripped):  # no blank or comment line after the header: the usual case
-        rows = range(first, first + len(data))
-    else:
-        rows = [first + k for k, s in enumerate(stripped) if s and s[0] != "#"]
-        comments += [s[1:].strip() for s in stripped if s.startswith("#")]
-    if not data:
-        raise DataError(f"{source}: a header row but no data rows; expected one row per "
-                        "frequency after the header.")
-    if '"' in text:
-        data = [s.replace('"', "") for s in data]
+        return data, range(first, first + len(data)), []
+    rows = [first + k for k, s in enumerate(stripped) if s and s[0] != "#"]
+    return data, rows, [s[1:].strip() for s in stripped if s.startswith("#")]
+
+
+def _read_table(data: list[str], rows: Sequence[int], names: list[str],
+                source: str) -> np.ndarray:
+    """The data rows as a float table, one column per name (numpy's C parser).
+
+    Raises
+    ------
+    DataError
+        Naming the first row of the wrong length, else the first cell that is not a number.
+    """
     ncols = len(names)
     try:  # numpy's C parser; on any failure, find and name the bad row below
         table = np.loadtxt(data, delimiter=",", dtype=float, comments=None, ndmin=2)
@@ -258,10 +288,7 @@ def parse_frf_csv(text: str, source: str = "<csv>") -> tuple[dict[str, np.ndarra
             raise DataError(f"{source}, row {rows[k]}: {what}: {counts[k]} cells; expected "
                             f"{ncols} ({', '.join(names)}).") from None
         raise _locate_bad_cell(data, rows, names, source) from None
-    columns = {name: table[:, j] for j, name in enumerate(names)}
-    where = Locator(source, rows)
-    check_values(columns, where)
-    return columns, names, form, comments, where
+    return table
 
 
 def _file_quantity(comments: list[str], source: str) -> Quantity | None:

@@ -216,6 +216,32 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
     n_pad = pad_size(w.size)
     comp = _compile(layout, n_pad)
     P = _pack(w, H, weight, scale, w0, delta, n_pad)
+    fval, p_opt, status, iters = _best_start(comp, layout, P, starts)
+    th, se, cov_th, rms, robust = _statistics(comp, layout, p_opt, P, weight, delta, w.size)
+    return FitSolution(th, se, fval, status, iters, rms, p_opt, robust, cov_th)
+
+
+def _best_start(comp: _Compiled, layout: Layout, P: np.ndarray,
+                starts: list[np.ndarray]) -> tuple[float, np.ndarray, str, int]:
+    """IPOPT from each start (clipped onto the bounds); the lowest loss among the accepted
+    statuses (by name) with a finite loss.
+
+    Returns
+    -------
+    objective : float
+        The loss at the best optimum.
+    p : numpy.ndarray
+        Its scaled variables.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT's iterations (-1 if not reported).
+
+    Raises
+    ------
+    NotConvergedError
+        If no start is accepted, naming the statuses seen.
+    """
     lbx = [b[0] for b in layout.bounds]
     ubx = [b[1] for b in layout.bounds]
     best = None
@@ -237,7 +263,45 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
             f"the fit did not converge from any of {len(starts)} starts (IPOPT: "
             f"{', '.join(sorted(set(statuses)))}); try --fmin/--fmax to narrow the band or "
             "another model order.")
-    fval, p_opt, status, iters = best
+    return best
+
+
+def _statistics(comp: _Compiled, layout: Layout, p_opt: np.ndarray, P: np.ndarray,
+                weight: np.ndarray, delta: float,
+                n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, float, float]:
+    """The parameters at the optimum and how well they are known.
+
+    Parameters
+    ----------
+    comp : _Compiled
+        The fit's functions.
+    layout : Layout
+        The model structure.
+    p_opt : numpy.ndarray
+        The scaled variables at the optimum.
+    P : numpy.ndarray
+        The packed data (padded grid).
+    weight : numpy.ndarray
+        The weight per point.
+    delta : float
+        The pseudo-Huber transition (log units).
+    n : int
+        The number of data points (before padding).
+
+    Returns
+    -------
+    theta : numpy.ndarray
+        Model parameters (unscaled).
+    theta_stderr : numpy.ndarray
+        Their standard errors from the Jacobian with the loss's robust (IRLS) weights (nan if
+        the covariance could not be formed).
+    theta_cov : numpy.ndarray or None
+        Their covariance.
+    residual_rms : float
+        RMS of the weighted log residual (nepers and rad together).
+    residual_sigma : float
+        Robust (MAD) scale of the weighted log residual over the data points.
+    """
     r, th, J, Jth = comp.post(p_opt, P)
     r = np.array(r).ravel()
     th = np.array(th).ravel()
@@ -250,6 +314,7 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
     Jw = J * np.sqrt(irls)[:, None]
     dof = max(n_used - layout.n, 1)
     sigma2 = float(rw @ rw) / dof
+    cov_th: np.ndarray | None
     try:
         cov_p = sigma2 * np.linalg.pinv(Jw.T @ Jw)
         cov_th = Jth @ cov_p @ Jth.T
@@ -257,7 +322,7 @@ def solve_fit(layout: Layout, w: np.ndarray, H: np.ndarray, weight: np.ndarray,
     except np.linalg.LinAlgError:
         cov_th, se = None, np.full(th.size, np.nan)
     rms = float(np.sqrt(np.sum(r * r) / max(float(np.sum(weight)) * 2, 1e-300)))
-    n = w.size
+    n_pad = comp.n_pad
     used = np.concatenate([r[:n], r[n_pad:n_pad + n]])
     robust = 1.4826 * float(np.median(np.abs(used)))
-    return FitSolution(th, se, fval, status, iters, rms, p_opt, robust, cov_th)
+    return th, se, cov_th, rms, robust

@@ -163,32 +163,39 @@ def _hidden_phase_crossings(L: LoopFn, w: np.ndarray, psi: np.ndarray) -> list[f
     return out
 
 
-def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
-                 extra_w: np.ndarray | None = None, n_dense: int = 20000,
-                 stable: bool = True, max_pole: float = float("nan"),
-                 stability_method: str = "", include_end: bool = False) -> LoopMargins:
-    """Every gain and phase crossover of ``L`` on [w_min, w_max] rad/s, refined exactly.
-
-    Parameters
-    ----------
-    L : callable
-        Exact loop response, complex, of an array of angular frequencies (rad/s).
-    w_min, w_max : float
-        Range, rad/s.
-    extra_w : array, optional
-        Further points (around lightly damped modes) merged into the dense grid.
-    include_end : bool
-        Count a phase crossover at exactly ``w_max`` (a digital loop is real at Nyquist).
-    """
+def _dense_grid(w_min: float, w_max: float, n_dense: int,
+                extra_w: np.ndarray | None) -> np.ndarray:
+    """The evaluation grid, rad/s: ``n_dense`` log-spaced points on [w_min, w_max] merged with
+    the ``extra_w`` points (rad/s) that lie strictly inside the range."""
     w = np.geomspace(w_min, w_max, n_dense)
     if extra_w is not None and len(extra_w):
         ex = np.asarray(extra_w, dtype=float)
         w = np.unique(np.concatenate([w, ex[(ex > w_min) & (ex < w_max)]]))
-    h = L(w)
-    mag = np.log(np.abs(h))
-    psi = _wrap_pi(np.angle(h) + np.pi)  # distance from -180 deg, signed
+    return w
 
-    gc_w, pms = [], []
+
+def _gain_crossings(L: LoopFn, w: np.ndarray,
+                    mag: np.ndarray) -> tuple[list[float], list[float]]:
+    """Every gain crossover (|L| = 1) bracketed on the grid and refined on the exact response.
+
+    Parameters
+    ----------
+    L : callable
+        Exact loop response of angular frequencies (rad/s).
+    w : ndarray
+        The grid, rad/s.
+    mag : ndarray
+        ln |L| on the grid (nepers).
+
+    Returns
+    -------
+    crossings_w : list of float
+        The gain crossovers, rad/s, increasing.
+    phase_margins_deg : list of float
+        The signed phase margin at each, deg.
+    """
+    gc_w: list[float] = []
+    pms: list[float] = []
     idx = np.nonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) <= 0)[0]
     for i in idx:
         if mag[i] == 0.0 and i > 0 and mag[i - 1] == 0.0:
@@ -201,8 +208,40 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
         hc = L(np.array([wc]))[0]
         gc_w.append(wc)
         pms.append(float(np.degrees(_wrap_pi(np.angle(hc) + np.pi))))
-    # phase crossovers: psi changes sign where the curve crosses the negative real axis
-    # (not where psi jumps between +pi and -pi on the positive real axis)
+    return gc_w, pms
+
+
+def _phase_crossings(L: LoopFn, w: np.ndarray, h: np.ndarray, psi: np.ndarray, w_max: float,
+                     include_end: bool) -> tuple[list[float], list[float]]:
+    """Every phase crossover (L on the negative real axis), refined on the exact response.
+
+    psi changes sign where the curve crosses the negative real axis (not where psi jumps
+    between +pi and -pi on the positive real axis); pairs of crossings hidden between grid
+    points come from :func:`_hidden_phase_crossings`; crossings closer than 1e-9 relative are
+    one.
+
+    Parameters
+    ----------
+    L : callable
+        Exact loop response of angular frequencies (rad/s).
+    w : ndarray
+        The grid, rad/s.
+    h : ndarray
+        L on the grid (complex).
+    psi : ndarray
+        The signed distance of the phase from -180 deg on the grid, rad.
+    w_max : float
+        The grid's end, rad/s.
+    include_end : bool
+        Count a crossing at exactly ``w_max`` (a digital loop is real at Nyquist).
+
+    Returns
+    -------
+    crossings_w : list of float
+        The phase crossovers, rad/s, increasing.
+    gain_margins_db : list of float
+        The signed gain margin -20 log10 |L| at each, dB.
+    """
     pc_w: list[float] = []
     gms: list[float] = []
     im = h.imag
@@ -227,8 +266,12 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
         if he.real < 0 and abs(he.imag) <= 1e-6 * abs(he) and (not pc_w or pc_w[-1] < w_max * (1 - 1e-9)):
             pc_w.append(w_max)
             gms.append(float(-20.0 * np.log10(np.abs(he))))
+    return pc_w, gms
 
-    # peak sensitivity: grid maximum, then a bounded refinement between its neighbours
+
+def _peak_sensitivity(L: LoopFn, w: np.ndarray, h: np.ndarray) -> tuple[float, float]:
+    """Peak sensitivity max |1 / (1 + L)| (absolute, not dB) and its angular frequency (rad/s):
+    the grid maximum, then a bounded refinement between its neighbours."""
     s_mag = np.abs(1.0 / (1.0 + h))
     j = int(np.argmax(s_mag))
     ms, w_ms = float(s_mag[j]), float(w[j])
@@ -238,12 +281,51 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
                               bounds=(lo, hi), method="bounded", options={"xatol": 1e-10 * lo})
         if -float(res.fun) > ms:
             ms, w_ms = -float(res.fun), float(res.x)
+    return ms, w_ms
 
-    def worst(vals: list[float]) -> float:
-        return min(vals, key=abs) if vals else float("inf")
 
+def _worst(vals: list[float]) -> float:
+    """The margin (dB or deg) nearest zero, +inf when there is no crossing."""
+    return min(vals, key=abs) if vals else float("inf")
+
+
+def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
+                 extra_w: np.ndarray | None = None, n_dense: int = 20000,
+                 stable: bool = True, max_pole: float = float("nan"),
+                 stability_method: str = "", include_end: bool = False) -> LoopMargins:
+    """Every gain and phase crossover of ``L`` on [w_min, w_max] rad/s, refined exactly.
+
+    Parameters
+    ----------
+    L : callable
+        Exact loop response, complex, of an array of angular frequencies (rad/s).
+    w_min, w_max : float
+        Range, rad/s.
+    plant : str
+        The plant's name, recorded in the result.
+    extra_w : array, optional
+        Further points (rad/s, around lightly damped modes) merged into the dense grid.
+    n_dense : int
+        Number of log-spaced grid points.
+    stable, max_pole, stability_method
+        The closed-loop stability verdict, recorded in the result (see :class:`LoopMargins`).
+    include_end : bool
+        Count a phase crossover at exactly ``w_max`` (a digital loop is real at Nyquist).
+
+    Returns
+    -------
+    LoopMargins
+        Every crossing and the worst-case margins.
+    """
+    w = _dense_grid(w_min, w_max, n_dense, extra_w)
+    h = L(w)
+    mag = np.log(np.abs(h))
+    psi = _wrap_pi(np.angle(h) + np.pi)  # distance from -180 deg, signed
+    gc_w, pms = _gain_crossings(L, w, mag)
+    pc_w, gms = _phase_crossings(L, w, h, psi, w_max, include_end)
+    ms, w_ms = _peak_sensitivity(L, w, h)
     return LoopMargins(
-        plant=plant, gm_db=worst(gms), pm_deg=worst(pms), ms_db=float(20.0 * np.log10(ms)),
+        plant=plant, gm_db=_worst(gms), pm_deg=_worst(pms), ms_db=float(20.0 * np.log10(ms)),
         crossover_hz=float(gc_w[0] / (2 * np.pi)) if gc_w else float("nan"), stable=stable,
         gain_crossings_hz=[x / (2 * np.pi) for x in gc_w], phase_margins_deg=pms,
         phase_crossings_hz=[x / (2 * np.pi) for x in pc_w], gain_margins_db=gms,

@@ -50,13 +50,7 @@ def verify_controller(ctrl: Controller | None, plants: Sequence[Plant], names: S
     grid : numpy.ndarray, optional
         :func:`design_grid` of the plants (rad/s), merged into the dense grid; default: built here.
     """
-    if loop.digital and discrete is None:
-        raise InputError("a digital loop (--ts) needs the discrete controller to verify.")
-    if discrete is not None and loop.ts_s is not None and abs(discrete.ts_s - loop.ts_s) > 1e-12 * loop.ts_s:
-        raise InputError(f"the discrete controller's sample time {discrete.ts_s} s differs from "
-                         f"--ts {loop.ts_s} s.")
-    if not loop.digital and ctrl is None:
-        raise InputError("an analogue loop needs the continuous controller to verify.")
+    _check_controller(ctrl, loop, discrete)
     if grid is None:
         grid = design_grid(list(plants), loop)
     if sampled is not None and len(sampled) != len(plants):
@@ -65,39 +59,106 @@ def verify_controller(ctrl: Controller | None, plants: Sequence[Plant], names: S
     out = []
     for i, (plant, name) in enumerate(zip(plants, names)):
         if loop.digital:
-            assert loop.ts_s is not None and discrete is not None
+            assert discrete is not None  # checked above
             sp = sampled[i] if sampled is not None else sampled_loop_plant(plant, loop)
-
-            def L_digital(w: np.ndarray, sp: SampledPlant = sp, plant: Plant = plant) -> np.ndarray:
-                return loop_response(plant, w, loop, discrete=discrete, sampled=sp)
-
-            poles = closed_loop_poles_discrete(sp.ss, discrete.state_space())
-            rho = float(np.max(np.abs(poles))) if poles.size else 0.0
-            m = loop_margins(L_digital, w_lo, loop.nyquist_rad_s, plant=name, extra_w=grid,
-                             n_dense=n_dense, stable=bool(rho < 1.0 - 1e-10), max_pole=rho,
-                             stability_method="closed-loop poles (z)", include_end=True)
+            m = _digital_margins(plant, name, sp, loop, discrete, w_lo, grid, n_dense)
         else:
-            w_hi = grid[-1] * 10.0
-
-            def L_analogue(w: np.ndarray, plant: Plant = plant) -> np.ndarray:
-                return loop_response(plant, w, loop, controller=ctrl)
-
-            m0 = loop_margins(L_analogue, w_lo, w_hi, plant=name, extra_w=grid, n_dense=n_dense)
-            w_top = 2 * np.pi * max(m0.gain_crossings_hz + m0.phase_crossings_hz + [grid[-1] / (2 * np.pi) / 100])
             assert ctrl is not None  # checked above
-            poles, order = closed_loop_poles_continuous(plant, ctrl, w_top)
-            sigma = float(np.max(poles.real)) if poles.size else -np.inf
-            scale = float(np.max(np.abs(poles))) if poles.size else 1.0
-            m0.stable = bool(sigma < -1e-10 * max(scale, 1.0))
-            m0.max_pole = sigma
-            m0.stability_method = ("closed-loop poles (s)" if order == 0 else
-                                   f"closed-loop poles (s, Pade order {order})")
-            m = m0
+            m = _analogue_margins(plant, name, ctrl, loop, w_lo, grid, n_dense)
         if not m.stable:
             # the peak of |1/(1+L)| on the frequency axis is no sensitivity of an unstable loop
             m.ms_db = float("inf")
         out.append(m)
     return out
+
+
+def _check_controller(ctrl: Controller | None, loop: LoopSpec,
+                      discrete: DiscreteController | None) -> None:
+    """The controller the loop needs is given, at the loop's sample time (s).
+
+    Raises
+    ------
+    InputError
+        Saying which is missing or differs.
+    """
+    if loop.digital and discrete is None:
+        raise InputError("a digital loop (--ts) needs the discrete controller to verify.")
+    if discrete is not None and loop.ts_s is not None and abs(discrete.ts_s - loop.ts_s) > 1e-12 * loop.ts_s:
+        raise InputError(f"the discrete controller's sample time {discrete.ts_s} s differs from "
+                         f"--ts {loop.ts_s} s.")
+    if not loop.digital and ctrl is None:
+        raise InputError("an analogue loop needs the continuous controller to verify.")
+
+
+def _digital_margins(plant: Plant, name: str, sp: SampledPlant, loop: LoopSpec,
+                     discrete: DiscreteController, w_lo: float, grid: np.ndarray,
+                     n_dense: int) -> LoopMargins:
+    """Margins of the digital loop from ``w_lo`` (rad/s) to Nyquist, with stability from the
+    closed-loop poles in z (stable when max |z| < 1 - 1e-10).
+
+    Parameters
+    ----------
+    plant, name : Plant, str
+        The plant and its name.
+    sp : SampledPlant
+        The plant sampled at the loop's sample time.
+    loop : LoopSpec
+        The digital loop.
+    discrete : DiscreteController
+        The sections verified.
+    w_lo : float
+        The lowest frequency, rad/s.
+    grid : numpy.ndarray
+        Design-grid points merged into the dense grid, rad/s.
+    n_dense : int
+        Points of the dense log grid.
+    """
+    def L_digital(w: np.ndarray) -> np.ndarray:
+        return loop_response(plant, w, loop, discrete=discrete, sampled=sp)
+
+    poles = closed_loop_poles_discrete(sp.ss, discrete.state_space())
+    rho = float(np.max(np.abs(poles))) if poles.size else 0.0
+    return loop_margins(L_digital, w_lo, loop.nyquist_rad_s, plant=name, extra_w=grid,
+                        n_dense=n_dense, stable=bool(rho < 1.0 - 1e-10), max_pole=rho,
+                        stability_method="closed-loop poles (z)", include_end=True)
+
+
+def _analogue_margins(plant: Plant, name: str, ctrl: Controller, loop: LoopSpec, w_lo: float,
+                      grid: np.ndarray, n_dense: int) -> LoopMargins:
+    """Margins of the analogue loop from ``w_lo`` to ten times the grid's top (rad/s), with
+    stability from the closed-loop poles in s, the plant delay as a Padé approximant accurate
+    up to the highest crossing (stable when max Re(s) < -1e-10 max(|s|, 1), rad/s).
+
+    Parameters
+    ----------
+    plant, name : Plant, str
+        The plant and its name.
+    ctrl : Controller
+        The continuous controller.
+    loop : LoopSpec
+        The analogue loop.
+    w_lo : float
+        The lowest frequency, rad/s.
+    grid : numpy.ndarray
+        Design-grid points merged into the dense grid, rad/s.
+    n_dense : int
+        Points of the dense log grid.
+    """
+    w_hi = grid[-1] * 10.0
+
+    def L_analogue(w: np.ndarray) -> np.ndarray:
+        return loop_response(plant, w, loop, controller=ctrl)
+
+    m = loop_margins(L_analogue, w_lo, w_hi, plant=name, extra_w=grid, n_dense=n_dense)
+    w_top = 2 * np.pi * max(m.gain_crossings_hz + m.phase_crossings_hz + [grid[-1] / (2 * np.pi) / 100])
+    poles, order = closed_loop_poles_continuous(plant, ctrl, w_top)
+    sigma = float(np.max(poles.real)) if poles.size else -np.inf
+    scale = float(np.max(np.abs(poles))) if poles.size else 1.0
+    m.stable = bool(sigma < -1e-10 * max(scale, 1.0))
+    m.max_pole = sigma
+    m.stability_method = ("closed-loop poles (s)" if order == 0 else
+                          f"closed-loop poles (s, Pade order {order})")
+    return m
 
 
 def noise_figures(loop_response: np.ndarray, plant_response: np.ndarray,

@@ -84,7 +84,7 @@ def render_c(design: MpcDesign, name: str) -> dict[str, str]:
            _arr("CI1", g.ci1, "int"), _arr("CI2", g.ci2, "int"), _arr("CA1", g.ca1),
            _arr("CA2", g.ca2), _arr("U_SCALE", g.u_scale), _arr("UMIN", g.umin),
            _arr("UMAX", g.umax), _arr("DUMAX", g.dumax), C_SOLVER,
-           _step_source(name, up, len(shift_rows))]
+           _reset_source(name, up), _step_source(name, up, len(shift_rows))]
     return {f"{name}.h": header, f"{name}.c": "".join(src)}
 
 
@@ -147,7 +147,10 @@ def _ws_doubles(nv: int, nc: int) -> int:
     return doubles + (ints + 1) // 2 + 4
 
 
-def _step_source(name: str, up: str, n_shift: int) -> str:
+def _reset_source(name: str, up: str) -> str:
+    """The C of the workspace size check (a compile error when ``qp_ws`` outgrows the state's
+    ``ws``) and ``NAME_reset`` (state zeroed, every buffered command 0 clipped onto the
+    bounds, V)."""
     return f"""
 typedef char {name}_ws_fits[(sizeof(qp_ws) <= sizeof(((({name}_state *)0)->ws))) ? 1 : -1];
 
@@ -162,7 +165,14 @@ void {name}_reset({name}_state *s)
     }}
 }}
 
-int {name}_step({name}_state *s, const double y[{up}_NY], const double r[{up}_NH * {up}_NY],
+"""
+
+
+def _step_source(name: str, up: str, n_shift: int) -> str:
+    """The C of ``NAME_step``: inputs checked, the product ``w = W z`` (unconstrained minimiser,
+    ``n_shift`` shifted slew rows, next observer prediction), the QP, the command clipped onto
+    the bounds (V) or held, and the observer and command buffers advanced."""
+    return f"""int {name}_step({name}_state *s, const double y[{up}_NY], const double r[{up}_NH * {up}_NY],
                 double u[{up}_NU])
 {{
     double w[NW], lo[NC], hi[NC], up_[{up}_NU];

@@ -6,7 +6,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from optnano.atomic import atomic_write
 from optnano.errors import ModelError
@@ -51,6 +51,32 @@ def plant_from_dict(doc: Mapping[str, Any], source: str | None = None) -> Plant:
         Wrong schema, unknown kind, missing or non-numeric parameters.
     """
     w = _where(source)
+    kind, params, delay, units = _envelope(doc, source)
+    try:
+        plant = _BUILDERS[kind](params, kind, source)
+    except ModelError as exc:
+        msg = str(exc)
+        raise ModelError(msg if msg.startswith(w) else w + msg) from None
+    plant.delay_s = delay
+    plant.units = units
+    return plant
+
+
+def _envelope(doc: Any, source: str | None) -> tuple[str, Mapping[str, Any], float, dict[str, str]]:
+    """The document's fields around the parameters, checked.
+
+    Returns
+    -------
+    kind : str
+        One of :data:`KINDS`.
+    parameters : mapping
+        The kind's parameters (not yet checked).
+    delay_s : float
+        The transport delay, s (>= 0).
+    units : dict
+        The input and output units, the defaults completed.
+    """
+    w = _where(source)
     if not isinstance(doc, Mapping):
         raise ModelError(f"{w}a model document must be a JSON object.")
     schema = doc.get("schema", SCHEMA)
@@ -68,49 +94,63 @@ def plant_from_dict(doc: Mapping[str, Any], source: str | None = None) -> Plant:
     units = doc.get("units", DEFAULT_UNITS)
     if not isinstance(units, Mapping):
         raise ModelError(f"{w}field units must be an object like {DEFAULT_UNITS}.")
-    units = {**DEFAULT_UNITS, **{str(k): str(v) for k, v in units.items()}}
+    return str(kind), params, delay, {**DEFAULT_UNITS, **{str(k): str(v) for k, v in units.items()}}
 
-    def need(name: str) -> Any:
-        if name not in params:
-            raise ModelError(f"{w}kind {kind} needs parameters.{name}.")
-        return params[name]
 
-    try:
-        plant: Plant
-        if kind == "mbk":
-            m, b, k = (_number(need(n), f"parameters.{n}", source) for n in ("m", "b", "k"))
-            plant = MBK(m=m, b=b, k=k)
-        elif kind == "modes":
-            modes = need("modes")
-            if not isinstance(modes, list) or not modes:
-                raise ModelError(f"{w}parameters.modes must be a non-empty list.")
-            parsed = []
-            for i, md in enumerate(modes):
-                if not isinstance(md, Mapping):
-                    raise ModelError(f"{w}parameters.modes[{i}] must be an object.")
-                parsed.append(
-                    Mode(**{n: _number(md.get(n), f"parameters.modes[{i}].{n}", source)
-                            for n in ("fn_hz", "zeta", "residue")})
-                )
-            ft = _number(params.get("feedthrough", 0.0), "parameters.feedthrough", source)
-            plant = Modal(modes=parsed, feedthrough=ft)
-        elif kind == "tf":
-            num, den = need("num"), need("den")
-            for nm, v in (("num", num), ("den", den)):
-                if not isinstance(v, list):
-                    raise ModelError(f"{w}parameters.{nm} must be a list of numbers.")
-            plant = TransferFunction(
-                num=[_number(v, f"parameters.num[{i}]", source) for i, v in enumerate(num)],
-                den=[_number(v, f"parameters.den[{i}]", source) for i, v in enumerate(den)],
-            )
-        else:
-            plant = StateSpace(A=need("A"), B=need("B"), C=need("C"), D=need("D"))
-    except ModelError as exc:
-        msg = str(exc)
-        raise ModelError(msg if msg.startswith(w) else w + msg) from None
-    plant.delay_s = delay
-    plant.units = units
-    return plant
+def _need(params: Mapping[str, Any], name: str, kind: str, source: str | None) -> Any:
+    """``params[name]``, or a ModelError naming the missing parameter."""
+    if name not in params:
+        raise ModelError(f"{_where(source)}kind {kind} needs parameters.{name}.")
+    return params[name]
+
+
+def _mbk(params: Mapping[str, Any], kind: str, source: str | None) -> Plant:
+    """Kind ``mbk``: mass m (kg), damping b (N s/m), stiffness k (N/m)."""
+    m, b, k = (_number(_need(params, n, kind, source), f"parameters.{n}", source)
+               for n in ("m", "b", "k"))
+    return MBK(m=m, b=b, k=k)
+
+
+def _modes(params: Mapping[str, Any], kind: str, source: str | None) -> Plant:
+    """Kind ``modes``: a non-empty list of modes (fn_hz in Hz, zeta, residue) and an optional
+    feedthrough."""
+    w = _where(source)
+    modes = _need(params, "modes", kind, source)
+    if not isinstance(modes, list) or not modes:
+        raise ModelError(f"{w}parameters.modes must be a non-empty list.")
+    parsed = []
+    for i, md in enumerate(modes):
+        if not isinstance(md, Mapping):
+            raise ModelError(f"{w}parameters.modes[{i}] must be an object.")
+        parsed.append(
+            Mode(**{n: _number(md.get(n), f"parameters.modes[{i}].{n}", source)
+                    for n in ("fn_hz", "zeta", "residue")})
+        )
+    ft = _number(params.get("feedthrough", 0.0), "parameters.feedthrough", source)
+    return Modal(modes=parsed, feedthrough=ft)
+
+
+def _tf(params: Mapping[str, Any], kind: str, source: str | None) -> Plant:
+    """Kind ``tf``: numerator and denominator coefficients in s (rad/s), highest power first."""
+    num, den = _need(params, "num", kind, source), _need(params, "den", kind, source)
+    for nm, v in (("num", num), ("den", den)):
+        if not isinstance(v, list):
+            raise ModelError(f"{_where(source)}parameters.{nm} must be a list of numbers.")
+    return TransferFunction(
+        num=[_number(v, f"parameters.num[{i}]", source) for i, v in enumerate(num)],
+        den=[_number(v, f"parameters.den[{i}]", source) for i, v in enumerate(den)],
+    )
+
+
+def _ss(params: Mapping[str, Any], kind: str, source: str | None) -> Plant:
+    """Kind ``ss``: the matrices A, B, C, D (time in s)."""
+    A, B, C, D = (_need(params, n, kind, source) for n in ("A", "B", "C", "D"))
+    return StateSpace(A=A, B=B, C=C, D=D)
+
+
+#: the plant of each kind from its parameters
+_BUILDERS: dict[str, Callable[[Mapping[str, Any], str, str | None], Plant]] = {
+    "mbk": _mbk, "modes": _modes, "tf": _tf, "ss": _ss}
 
 
 def load_model(path: str | os.PathLike[str]) -> Plant:

@@ -23,12 +23,75 @@ DIGITS = 12
 
 
 @njit(cache=True)
+def _decimal(v: float, digits: int) -> tuple[int, int]:
+    """``v`` (> 0, finite) as ``q * 10**(e - digits + 1)``: the rounded integer ``q`` of
+    ``digits`` significant digits and the decimal exponent ``e`` of its first digit."""
+    top = 10 ** digits
+    low = 10 ** (digits - 1)
+    e = int(math.floor(math.log10(v)))
+    q = int(round(v * 10.0 ** (digits - 1 - e))) if digits - 1 - e <= 300 else int(
+        round(v * 1e300 * 10.0 ** (digits - 1 - e - 300)))
+    if q >= top:
+        q = (q + 5) // 10
+        e += 1
+    elif q < low:
+        q = int(round(v * 10.0 ** (digits - e)))
+        e -= 1
+    return q, e
+
+
+@njit(cache=True)
+def _put_mantissa(out: np.ndarray, pos: int, q: int, digits: int, buf: np.ndarray) -> int:
+    """Write the ``digits`` digits of ``q`` as ``d.ddd``, trailing zeros dropped (no point for
+    one digit), into the byte buffer ``out`` at ``pos`` (``buf``: room for ``digits`` bytes);
+    the position after."""
+    nd = digits
+    while nd > 1 and q % 10 == 0:
+        q //= 10
+        nd -= 1
+    for d in range(nd - 1, -1, -1):
+        buf[d] = 48 + q % 10
+        q //= 10
+    out[pos] = buf[0]
+    pos += 1
+    if nd > 1:
+        out[pos] = 46  # '.'
+        pos += 1
+        for d in range(1, nd):
+            out[pos] = buf[d]
+            pos += 1
+    return pos
+
+
+@njit(cache=True)
+def _put_exponent(out: np.ndarray, pos: int, e: int) -> int:
+    """Write ``e<exponent>`` (nothing for 0; at most three digits) at ``pos``; the position
+    after."""
+    if e != 0:
+        out[pos] = 101  # 'e'
+        pos += 1
+        if e < 0:
+            out[pos] = 45
+            pos += 1
+            e = -e
+        if e >= 100:
+            out[pos] = 48 + e // 100
+            pos += 1
+        if e >= 10:
+            out[pos] = 48 + (e // 10) % 10
+            pos += 1
+        out[pos] = 48 + e % 10
+        pos += 1
+    return pos
+
+
+@njit(cache=True)
 def _format(table: np.ndarray, digits: int) -> np.ndarray:
+    """The CSV bytes (ASCII) of ``table``'s rows, each finite number with ``digits``
+    significant digits, trailing zeros dropped."""
     n, m = table.shape
     out = np.empty(n * m * (digits + 9) + n + 1, dtype=np.uint8)
     pos = 0
-    top = 10 ** digits
-    low = 10 ** (digits - 1)
     buf = np.empty(digits, dtype=np.uint8)
     for i in range(n):
         for j in range(m):
@@ -44,45 +107,9 @@ def _format(table: np.ndarray, digits: int) -> np.ndarray:
                 out[pos] = 45  # '-'
                 pos += 1
                 v = -v
-            e = int(math.floor(math.log10(v)))
-            q = int(round(v * 10.0 ** (digits - 1 - e))) if digits - 1 - e <= 300 else int(
-                round(v * 1e300 * 10.0 ** (digits - 1 - e - 300)))
-            if q >= top:
-                q = (q + 5) // 10
-                e += 1
-            elif q < low:
-                q = int(round(v * 10.0 ** (digits - e)))
-                e -= 1
-            nd = digits
-            while nd > 1 and q % 10 == 0:
-                q //= 10
-                nd -= 1
-            for d in range(nd - 1, -1, -1):
-                buf[d] = 48 + q % 10
-                q //= 10
-            out[pos] = buf[0]
-            pos += 1
-            if nd > 1:
-                out[pos] = 46  # '.'
-                pos += 1
-                for d in range(1, nd):
-                    out[pos] = buf[d]
-                    pos += 1
-            if e != 0:
-                out[pos] = 101  # 'e'
-                pos += 1
-                if e < 0:
-                    out[pos] = 45
-                    pos += 1
-                    e = -e
-                if e >= 100:
-                    out[pos] = 48 + e // 100
-                    pos += 1
-                if e >= 10:
-                    out[pos] = 48 + (e // 10) % 10
-                    pos += 1
-                out[pos] = 48 + e % 10
-                pos += 1
+            q, e = _decimal(v, digits)
+            pos = _put_mantissa(out, pos, q, digits, buf)
+            pos = _put_exponent(out, pos, e)
         out[pos] = 10  # '\n'
         pos += 1
     return out[:pos]

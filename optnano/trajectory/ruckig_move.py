@@ -261,58 +261,95 @@ class RuckigPlanner:
                              f"{len(target)} and {len(start)}.")
         # explicit per-axis code (1 or 2 axes): this is the hot path of a planning loop, where
         # comprehensions would cost as much as Ruckig's own calculation
+        d0 = target[0] - start[0]
+        d1 = target[1] - start[1] if n == 2 else 0.0
+        L = max(abs(d0), abs(d1)) if n == 2 else abs(d0)
+        if L == 0.0:
+            return RuckigMove(start, target, self.vmax, self.amax, self.jmax, 0.0, (1.0,) * n,
+                              1.0, ruckig.Result.Finished)
+        tau = self._time_unit(L)
+        # an axis that hardly moves keeps a unit >= 1e-4 L: its scaled limits stay within 1e4
+        # of the other axis's (1e19 apart, Ruckig fails), its error within 1e-12 L
+        units: tuple[float, ...] = (max(abs(d0), 1e-4 * L), max(abs(d1), 1e-4 * L)) \
+            if n == 2 else (L,)
+        traj = ruckig.Trajectory(n)
+        result, units = self._calculate(traj, d0, d1, L, tau, units)
+        return RuckigMove(start, target, self.vmax, self.amax, self.jmax, traj.duration * tau,
+                          units, tau, result, traj)
+
+    def _time_unit(self, L: float) -> float:
+        """The time unit tau (s) of the Ruckig call for a move of longest distance ``L`` (m):
+        the balanced unit ``L^(3/7) exp(-(log v + 2 log a + 3 log j) / 14)``, but at least 1/100
+        of the duration estimate ``max(L/v, 2 sqrt(L/a), (32 L/j)^(1/3))`` (s)."""
+        estimate = max(L * self._inv_v, math.sqrt(L * self._inv_a), (L * self._inv_j) ** (1 / 3))
+        return max(self._tau_c * L ** (3.0 / 7.0), 0.01 * estimate)
+
+    def _load_input(self, d0: float, d1: float, units: tuple[float, ...], tau: float) -> None:
+        """Write the scaled move into the reused ``InputParameter``: distances ``d0``, ``d1``
+        (m; ``d1`` unused for one axis) in each axis's length unit ``units`` (m), the limits in
+        those units and the time unit ``tau`` (s)."""
         v, a, j = self.vmax, self.amax, self.jmax
         inp = self._input
-        if n == 2:
-            d0, d1 = target[0] - start[0], target[1] - start[1]
-            L = max(abs(d0), abs(d1))
-        else:
-            d0 = target[0] - start[0]
-            L = abs(d0)
-        if L == 0.0:
-            return RuckigMove(start, target, v, a, j, 0.0, (1.0,) * n, 1.0,
-                              ruckig.Result.Finished)
-        estimate = max(L * self._inv_v, math.sqrt(L * self._inv_a), (L * self._inv_j) ** (1 / 3))
-        tau = max(self._tau_c * L ** (3.0 / 7.0), 0.01 * estimate)
         t2 = tau * tau
         t3 = t2 * tau
-        if n == 2:
-            # an axis that hardly moves keeps a unit >= 1e-4 L: its scaled limits stay within
-            # 1e4 of the other axis's (1e19 apart, Ruckig fails), its error within 1e-12 L
-            l0, l1 = max(abs(d0), 1e-4 * L), max(abs(d1), 1e-4 * L)
-            units: tuple[float, ...] = (l0, l1)
-            i0, i1 = 1.0 / l0, 1.0 / l1
+        if len(units) == 2:
+            i0, i1 = 1.0 / units[0], 1.0 / units[1]
             inp.current_position = [0.0, 0.0]
             inp.target_position = [d0 * i0, d1 * i1]
             inp.max_velocity = [v[0] * tau * i0, v[1] * tau * i1]
             inp.max_acceleration = [a[0] * t2 * i0, a[1] * t2 * i1]
             inp.max_jerk = [j[0] * t3 * i0, j[1] * t3 * i1]
         else:
-            units = (L,)
-            i0 = 1.0 / L
+            i0 = 1.0 / units[0]
             inp.current_position = [0.0]
             inp.target_position = [d0 * i0]
             inp.max_velocity = [v[0] * tau * i0]
             inp.max_acceleration = [a[0] * t2 * i0]
             inp.max_jerk = [j[0] * t3 * i0]
-        traj = ruckig.Trajectory(n)
+
+    def _calculate(self, traj: Any, d0: float, d1: float, L: float, tau: float,
+                   units: tuple[float, ...]) -> tuple[Any, tuple[float, ...]]:
+        """Ruckig's calculation of the scaled move into ``traj``, its result checked by name.
+
+        Parameters
+        ----------
+        traj : ruckig.Trajectory
+            Receives the profile.
+        d0, d1 : float
+            The distances per axis, m (``d1`` unused for one axis).
+        L : float
+            The longest distance, m.
+        tau : float
+            The time unit, s.
+        units : tuple of float
+            The length unit of each axis, m.
+
+        Returns
+        -------
+        result : ruckig.Result
+            ``Working`` (an accepted result).
+        units : tuple of float
+            The length units used (m): ``(L, L)`` when a two-axis move needed the fallback.
+
+        Raises
+        ------
+        InputError, SolveError
+            As :func:`plan_ruckig`.
+        """
+        self._load_input(d0, d1, units, tau)
         try:
             try:
-                result = self._engine.calculate(inp, traj)
+                result = self._engine.calculate(self._input, traj)
             except ruckig.RuckigError:
-                if n != 2 or units == (L, L):
+                if len(units) != 2 or units == (L, L):
                     raise
                 # Ruckig could not synchronise the shorter axis in its own unit (its scaled
                 # limits far above the other's, stretched to the longer move's duration): both
                 # axes in the unit of the longer move instead, which costs that axis only
                 # Ruckig's precision of 1e-8 L
                 units = (L, L)
-                i0 = i1 = 1.0 / L
-                inp.target_position = [d0 * i0, d1 * i1]
-                inp.max_velocity = [v[0] * tau * i0, v[1] * tau * i1]
-                inp.max_acceleration = [a[0] * t2 * i0, a[1] * t2 * i1]
-                inp.max_jerk = [j[0] * t3 * i0, j[1] * t3 * i1]
-                result = self._engine.calculate(inp, traj)
+                self._load_input(d0, d1, units, tau)
+                result = self._engine.calculate(self._input, traj)
         except ruckig.RuckigError as exc:  # the inputs were checked: a calculation failure
             first = str(exc).strip().splitlines()[0].replace("[ruckig] ", "")
             raise SolveError(f"Ruckig could not compute the move ({first}); distance {L:g} m. "
@@ -323,7 +360,7 @@ class RuckigPlanner:
             _raise_for(_CODES.get(code, f"code {code}"), L, tau)
         if result not in _OK_RESULTS:
             _raise_for(result.name, L, tau)
-        return RuckigMove(start, target, v, a, j, traj.duration * tau, units, tau, result, traj)
+        return result, units
 
 
 def plan_ruckig(target_m: Sequence[float] | float, vmax: Any, amax: Any, jmax: Any,
