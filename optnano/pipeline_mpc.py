@@ -13,7 +13,6 @@ from typing import Any
 from optnano.jsonable import to_jsonable
 from optnano.pipeline_result import StepResult
 from optnano.problem import Problem
-from optnano.threads import one_blas_thread
 
 __all__ = ["MpcDesign", "mpc_design_step", "mpc_simulations", "mpc_result", "mpc_runs",
            "mpc_step"]
@@ -62,8 +61,7 @@ def mpc_simulations(problem: Problem, built: MpcDesign, trajectories: list[str],
     every effect on); writes ``sim_NN_KIND_mpc.csv``.  Returns the runs (controller ``mpc``,
     for ``steps.simulate.runs``) and their time, s."""
     t0 = time.perf_counter()
-    with one_blas_thread():  # small matrices: a second BLAS thread costs ms per LAPACK call here
-        runs = [_mpc_run(problem, built.design, traj, staging) for traj in trajectories]
+    runs = [_mpc_run(problem, built.design, traj, staging) for traj in trajectories]
     return runs, time.perf_counter() - t0
 
 
@@ -72,9 +70,11 @@ def _mpc_run(problem: Problem, design: Any, traj: str, staging: Path) -> dict[st
     from optnano.mpc import MpcController
     from optnano.mpc.reference import check_reference, reference_positions
     from optnano.simulate import simulate
+    from optnano.simulate.filecache import by_file
     from optnano.simulate.reference import read_reference
 
-    ref = read_reference(staging / traj)  # read once: checked here, simulated below
+    path = staging / traj  # read once (kept as simulate keeps it): checked here, simulated below
+    ref = by_file("trajectory", path, lambda: read_reference(path))
     R = reference_positions(ref, design.axes)
     check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
     ctrl = MpcController(design)  # an object, so that its QP counts can be read after
