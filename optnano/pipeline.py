@@ -248,14 +248,16 @@ def _warm_simulator(wait: bool) -> None:
 
 
 #: the simulate step's cost against the MPC's runs on the same trajectories (measured on the
-#: default problem: 0.28 s against 0.93 s), to share the work between two processes
-_SIMULATE_SHARE = 0.3
+#: default problem with the MPC's exact shortcut: 0.26 s against 0.47 s), to share the work
+#: between two processes
+_SIMULATE_SHARE = 0.55
 
 
-def _share(files: list[str], staging: Path) -> tuple[list[str], list[str]]:
+def _share(files: list[str], samples: dict[str, int]) -> tuple[list[str], list[str]]:
     """The MPC's trajectories in two shares of about equal work, the first one's beside the
-    simulate step: work estimated by file size (the samples), largest first to the lighter."""
-    size = {f: (staging / f).stat().st_size for f in files}
+    simulate step: work taken as the samples (``samples``: file -> count, the trajectory
+    step's), largest first to the lighter share."""
+    size = {f: samples.get(f, 1) for f in files}
     load = [_SIMULATE_SHARE * sum(size.values()), 0.0]
     shares: tuple[list[str], list[str]] = ([], [])
     for f in sorted(files, key=lambda f: -size[f]):
@@ -265,15 +267,16 @@ def _share(files: list[str], staging: Path) -> tuple[list[str], list[str]]:
     return shares
 
 
-def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDesign | None,
+def _simulations(problem: Problem, staging: Path, files: list[str], samples: dict[str, int],
+                 built: MpcDesign | None,
                  parallel: bool) -> tuple[StepResult, tuple[StepResult, list[dict[str, Any]]] | None]:
     """The simulate step and the designed MPC's runs: a share of the runs in a process forked
-    beside the simulate step, the rest after it."""
+    beside the simulate step, the rest after it (``samples``: each trajectory file's)."""
     from optnano.workers import fork_call
 
     if built is None:
         return simulate_step(problem, staging, files), None
-    mine, theirs = _share(files, staging) if parallel else (files, [])
+    mine, theirs = _share(files, samples) if parallel else (files, [])
     job = fork_call(mpc_simulations, problem, built, theirs, staging, parallel=parallel)
     try:
         sim = simulate_step(problem, staging, files)
@@ -366,7 +369,8 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     files = [f for f in steps[-1].files if f.endswith(".csv")]
     step("simulate: every trajectory on the stage (open loop where the plant has an inverse, "
          "closed loop)")
-    both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
+    samples = {r["file"]: int(r["samples"]) for r in steps[-1].summary["trajectories"]}
+    both = sims.submit(_simulations, problem, staging, files, samples, built.ref, pool.parallel)
     stage_problem(problem, staging, command_line)
     built.result()  # the MPC's documents (read by the report) are written: designed by now
     # drawn as the simulations leave CPU (they come first: the last figures need them)
