@@ -209,14 +209,15 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
                        len(report.figures()), float(np.round(time.perf_counter() - t0, 4)))
 
 
-#: the PDF's pages (text and tables, the figures' regions empty) cost about three figures
-_PAGES_WEIGHT = 3.0
+#: the PDF's pages (text and tables, the figures' regions empty) cost about two mean figures
+#: (the default run's report: 0.27 s of CPU against 0.10-0.25 s a figure)
+_PAGES_WEIGHT = 2.0
 
 
 def _share(blocks: list[FigureBlock]) -> tuple[list[FigureBlock], list[FigureBlock]]:
     """The figures split between this process and the one that also draws the pages, for about
     the same work on each: the largest first, each to the side with less to do (a figure's
-    work taken as its area, the pages as three mean figures)."""
+    work taken as its area, the pages as two mean figures)."""
     if not blocks:
         return [], []
     area = {id(b): b.width_in * b.height_in for b in blocks}
