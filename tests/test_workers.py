@@ -127,7 +127,7 @@ def test_workers_off_by_environment(monkeypatch):
 @FORK
 def test_background_calls_run_lower_until_a_foreground_call_is_queued():
     base = os.getpriority(os.PRIO_PROCESS, 0)
-    low = base + 10 if _can_raise_priority() else base
+    low = min(base + 10, 19) if _can_raise_priority() else base  # Linux stops at 19
     w = Worker("test", parallel=True)
     try:
         assert w.submit(_nice_after, 0.0, background=True).result() == low
