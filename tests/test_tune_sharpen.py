@@ -59,3 +59,14 @@ def test_feature_grid_resolves_each_feature_to_an_eighth_of_its_damping():
     near = w[(w > 2000.0 * (1 - 0.03)) & (w < 2010.0 * (1 + 0.03))]
     assert np.max(np.diff(np.log(near))) <= 0.005 / 8 * 1.01  # one cluster, the lighter's spacing
     assert w[0] == base[0] and w[-1] == base[-1] and np.all(np.diff(w) > 0)
+
+
+def test_pid_complex_pairs_in_closed_form_are_the_controllers_own():
+    from optnano.tune.structures.base import ControllerStructure
+    st = PID()
+    y = np.array([[np.log(2000.0), 0.05, np.log(1e5)], [np.log(500.0), 0.09, np.log(1e4)],
+                  [np.log(50.0), 0.1 * np.arcsinh(30.0), np.log(2e4)]])  # the last: real zeros
+    x = st.from_shape_coordinates(y)
+    fast, slow = st.complex_pairs(x), ControllerStructure.complex_pairs(st, x)
+    assert fast.shape == slow.shape == (2, 2)
+    assert fast == pytest.approx(slow, rel=1e-9)

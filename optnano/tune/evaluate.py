@@ -47,7 +47,12 @@ def noise(problem: TuneProblem, ctrl: Controller, dc: DiscreteController | None)
 
 def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: Constraints,
              objective: Objective, prewarp: float = 0.0) -> Candidate | None:
-    """The verified candidate of parameters ``x`` (None if they form no valid controller)."""
+    """The verified candidate of parameters ``x`` (None if they form no valid controller).
+
+    The controller is discretised at ``prewarp`` (rad/s), the Tustin prewarp the search
+    designed ``x`` for (at its grid crossover when 0): another prewarp would move a zero pair
+    placed on a mode by up to a few percent, off the ridge it was placed on.
+    """
     st = problem.structure
     try:
         ctrl = st.controller(x)

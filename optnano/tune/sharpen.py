@@ -261,16 +261,11 @@ def covariance_search(score: ScoreFn, y0: np.ndarray, to_shapes: ShapeFn, confir
 
 def controller_features(structure: ControllerStructure,
                         shapes: np.ndarray) -> list[tuple[float, float]]:
-    """(natural frequency rad/s, damping ratio) of the lightly damped zero and pole pairs of
-    the controllers of ``shapes`` (rows)."""
-    out = []
-    for x in shapes:
-        c = structure.controller(x)
-        for r in np.concatenate([c.zeros, c.poles]):
-            wn = abs(r)
-            if r.imag > 0 and wn > 0 and -r.real / wn < _LIGHT:
-                out.append((float(wn), float(-r.real / wn)))
-    return out
+    """(natural frequency rad/s, damping ratio) of the lightly damped (below :data:`_LIGHT`)
+    zero and pole pairs of the controllers of ``shapes`` (rows)."""
+    pairs = structure.complex_pairs(shapes)
+    keep = pairs[:, 1] < _LIGHT
+    return [(float(w), float(z)) for w, z in pairs[keep]]
 
 
 def feature_grid(base: np.ndarray, features: list[tuple[float, float]],

@@ -220,7 +220,7 @@ class Tuner:
             better = [c for c in got if c.feasible and (best is None or local.sign * c.value
                                                          < local.sign * best.value)]
             misses = 0 if better else misses + 1
-            if i == 0 and near is not None and not any(
+            if i == 0 and near is not None and self._climbable(near) and not any(
                     c.feasible and local.sign * c.value < local.sign * near.value for c in got):
                 out += local.climb(near.x, near.prewarp, near)
             vals = sorted(local.sign * c.value for c in out if c.feasible)
@@ -233,9 +233,18 @@ class Tuner:
         (a seed or the global stage's best, not an NLP optimum): its neighbourhood is then
         unexplored by the local NLP."""
         best = local.best(cands)
-        if best is None or best.outcome.iterations > 0 or len(self.problem.plants) > _NLP_MAX_PLANTS:
+        if (best is None or best.outcome.iterations > 0 or not self._climbable(best)
+                or len(self.problem.plants) > _NLP_MAX_PLANTS):
             return []
         return local.climb(best.x, best.prewarp, best)
+
+    def _climbable(self, cand: Candidate) -> bool:
+        """Whether a trust-region climb from ``cand`` can improve on it.  Not from a verified
+        start of a structure whose global stage ends with the ridge search
+        (:attr:`ControllerStructure.sharpen`): its loop threads between the margin's arms,
+        outside the NLP's smooth margin region, so the NLP's first move is down (on the 16 PID
+        reference cases no such climb ever improved its start)."""
+        return not (self.structure.sharpen and cand.outcome.iterations == 0)
 
     def _climb_starts(self, local: LocalSearch, starts: list[Start]) -> list[Candidate]:
         """IPOPT's iterates need not be feasible, so from a stable start it may end on a loop

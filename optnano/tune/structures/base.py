@@ -155,6 +155,18 @@ class ControllerStructure(ABC):
         y = np.atleast_2d(np.asarray(y, float))
         return np.insert(np.exp(y), self.gain_params[0], 1.0, axis=1)
 
+    def complex_pairs(self, shapes: np.ndarray) -> np.ndarray:
+        """(natural frequency rad/s, damping ratio) rows of the complex zero and pole pairs of
+        the controllers of ``shapes`` (rows), from :meth:`controller` (structures with a
+        closed form override it: the sampling search asks for thousands)."""
+        out = []
+        for x in np.atleast_2d(shapes):
+            c = self.controller(x)
+            r = np.concatenate([c.zeros, c.poles])
+            r = r[(r.imag > 0) & (np.abs(r) > 0)]
+            out += [(float(abs(v)), float(-v.real / abs(v))) for v in r]
+        return np.array(out, dtype=float).reshape(-1, 2)
+
     def scale_frequency(self, x: np.ndarray, c: float) -> np.ndarray | None:
         """Parameters of C(s / c) (every corner times ``c``), or None if the family has no
         such map.  The global stage evaluates shapes by the plain Tustin map; prewarping the

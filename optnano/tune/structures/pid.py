@@ -106,6 +106,13 @@ class PID(ControllerStructure):
         out[(kp <= 0) | (kd <= 0) | (zeta <= 0)] = np.nan  # kp, kd > 0: outside the family
         return out
 
+    def complex_pairs(self, shapes: np.ndarray) -> np.ndarray:
+        # the zero pair when complex (zeta < 1); the poles 0 and -wd are real
+        y = self.shape_coordinates(shapes)
+        wz, zeta = np.exp(y[:, 0]), PID_ZETA_SCALE * np.sinh(y[:, 1] / PID_ZETA_SCALE)
+        keep = zeta < 1.0
+        return np.column_stack([wz[keep], zeta[keep]])
+
     def shape_grid(self, ctx: StructureContext) -> np.ndarray:
         # real zeros a <= b and a lightly to well damped pair, the filter pole anywhere
         c = corner_values(ctx, COARSE_CORNERS_PER_DECADE)
