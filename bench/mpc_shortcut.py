@@ -3,16 +3,17 @@ optimum applied when it meets every bound, DAQP only when a bound binds) against
 before it (DAQP on every step, each trajectory read twice), in one run.
 
 The bundled piezo_2dof problem: its ``mpc:`` design, its five trajectories (36,005 samples) on
-its stage with every effect on, in the simulator's Python controller slot.  Rows:
+its stage with every effect on, in the simulator's Python controller slot.  Like the ``optnano``
+command, the benchmark runs the BLAS libraries on one thread (it imports ``optnano_cli`` first,
+which sets that before NumPy loads).  Rows:
 
 * the controller's step (the median of the five runs' medians, the simulator's
   ``controller_time_us``), and ``simulate``'s CPU time per sample (the stage's compiled step,
-  the slot's copies and clock reads, the run's set-up and metrics included), both paths with
-  one BLAS thread (as ``mpc_simulations`` now runs);
+  the slot's copies and clock reads, the run's set-up and metrics included);
 * ``pipeline_mpc.mpc_simulations`` as ``optnano run`` calls it (reading, checking, simulating,
   writing sim_NN_KIND_mpc.csv), CPU seconds (process time), median of the repeats, the two
   paths alternated so that the machine's load falls on both; "before" is the former code
-  (copied below), which ran with the BLAS libraries' default two threads;
+  (copied below);
 * the agreement of the positions and commands (every column at full precision) and the QP
   counts.
 
@@ -20,6 +21,8 @@ its stage with every effect on, in the simulator's Python controller slot.  Rows
 """
 
 from __future__ import annotations
+
+import optnano_cli  # noqa: F401  (first: one BLAS thread before NumPy loads, as `optnano` runs)
 
 import argparse
 import shutil
@@ -35,7 +38,6 @@ from optnano.pipeline import trajectory_step
 from optnano.pipeline_mpc import mpc_design_step, mpc_simulations
 from optnano.problem import default_problem
 from optnano.simulate import filecache, simulate
-from optnano.threads import one_blas_thread
 
 
 def former_simulations(problem, built, trajectories, staging):
@@ -110,9 +112,8 @@ def main() -> None:
         for _ in range(args.repeats):
             before.append(_cpu(lambda: former_simulations(problem, built, files, staging)))
             now.append(_cpu(lambda: mpc_simulations(problem, built, files, staging)))
-        with one_blas_thread():  # both paths as mpc_simulations now runs them
-            step_b, slot_b = _per_sample(problem, design, staging, files, False)
-            step_n, slot_n = _per_sample(problem, design, staging, files, True)
+        step_b, slot_b = _per_sample(problem, design, staging, files, False)
+        step_n, slot_n = _per_sample(problem, design, staging, files, True)
         dy, du, qb, qn = _agreement(problem, design, staging, files)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
