@@ -94,13 +94,6 @@ def identify_step(problem: Problem, frf: FRF, staging: Path) -> tuple[IdentifyRe
     return res, StepResult("identify", summary, ["model.json", "fit.png"], time.perf_counter() - t0)
 
 
-def fit_figure(problem: Problem, frf: FRF, plant: Plant, spec: str, staging: Path) -> None:
-    """``fit.png``: the data against the identified model ``plant`` (model ``spec``)."""
-    from optnano.report import plot_fit
-
-    plot_fit(frf, plant, staging / "fit.png", f"{problem.name}: {spec} fitted to {len(frf)} points")
-
-
 def _tune_plants(problem: Problem, identified: Plant) -> tuple[list[Plant], list[str]]:
     wanted = list((problem.tune or {}).get("plants", ["identified"]))
     plants: list[Plant] = []
@@ -171,17 +164,6 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path) -> tu
     models = dict(zip(margin_names, tuned_on)) if len(margin_names) == len(tuned_on) else {}
     return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0,
                            models, list(zip(names, plants)))
-
-
-def loop_figure(problem: Problem, gains: dict[str, Any], loops: list[tuple[str, Plant]],
-                staging: Path) -> None:
-    """``loop.png``: the tuned loop on every plant of ``loops`` (the tune step's ``loops``)."""
-    from optnano.report import plot_loops
-
-    structure = str((problem.tune or {}).get("structure", "lag-lead"))
-    plot_loops(gains, [p for _, p in loops], [n for n, _ in loops], staging / "loop.png",
-               fmin_hz=max(0.1, float(problem.frf.get("synth", {}).get("fmin_hz", 1.0))),
-               title=f"{problem.name}: {structure} loop on every plant")
 
 
 def export_step(problem: Problem, staging: Path,
@@ -266,14 +248,16 @@ def _warm_simulator(wait: bool) -> None:
 
 
 #: the simulate step's cost against the MPC's runs on the same trajectories (measured on the
-#: default problem: 0.28 s against 0.93 s), to share the work between two processes
-_SIMULATE_SHARE = 0.3
+#: default problem with the MPC's exact shortcut: 0.26 s against 0.47 s), to share the work
+#: between two processes
+_SIMULATE_SHARE = 0.55
 
 
-def _share(files: list[str], staging: Path) -> tuple[list[str], list[str]]:
+def _share(files: list[str], samples: dict[str, int]) -> tuple[list[str], list[str]]:
     """The MPC's trajectories in two shares of about equal work, the first one's beside the
-    simulate step: work estimated by file size (the samples), largest first to the lighter."""
-    size = {f: (staging / f).stat().st_size for f in files}
+    simulate step: work taken as the samples (``samples``: file -> count, the trajectory
+    step's), largest first to the lighter share."""
+    size = {f: samples.get(f, 1) for f in files}
     load = [_SIMULATE_SHARE * sum(size.values()), 0.0]
     shares: tuple[list[str], list[str]] = ([], [])
     for f in sorted(files, key=lambda f: -size[f]):
@@ -283,15 +267,16 @@ def _share(files: list[str], staging: Path) -> tuple[list[str], list[str]]:
     return shares
 
 
-def _simulations(problem: Problem, staging: Path, files: list[str], built: MpcDesign | None,
+def _simulations(problem: Problem, staging: Path, files: list[str], samples: dict[str, int],
+                 built: MpcDesign | None,
                  parallel: bool) -> tuple[StepResult, tuple[StepResult, list[dict[str, Any]]] | None]:
     """The simulate step and the designed MPC's runs: a share of the runs in a process forked
-    beside the simulate step, the rest after it."""
+    beside the simulate step, the rest after it (``samples``: each trajectory file's)."""
     from optnano.workers import fork_call
 
     if built is None:
         return simulate_step(problem, staging, files), None
-    mine, theirs = _share(files, staging) if parallel else (files, [])
+    mine, theirs = _share(files, samples) if parallel else (files, [])
     job = fork_call(mpc_simulations, problem, built, theirs, staging, parallel=parallel)
     try:
         sim = simulate_step(problem, staging, files)
@@ -356,9 +341,10 @@ def _earlier_run_files(out: Path) -> list[str]:
 def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numbered,
            command_line: list[str] | None) -> list[StepResult]:
     """Every step into ``staging``.  This process runs the chain identify -> tune -> export ->
-    trajectories; a ``figures`` worker loads matplotlib, draws fit.png and loop.png as their
-    data come and then the reports; a ``simulate`` worker loads numba's kernels and designs the
-    MPC (it needs no tuning), then simulates every loop once the trajectories are there."""
+    trajectories; a ``figures`` worker loads matplotlib, draws the report's figures of the
+    design (with fit.png and loop.png) while the loops are simulated, then the reports; a
+    ``simulate`` worker loads numba's kernels and designs the MPC (it needs no tuning), then
+    simulates every loop once the trajectories are there."""
     ts = float(problem.tune.get("ts_s") or 1e-4)
     figures, sims = pool.start("figures"), pool.start("simulate")
     from optnano.report.figbase import preload_drawing
@@ -373,12 +359,9 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     step(f"identify: {problem.identify.get('model', 'mbk')} on {len(frf)} points")
     ident, st = identify_step(problem, frf, staging)
     steps.append(st)
-    drawn.append(figures.submit(fit_figure, problem, frf, ident.plant, str(ident.spec), staging,
-                                background=True))
     step(f"tune: {problem.tune.get('structure', 'lag-lead')}")
-    gains, st = tune_step(problem, ident, staging)
+    _, st = tune_step(problem, ident, staging)
     steps.append(st)
-    drawn.append(figures.submit(loop_figure, problem, gains, st.loops, staging, background=True))
     step("export")
     steps.append(export_step(problem, staging, st.models))
     step(f"trajectories at {ts:g} s")
@@ -386,7 +369,8 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     files = [f for f in steps[-1].files if f.endswith(".csv")]
     step("simulate: every trajectory on the stage (open loop where the plant has an inverse, "
          "closed loop)")
-    both = sims.submit(_simulations, problem, staging, files, built.ref, pool.parallel)
+    samples = {r["file"]: int(r["samples"]) for r in steps[-1].summary["trajectories"]}
+    both = sims.submit(_simulations, problem, staging, files, samples, built.ref, pool.parallel)
     stage_problem(problem, staging, command_line)
     built.result()  # the MPC's documents (read by the report) are written: designed by now
     # drawn as the simulations leave CPU (they come first: the last figures need them)

@@ -209,14 +209,15 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
                        len(report.figures()), float(np.round(time.perf_counter() - t0, 4)))
 
 
-#: the PDF's pages (text and tables, the figures' regions empty) cost about three figures
-_PAGES_WEIGHT = 3.0
+#: the PDF's pages (text and tables, the figures' regions empty) cost about two mean figures
+#: (the default run's report: 0.27 s of CPU against 0.10-0.25 s a figure)
+_PAGES_WEIGHT = 2.0
 
 
 def _share(blocks: list[FigureBlock]) -> tuple[list[FigureBlock], list[FigureBlock]]:
     """The figures split between this process and the one that also draws the pages, for about
     the same work on each: the largest first, each to the side with less to do (a figure's
-    work taken as its area, the pages as three mean figures)."""
+    work taken as its area, the pages as two mean figures)."""
     if not blocks:
         return [], []
     area = {id(b): b.width_in * b.height_in for b in blocks}
@@ -241,9 +242,10 @@ def _pages_and(report: Report, blocks: list[FigureBlock]) -> tuple[bytes, list[P
 
 
 def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
-                 problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS
-                 ) -> dict[str, RenderedFigure]:
-    """The figures of ``sections`` of the report of ``folder`` as it is now, drawn.
+                 problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS,
+                 png: Mapping[str, float] | None = None) -> dict[str, RenderedFigure]:
+    """The figures of ``sections`` of the report of ``folder`` as it is now, drawn (those
+    named in ``png``, figure key -> dots per inch, also as PNG).
 
     ``optnano run`` draws the design and trajectory figures while the simulations run: the
     documents they show (the data, the model, the gains, the trajectories) are complete by
@@ -252,4 +254,4 @@ def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
     report = build_report(folder, summary, problem=problem)
     blocks = [b for sec in report.sections if sec.key in sections for b in sec.blocks
               if isinstance(b, FigureBlock)]
-    return render_figures(blocks)
+    return render_figures(blocks, png=png)
