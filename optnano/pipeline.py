@@ -374,8 +374,8 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     stage_problem(problem, staging, command_line)
     built.result()  # the MPC's documents (read by the report) are written: designed by now
     # drawn as the simulations leave CPU (they come first: the last figures need them)
-    early = figures.submit(design_figures, problem, staging, list(steps), out, keep=True,
-                           background=True)
+    early = figures.submit(design_figures, problem, staging, list(steps), out, pool.parallel,
+                           keep=True, background=True)
     mpc_section = problem.section("mpc")
     if mpc_section is not None and mpc_section.enabled:
         step("mpc: the coupled stage's MPC, simulated on every trajectory")

@@ -34,16 +34,18 @@ PNG_FIGURES = {"fit.png": ("fit", 130.0), "loop.png": ("bode", 130.0)}
 
 
 def design_figures(problem: Problem, staging: Path, steps: list[StepResult],
-                   out_dir: str) -> dict[str, RenderedFigure]:
+                   out_dir: str, parallel: bool | None = None) -> dict[str, RenderedFigure]:
     """The report's figures of the data and fit, the loop and the trajectories, drawn from the
     staged documents (complete once the trajectories are written; the simulations do not
     change them): drawn while the simulations run, used by :func:`report_step`.  Also stages
     ``fit.png`` (the data against the model) and ``loop.png`` (the loop on every plant), the
-    same figures as PNG (:data:`PNG_FIGURES`)."""
+    same figures as PNG (:data:`PNG_FIGURES`).  ``parallel``: half of the figures in a forked
+    process (see :func:`optnano.report.build.draw_figures`)."""
     from optnano.report.build import draw_figures
 
     summary = RunResult(problem.name, problem.title, out_dir, steps).to_dict()
-    drawn = draw_figures(staging, summary, problem, png=dict(PNG_FIGURES.values()))
+    drawn = draw_figures(staging, summary, problem, png=dict(PNG_FIGURES.values()),
+                         parallel=parallel)
     for name, (key, _) in PNG_FIGURES.items():
         fig = drawn.get(key)
         if fig is None or fig.png is None:

@@ -214,14 +214,15 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
 _PAGES_WEIGHT = 2.0
 
 
-def _share(blocks: list[FigureBlock]) -> tuple[list[FigureBlock], list[FigureBlock]]:
-    """The figures split between this process and the one that also draws the pages, for about
-    the same work on each: the largest first, each to the side with less to do (a figure's
-    work taken as its area, the pages as two mean figures)."""
+def _share(blocks: list[FigureBlock], other_start: float = _PAGES_WEIGHT
+           ) -> tuple[list[FigureBlock], list[FigureBlock]]:
+    """The figures split between this process and another, for about the same work on each:
+    the largest first, each to the side with less to do (a figure's work taken as its area;
+    the other side starts with ``other_start`` mean figures of work, the PDF's pages)."""
     if not blocks:
         return [], []
     area = {id(b): b.width_in * b.height_in for b in blocks}
-    load = [0.0, _PAGES_WEIGHT * sum(area.values()) / len(blocks)]
+    load = [0.0, other_start * sum(area.values()) / len(blocks)]
     sides: tuple[list[FigureBlock], list[FigureBlock]] = ([], [])
     for b in sorted(blocks, key=lambda x: -area[id(x)]):
         i = 0 if load[0] <= load[1] else 1
@@ -243,9 +244,11 @@ def _pages_and(report: Report, blocks: list[FigureBlock]) -> tuple[bytes, list[P
 
 def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
                  problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS,
-                 png: Mapping[str, float] | None = None) -> dict[str, RenderedFigure]:
+                 png: Mapping[str, float] | None = None,
+                 parallel: bool | None = None) -> dict[str, RenderedFigure]:
     """The figures of ``sections`` of the report of ``folder`` as it is now, drawn (those
-    named in ``png``, figure key -> dots per inch, also as PNG).
+    named in ``png``, figure key -> dots per inch, also as PNG), half of them in a forked
+    process unless ``parallel`` is False (default :func:`optnano.workers.parallel_default`).
 
     ``optnano run`` draws the design and trajectory figures while the simulations run: the
     documents they show (the data, the model, the gains, the trajectories) are complete by
@@ -254,4 +257,12 @@ def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
     report = build_report(folder, summary, problem=problem)
     blocks = [b for sec in report.sections if sec.key in sections for b in sec.blocks
               if isinstance(b, FigureBlock)]
-    return render_figures(blocks, png=png)
+    mine, theirs = _share(blocks, other_start=0.0)
+    job = fork_call(render_figures, theirs, png=png, parallel=parallel)  # half of them
+    try:
+        drawn = render_figures(mine, png=png)
+        drawn.update(job.result())
+    except BaseException:
+        job.kill()
+        raise
+    return {b.key: drawn[b.key] for b in blocks}
