@@ -352,6 +352,9 @@ def _steps(problem: Problem, staging: Path, out: str, pool: Workers, step: _Numb
     drawn = [figures.submit(preload_drawing, background=True)]  # work ahead of need: it takes
     sims.submit(_warm_simulator, pool.parallel, background=True)  # the CPU this chain leaves
     built = sims.submit(mpc_design_step, problem, ts, staging, keep=True, background=True)
+    # the chain's own heavy module, loaded once the workers are forked (they do not need it)
+    # and before the first step, whose time_s would otherwise count it (0.4 s)
+    import scipy.signal  # noqa: F401
     steps: list[StepResult] = []
     step(f"measure: {problem.name}")
     frf, st = measure_step(problem, staging)
