@@ -19,7 +19,10 @@ the reference's and the old one, their ratio, and the distribution (worst, media
 
 Then the PID tuner against its own stored reference (``tests/data/tune_reference_pid.json``,
 written by ``bench/tune_reference_pid.py``: differential evolution over the whole PID family),
-side by side, and the speed targets (a single plant under 1 s, two plants under 2 s) over every
+side by side, then the lag-lead+notch tuner (one notch) against its stored reference
+(``tests/data/tune_reference_notch.json``, written by ``bench/tune_reference_notch.py``:
+differential evolution over the whole lag-lead family times a notch anywhere), and the speed
+targets (a single plant under 1 s, two plants under 2 s) over every
 single-plant run, and the XY seed's model at y = 0 alone (max-crossover beside min-noise at 120 Hz) and with
 y = 5 mm (two plants).
 """
@@ -47,6 +50,7 @@ from optnano.tune import Constraints, tune  # noqa: E402
 warnings.filterwarnings("ignore")
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "tune_reference.json"
 DATA_PID = DATA.with_name("tune_reference_pid.json")
+DATA_NOTCH = DATA.with_name("tune_reference_notch.json")
 
 
 def independent_check(case: dict[str, Any], sos: np.ndarray) -> dict[str, Any]:
@@ -137,21 +141,22 @@ def print_targets(single: list[dict[str, Any]], xy: list[dict[str, Any]]) -> Non
           f"{quiet['hz']:.2f} Hz under the same margins (was 104.6 against 131.6 Hz)")
 
 
-def pid_table(repeat: int, split: str) -> list[dict[str, Any]]:
-    """The PID tuner against ``tests/data/tune_reference_pid.json`` (bench/tune_reference_pid.py:
-    differential evolution over the whole PID family, no optnano code), side by side."""
-    if not DATA_PID.exists():
-        print(f"\n(no {DATA_PID.name}: run python bench/tune_reference_pid.py)")
+def family_table(repeat: int, split: str, path: Path, structure: str, label: str
+                 ) -> list[dict[str, Any]]:
+    """``structure`` against its stored reference ``path`` (differential evolution over the
+    structure's whole family, no optnano code), side by side; ``label`` names the table."""
+    if not path.exists():
+        print(f"\n(no {path.name}: run python bench/{path.stem}.py)")
         return []
-    data = json.loads(DATA_PID.read_text())
-    print(f"\nPID reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
+    data = json.loads(path.read_text())
+    print(f"\n{label} reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
           f"maxiter {data['maxiter']}; {data['runs']}")
     print(f"{'case':>18s} {'split':>8s} {'ref Hz':>8s} {'new Hz':>8s} {'new/ref':>8s} {'time s':>7s} "
           f"{'cpu s':>6s} {'1st s':>6s} {'indep. check':>28s}")
     ratios: dict[str, list[float]] = {}
     out = []
     for c in (c for c in data["cases"] if split in ("all", c["split"])):
-        res = run_case(c, repeat, "pid")
+        res = run_case(c, repeat, structure)
         out.append(res)
         rh = c["reference"]["crossover_hz_grid"]
         ratio = res["hz"] / rh
@@ -160,33 +165,31 @@ def pid_table(repeat: int, split: str) -> list[dict[str, Any]]:
         note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
                 + ("" if chk["ok"] else " FAIL"))
         print(f"{c['name']:>18s} {c['split']:>8s} {rh:8.2f} {res['hz']:8.2f} {ratio:8.3f} "
-              f"{res['time_s']:7.2f} {res['cpu_s']:6.2f} {res['first_s']:6.2f} {note:>28s}")
+              f"{res['time_s']:7.2f} {res['cpu_s']:6.2f} {res['first_s']:6.2f} {note:>28s}"
+              + (f"  on bounds: {', '.join(b['parameter'] + ' ' + b['bound'] for b in res['at_bounds'])}"
+                 if res["at_bounds"] else ""))
     for sp, vals in ratios.items():
-        print(f"{'pid ' + sp:>14s}: crossover / reference  worst {min(vals):.3f}  median "
+        print(f"{label + ' ' + sp:>14s}: crossover / reference  worst {min(vals):.3f}  median "
               f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
+    cpu = [r["cpu_s"] for r in out]
+    if cpu:
+        print(f"{label:>14s}: CPU s per case  median {statistics.median(cpu):.2f}  worst {max(cpu):.2f}")
     return out
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--split", choices=["all", "heldout", "test"], default="all")
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--no-pid", dest="pid", action="store_false",
-                    help="skip the PID table (against tests/data/tune_reference_pid.json)")
-    ap.add_argument("--no-xy", dest="xy", action="store_false",
-                    help="skip the XY seed's rows (y = 0 alone, y = 0 with y = 5 mm)")
-    args = ap.parse_args()
+def lag_lead_table(repeat: int, split: str) -> list[dict[str, Any]]:
+    """The lag-lead tuner against ``tests/data/tune_reference.json``, beside the old result."""
     data = json.loads(DATA.read_text())
-    cases = [c for c in data["cases"] if args.split in ("all", c["split"])]
+    cases = [c for c in data["cases"] if split in ("all", c["split"])]
     print(f"reference: {data['method']}; seed {data['seed']}, popsize {data['popsize']}, "
           f"maxiter {data['maxiter']}")
     head = (f"{'case':>18s} {'split':>8s} {'ref Hz':>8s} {'old Hz':>8s} {'new Hz':>8s} "
             f"{'new/ref':>8s} {'old/ref':>8s} {'time s':>7s} {'cpu s':>6s} {'1st s':>6s} {'indep. check':>28s}")
     print(head)
     ratios: dict[str, list[float]] = {}
-    single = []
+    single: list[dict[str, Any]] = []
     for c in cases:
-        res = run_case(c, args.repeat)
+        res = run_case(c, repeat)
         single.append(res)
         rh = c["reference"]["crossover_hz_grid"]
         old = c["old_optnano_hz"] or 0.0
@@ -201,10 +204,42 @@ def main() -> int:
               + (f"  on bounds: {', '.join(b['parameter'] + ' ' + b['bound'] for b in res['at_bounds'])}"
                  if res["at_bounds"] else ""))
     print()
-    for split, vals in ratios.items():
-        print(f"{split:>14s}: crossover / reference  worst {min(vals):.3f}  median "
+    for sp, vals in ratios.items():
+        print(f"{sp:>14s}: crossover / reference  worst {min(vals):.3f}  median "
               f"{statistics.median(vals):.3f}  ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97)")
+    return single
+
+
+def pid_table(repeat: int, split: str) -> list[dict[str, Any]]:
+    """The PID tuner against ``tests/data/tune_reference_pid.json`` (bench/tune_reference_pid.py:
+    differential evolution over the whole PID family, no optnano code), side by side."""
+    return family_table(repeat, split, DATA_PID, "pid", "pid")
+
+
+def notch_table(repeat: int, split: str) -> list[dict[str, Any]]:
+    """The lag-lead+notch tuner (one notch) against ``tests/data/tune_reference_notch.json``
+    (bench/tune_reference_notch.py: differential evolution over the whole lag-lead family times
+    a notch anywhere, no optnano code), side by side."""
+    return family_table(repeat, split, DATA_NOTCH, "lag-lead+notch", "notch")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=["all", "heldout", "test"], default="all")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--no-pid", dest="pid", action="store_false",
+                    help="skip the PID table (against tests/data/tune_reference_pid.json)")
+    ap.add_argument("--no-notch", dest="notch", action="store_false",
+                    help="skip the lag-lead+notch table (against tests/data/tune_reference_notch.json)")
+    ap.add_argument("--no-lag-lead", dest="lag_lead", action="store_false",
+                    help="skip the lag-lead table (against tests/data/tune_reference.json)")
+    ap.add_argument("--no-xy", dest="xy", action="store_false",
+                    help="skip the XY seed's rows (y = 0 alone, y = 0 with y = 5 mm)")
+    args = ap.parse_args()
+    single = lag_lead_table(args.repeat, args.split) if args.lag_lead else []
     pid = pid_table(args.repeat, args.split) if args.pid else []
+    if args.notch:  # its own CPU line: it tunes the plain lag-lead first (not in the targets)
+        notch_table(args.repeat, args.split)
     print_targets(single + pid, xy_cases(args.repeat) if args.xy else [])
     return 0
 

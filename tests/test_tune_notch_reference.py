@@ -1,0 +1,50 @@
+"""The lag-lead+notch tuner against the stored global reference over its whole family (test split).
+
+``tests/data/tune_reference_notch.json`` holds, per case of the lag-lead reference's seeded
+family of lightly damped plants, the crossover scipy's differential evolution reached over the
+WHOLE lag-lead+notch family (one notch): the lag-lead's zeros and poles in any order times
+(s^2 + 2 zeta_z wn s + wn^2) / (s^2 + 2 zeta_p wn s + wn^2) with wn anywhere in the corners'
+range (not only at the plant's modes) and 1e-3 <= zeta_z <= zeta_p <= 1, with the gain exact
+per shape and an evaluator that shares no code with optnano (``bench/tune_reference_notch.py``,
+run once; the held-out split is for ``bench/tune.py``).  Each design optnano returns must reach
+0.97 of it, and its written sections are re-checked on python-control's sampled plant.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from optnano.plants import plant_from_dict
+from optnano.tune import Constraints, tune
+from test_tune_reference import _recheck
+
+DATA = json.loads((Path(__file__).parent / "data" / "tune_reference_notch.json").read_text())
+TEST_CASES = [pytest.param(c, id=c["name"]) for c in DATA["cases"] if c["split"] == "test"]
+
+
+def test_notch_reference_file_is_what_it_says():
+    assert DATA["schema"] == "optnano.bench.tune_reference_notch/1" and DATA["seed"] == 20261215
+    assert DATA["notches"] == 1 and len(TEST_CASES) >= 4
+    for c in DATA["cases"]:  # the reference's own 200,000-point check met its margins (to
+        # 0.02 dB: that check reads |L| at the grid point before each crossing, not between)
+        d = c["reference"]["dense"]
+        assert d["stable"] and d["gm_db"] >= c["gm_db"] - 0.02 and d["pm_deg"] >= c["pm_deg"] - 0.02
+        s = c["reference"]["shape"]
+        assert 1e-3 <= s["zeta_z"] <= s["zeta_p"] <= 1.0  # a notch inside optnano's ranges
+        assert c["reference"]["crossover_hz_grid"] == pytest.approx(d["crossover_hz"], rel=2e-3)
+
+
+@pytest.mark.parametrize("case", TEST_CASES)
+def test_notch_reaches_the_global_reference(case):
+    plant = plant_from_dict(case["model"])
+    r = tune([plant], "lag-lead+notch", Constraints(case["gm_db"], case["pm_deg"]),
+             ts_s=case["ts_s"])
+    ref = case["reference"]["crossover_hz_grid"]
+    assert r.objective_value >= 0.97 * ref, (r.objective_value, ref)
+    chk = _recheck(case, r.discrete.sos)
+    assert chk["rho"] < 1.0
+    assert chk["gm_db"] >= case["gm_db"] - 0.02 and chk["pm_deg"] >= case["pm_deg"] - 0.05
+    assert chk["crossover_hz"] == pytest.approx(r.objective_value, rel=1e-3)
