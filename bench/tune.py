@@ -128,6 +128,8 @@ def print_targets(single: list[dict[str, Any]], xy: list[dict[str, Any]]) -> Non
     ones = single + [r for r in xy if r["plants"] == 1]
     for key, label in (("cpu_s", "CPU"), ("time_s", "wall"), ("first_s", "first-call wall")):
         v = [r[key] for r in ones]
+        if not v:
+            break
         print(f"single plant, {label:>15s}: median {statistics.median(v):.2f} s, worst {max(v):.2f} s, "
               f"{sum(x < 1.0 for x in v)} of {len(v)} under 1 s")
     for r in (r for r in xy if r["plants"] == 2):

@@ -13,10 +13,13 @@ from optnano.tune.structures.base import (ControllerStructure, ParamVector, Stru
 from optnano.tune.structures.factors import lm_second, ph_second
 from optnano.tune.structures.laglead import LagLead
 
-__all__ = ['LagLeadNotch', 'NOTCH_SHAPES', 'NOTCH_MODES', 'NOTCH_BASE_CORNERS_PER_DECADE']
+__all__ = ['LagLeadNotch', 'NOTCH_SHAPES', 'ZERO_PAIR_SHAPE', 'NOTCH_MODES', 'NOTCH_BASE_CORNERS_PER_DECADE']
 
 #: (zeta_z, zeta_p) of the notches the global stage tries at each mode: narrow and deep, wide
 NOTCH_SHAPES = ((0.02, 0.3), (0.1, 0.7), (0.4, 0.95))
+#: and a lightly damped zero pair over a critically damped double pole (zeta_p = 1): with the
+#: lead zeros, the PID's zero pair on a mode (bench/tune_reference_notch.py's best designs)
+ZERO_PAIR_SHAPE = (0.03, 1.0)
 #: lightly damped modes (lowest first) a notch is tried at, and the lag-lead corners per decade
 NOTCH_MODES, NOTCH_BASE_CORNERS_PER_DECADE = 4, 1.25
 
@@ -81,7 +84,7 @@ class LagLeadNotch(ControllerStructure):
         modes = list(ctx.resonances_rad_s)[:NOTCH_MODES]
         variants = [self._notches(modes[0] if modes else ctx.w_max_rad_s * 0.7, 0.5, 0.5)]
         for wn in modes:
-            for zz, zp in NOTCH_SHAPES[:2]:
+            for zz, zp in NOTCH_SHAPES[:2] + (ZERO_PAIR_SHAPE,):
                 variants.append(self._notches(wn, zz, zp, modes))
         return np.concatenate([np.column_stack([base, np.repeat([v], len(base), axis=0)])
                                for v in variants])
