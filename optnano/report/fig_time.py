@@ -10,7 +10,7 @@ import numpy as np
 from optnano.report.figbase import axes_grid, minmax_thin, new_figure, style_axes
 from optnano.report.rundir import SimRun
 
-__all__ = ["si_scale", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
+__all__ = ["si_scale", "TRAJECTORIES_HEIGHT_IN", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
            "contour_error"]
 
 _PREFIX = [(1e-9, "n"), (1e-6, "µ"), (1e-3, "m"), (1.0, "")]
@@ -29,6 +29,11 @@ def _label(name: str) -> str:
     return name.replace("trajectory_", "").replace("sim_", "").replace(".csv", "")
 
 
+#: height of the trajectories figure, inches (its report block declares the same: the PDF
+#: leaves that much room above the caption)
+TRAJECTORIES_HEIGHT_IN = 4.6
+
+
 def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = None,
                       max_points: int = 200) -> Any:
     """Position, velocity, acceleration and jerk of every trajectory file, each curve divided
@@ -36,7 +41,7 @@ def plot_trajectories(trajs: Mapping[str, Mapping[str, np.ndarray]], fig: Any = 
 
     The panels share the time axis, labelled on the bottom row only; the legend stands above
     the panels (inside the position panel it covered the curves)."""
-    fig = new_figure(fig, 4.6)
+    fig = new_figure(fig, TRAJECTORIES_HEIGHT_IN)
     n_leg_rows = -(-max(len(trajs), 1) // 5)
     top_in = 0.3 + 0.17 * n_leg_rows
     ax = axes_grid(fig, 2, 2, hspace_in=0.3, wspace_in=0.55, top_in=top_in, left_in=0.6,

@@ -242,7 +242,7 @@ def _figure(p: _Pager, f: FigureBlock) -> None:
     w = min(f.width_in, TEXT_W_IN)
     h = f.height_in * w / f.width_in
     p.need(h + len(cap) * _line_h(7.5) + 0.1)
-    p.placements.append(Placement(f.key, p.n - 1, MARGIN_IN + (TEXT_W_IN - w) / 2, p.y, w))
+    p.placements.append(Placement(f.key, p.n - 1, MARGIN_IN + (TEXT_W_IN - w) / 2, p.y, w, h))
     p.y += h + 0.05
     p.lines(cap, 7.5, color="0.3")
     p.y += 0.15

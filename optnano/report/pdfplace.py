@@ -24,13 +24,16 @@ _PT = 72.0  # points per inch
 @dataclass(frozen=True)
 class Placement:
     """Where one figure goes: ``page`` (0-based), its region's left edge and top edge from the
-    page's top-left corner and its width, inches."""
+    page's top-left corner, its width and height, inches.  A figure is scaled to fit inside
+    its region (centred across it): one drawn taller than its block declared would otherwise
+    cover the caption under it."""
 
     key: str
     page: int
     left_in: float
     top_in: float
     width_in: float
+    height_in: float
 
 
 def _form(writer: Any, figure_pdf: bytes, key: str) -> tuple[Any, float, float]:
@@ -87,12 +90,13 @@ def place_figures(pages_pdf: bytes, placements: Sequence[Placement],
         old = page.get_contents()
         ops = [old.get_data() if old is not None else b""]
         for i, pl in enumerate(items):
-            ref, width, _height = _form(writer, figures[pl.key], pl.key)
+            ref, width, height = _form(writer, figures[pl.key], pl.key)
             name = f"/OptnanoFigure{n}x{i}"
             xobjects[NameObject(name)] = ref
-            s = pl.width_in * _PT / width
-            bottom = (page_height_in - pl.top_in) * _PT - _height * s
-            ops.append(f"\nq {s:.6f} 0 0 {s:.6f} {pl.left_in * _PT:.3f} {bottom:.3f} cm "
+            s = min(pl.width_in * _PT / width, pl.height_in * _PT / height)
+            left = pl.left_in * _PT + (pl.width_in * _PT - width * s) / 2
+            bottom = (page_height_in - pl.top_in) * _PT - height * s
+            ops.append(f"\nq {s:.6f} 0 0 {s:.6f} {left:.3f} {bottom:.3f} cm "
                        f"{name} Do Q\n".encode("ascii"))
         stream = ContentStream(None, writer)
         stream.set_data(b"".join(ops))

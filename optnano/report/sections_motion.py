@@ -15,7 +15,7 @@ __all__ = ["trajectory_section", "simulation_section", "sim_rows"]
 
 def trajectory_section(run: RunFolder) -> Section:
     """Every trajectory file: position, velocity, acceleration and jerk, with their peaks."""
-    from optnano.report.fig_time import plot_trajectories
+    from optnano.report.fig_time import TRAJECTORIES_HEIGHT_IN, plot_trajectories
 
     sec = Section("trajectories", "The trajectories")
     rows_by_file = {r.get("file"): r for r in run.step("trajectory").get("trajectories", [])}
@@ -41,7 +41,7 @@ def trajectory_section(run: RunFolder) -> Section:
     sec.blocks.append(FigureBlock(
         "trajectories", "Every trajectory: position, velocity, acceleration and jerk, each curve "
         "divided by its own peak (the peaks are in the table); x solid, y dashed.",
-        partial(plot_trajectories, dict(run.trajectories)), 7.0, 4.4))
+        partial(plot_trajectories, dict(run.trajectories)), 7.0, TRAJECTORIES_HEIGHT_IN))
     return sec
 
 

@@ -1,0 +1,70 @@
+"""Defects a new user found in ``optnano report`` and ``optnano run`` (the trial of the
+reports drawn once, placed by pypdf), each checked the way the user saw it: the PDF read back by
+poppler, the command's exit status and message."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from optnano.report.content import FigureBlock, Para, Report, Section
+
+_POPPLER = shutil.which("pdftoppm") is not None
+DPI = 50
+
+
+def _tall_box(fig: Any = None) -> Any:
+    """A figure 0.6 in taller than its block says (3.6 in for 3.0), black from edge to edge."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    fig = fig or Figure(figsize=(7.0, 3.6), dpi=100)
+    fig.add_artist(Rectangle((0.0, 0.0), 1.0, 1.0, transform=fig.transFigure, color="black", lw=0))
+    return fig
+
+
+@pytest.mark.skipif(not _POPPLER, reason="poppler-utils not installed; .ci/run installs it")
+def test_a_figure_taller_than_its_block_does_not_cover_its_caption(tmp_path: Path) -> None:
+    """Fig. 5 of the default run (the trajectories) was drawn 4.6 in high for a 4.4 in block:
+    its white background covered the first line of its caption."""
+    from PIL import Image
+
+    from optnano.report.pdf import render_pages, render_pdf
+
+    report = Report("t", "s", [Section("one", "One", [Para("Text above. " * 20),
+                                                      FigureBlock("box", "caption", _tall_box,
+                                                                  7.0, 3.0)])])
+    report.number_figures()
+    _, (pl,), _ = render_pages(report)
+    pdf = tmp_path / "r.pdf"
+    pdf.write_bytes(render_pdf(report))
+    subprocess.run(["pdftoppm", "-r", str(DPI), "-gray", "-f", "1", "-l", "1", str(pdf),
+                    str(tmp_path / "p")], check=True)
+    (pgm,) = tmp_path.glob("p*.pgm")
+    dark = np.asarray(Image.open(pgm)) < 60
+    rows = np.flatnonzero(dark.mean(axis=1) > 0.5) / DPI
+    region_bottom = pl.top_in + 3.0 * pl.width_in / 7.0
+    assert rows.max() <= region_bottom + 1.5 / DPI  # not over the caption's line (was +0.6 in)
+    assert rows.min() == pytest.approx(pl.top_in, abs=1.5 / DPI)
+    # scaled to the region's height, centred across it
+    cols = np.flatnonzero(dark[int((pl.top_in + 1.0) * DPI)]) / DPI
+    w = pl.width_in * 3.0 / 3.6
+    assert cols.min() == pytest.approx(pl.left_in + (pl.width_in - w) / 2, abs=1.5 / DPI)
+
+
+def test_the_trajectories_figure_is_drawn_at_the_size_its_block_declares(tmp_path: Path) -> None:
+    from optnano.report.figrender import render_figure
+    from optnano.report.rundir import RunFolder
+    from optnano.report.sections_motion import trajectory_section
+
+    t = np.linspace(0.0, 0.1, 101)
+    cols = {"t": t, "x": np.sin(t), "vx": np.cos(t), "ax": -np.sin(t), "jx": -np.cos(t)}
+    run = RunFolder(tmp_path, {"steps": {}}, trajectories={"trajectory_01_poly7.csv": cols})
+    (block,) = [b for b in trajectory_section(run).blocks if isinstance(b, FigureBlock)]
+    drawn = render_figure(block)
+    assert (drawn.width_in, drawn.height_in) == pytest.approx((block.width_in, block.height_in))
