@@ -15,9 +15,6 @@ import sys
 import traceback
 from typing import Any, Sequence
 
-from optnano import __version__
-from optnano.errors import InputError, OptnanoError, SolveError
-
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: command name -> module under ``optnano_cli``
@@ -34,7 +31,7 @@ COMMANDS: dict[str, str] = {
     "simulate": "simulate",
 }
 
-EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED = 0, 2, 3
+EXIT_OK, EXIT_USAGE, EXIT_UNSOLVED, EXIT_INTERRUPTED = 0, 2, 3, 130
 
 #: what a negative number looks like on the command line, exponents included (argparse's own
 #: matcher misses ``-1e-4`` and then reads it as an option: "--ts: expected one argument")
@@ -55,6 +52,8 @@ def _available() -> dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, one sub-parser per command."""
+    from optnano import __version__
+
     parser = argparse.ArgumentParser(
         prog="optnano",
         description="Design the control of flexure-based nanopositioners: identify plant models "
@@ -90,7 +89,21 @@ def _command_parser(parser: argparse.ArgumentParser, command: str | None) -> arg
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Ctrl-C is exit 130 with one line on stderr wherever it comes, optnano's imports (about a
+    second, before any command runs) included: this module imports nothing of optnano at its
+    top, so that the console script reaches this handler first."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write("optnano: interrupted; no output written.\n")
+        return EXIT_INTERRUPTED
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    from optnano.errors import InputError, OptnanoError, SolveError
+
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # an option the command does not have: its own usage, not the top level's
@@ -117,9 +130,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         sys.stderr.write(f"optnano {args.command}: {exc}\n")
         return EXIT_UNSOLVED
-    except KeyboardInterrupt:
-        sys.stderr.write("optnano: interrupted; no output written.\n")
-        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,8 +4,12 @@ poppler, the command's exit status and message."""
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -68,3 +72,32 @@ def test_the_trajectories_figure_is_drawn_at_the_size_its_block_declares(tmp_pat
     (block,) = [b for b in trajectory_section(run).blocks if isinstance(b, FigureBlock)]
     drawn = render_figure(block)
     assert (drawn.width_in, drawn.height_in) == pytest.approx((block.width_in, block.height_in))
+
+
+def _optnano() -> list[str]:
+    script = Path(sys.executable).with_name("optnano")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "optnano_cli.main"]
+
+
+@pytest.mark.skipif(os.name != "posix" or not Path("/proc/self/maps").exists(),
+                    reason="needs POSIX signals and /proc")
+def test_ctrl_c_while_optnano_imports_is_exit_130_without_a_traceback(tmp_path: Path) -> None:
+    """Ctrl-C in the first second of ``optnano run`` (optnano's imports) printed a 30-line
+    KeyboardInterrupt traceback: the command's handler was not reached yet."""
+    proc = subprocess.Popen([*_optnano(), "run", "--out", str(tmp_path / "out")], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + 30.0
+    while proc.poll() is None and time.monotonic() < deadline:  # numpy loaded: mid-imports
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                break
+        except OSError:
+            pass
+        time.sleep(0.002)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and err.strip().endswith("interrupted; no output written."), err
+    assert not (tmp_path / "out").exists()
