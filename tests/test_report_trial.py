@@ -101,3 +101,28 @@ def test_ctrl_c_while_optnano_imports_is_exit_130_without_a_traceback(tmp_path: 
     assert proc.returncode == 130, err
     assert "Traceback" not in err and err.strip().endswith("interrupted; no output written."), err
     assert not (tmp_path / "out").exists()
+
+
+def _run_folder_with_sim(folder: Path, sim_text: str) -> None:
+    import json
+
+    folder.mkdir()
+    (folder / "sim_01.csv").write_text(sim_text)
+    summary = {"steps": {"simulate": {"runs": [{"trajectory": "t.csv", "controller": "smc",
+                                                "file": "sim_01.csv", "metrics": {}}]}}}
+    (folder / "summary.json").write_text(json.dumps(summary))
+
+
+@pytest.mark.parametrize("body, expected", [
+    ("0,1,2\n1e-4,1,2\n2e-4,1\n", "sim_01.csv: line 5 has 2 values, the header names 3 columns"),
+    ("0,1,2\n1e-4,abc,2\n", "sim_01.csv: line 4: 'abc' is not a number."),
+])
+def test_a_bad_simulation_csv_names_its_line_not_numpy_advice(cli, tmp_path, body, expected):
+    """A truncated sim_*.csv was reported with numpy's advice ("use `usecols` to select a
+    subset and avoid this error") and a row number counted from after the header."""
+    folder = tmp_path / "run"
+    _run_folder_with_sim(folder, "# a comment\nt,y_x,u_x\n" + body)
+    res = cli("report", folder)
+    assert res.code == 2 and expected in res.err, res.err
+    assert "usecols" not in res.err and "Traceback" not in res.err
+    assert not (folder / "report.html").exists() and not (folder / "report.pdf").exists()

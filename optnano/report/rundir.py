@@ -99,24 +99,47 @@ def read_columns(path: Path, max_rows: int | None = None) -> Table:
     """
     try:
         with open(path, encoding="utf-8") as fh:
-            header = ""
-            for line in fh:
+            header, header_line = "", 0
+            for header_line, line in enumerate(fh, 1):
                 if line.strip() and not line.lstrip().startswith("#"):
                     header = line
                     break
             names = [h.strip() for h in header.split(",")]
             if not header or not all(names):
                 raise ModelError(f"{path}: no header row (expected column names such as t, x).")
-            data = np.loadtxt(fh, delimiter=",", comments="#", ndmin=2, max_rows=max_rows)
+            try:
+                data = np.loadtxt(fh, delimiter=",", comments="#", ndmin=2, max_rows=max_rows)
+            except ValueError:
+                fh.seek(0)
+                raise ModelError(_bad_row(path, fh, header_line, len(names))) from None
     except OSError as exc:
         raise ModelError(f"{path}: cannot read it ({exc.strerror}).") from None
-    except ValueError as exc:
-        raise ModelError(f"{path}: not a numeric CSV ({exc}).") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not a text CSV (expected UTF-8 text).") from None
     if data.size and data.shape[1] != len(names):
         raise ModelError(f"{path}: {data.shape[1]} values per row for {len(names)} columns.")
     if data.size and not np.all(np.isfinite(data)):
         raise ModelError(f"{path}: contains NaN or infinite values.")
     return {n: data[:, i] if data.size else np.zeros(0) for i, n in enumerate(names)}
+
+
+def _bad_row(path: Path, fh: Any, header_line: int, ncol: int) -> str:
+    """The message for the first line after the header (line ``header_line``) of ``fh`` that
+    is not ``ncol`` numbers."""
+    for n, line in enumerate(fh, 1):
+        text = line.split("#", 1)[0].strip()
+        if n <= header_line or not text:
+            continue
+        values = text.split(",")
+        if len(values) != ncol:
+            return (f"{path}: line {n} has {len(values)} values, the header names {ncol} "
+                    "columns (a truncated or edited file?).")
+        for v in values:
+            try:
+                float(v)
+            except ValueError:
+                return f"{path}: line {n}: {v.strip()!r} is not a number."
+    return f"{path}: not a numeric CSV (expected {ncol} numbers per line after the header)."
 
 
 def _optional_json(path: Path, what: str) -> dict[str, Any] | None:
