@@ -7,9 +7,11 @@ so the few mathematical characters the report uses are spelled out (:func:`core_
 
 from __future__ import annotations
 
-from typing import Any
+import logging
+from contextlib import contextmanager
+from typing import Any, Iterator
 
-__all__ = ["PDF_RC", "core_text", "core_texts"]
+__all__ = ["PDF_RC", "core_text", "core_texts", "quiet_font_log"]
 
 
 #: characters of the report outside the core fonts' encoding (cp1252), and their stand-ins
@@ -29,6 +31,19 @@ def core_text(s: str) -> str:
 PDF_RC = {"pdf.use14corefonts": True, "axes.unicode_minus": False, "font.family": "sans-serif",
           "font.sans-serif": ["Helvetica"], "font.monospace": ["Courier"],
           "mathtext.default": "regular"}
+
+
+@contextmanager
+def quiet_font_log() -> Iterator[None]:
+    """matplotlib's font manager quiet but for errors: with :data:`PDF_RC` it logs, once per
+    text style, that Helvetica's regular weight is named Medium."""
+    log = logging.getLogger("matplotlib.font_manager")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
 
 
 def core_texts(page: Any) -> None:

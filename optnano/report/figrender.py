@@ -12,13 +12,12 @@ are written.
 from __future__ import annotations
 
 import io
-import logging
 import re
 from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 from optnano.report.content import FigureBlock
-from optnano.report.corefonts import PDF_RC, core_texts
+from optnano.report.corefonts import PDF_RC, core_texts, quiet_font_log
 
 __all__ = ["RenderedFigure", "render_figure", "render_figures", "compact_svg"]
 
@@ -60,11 +59,7 @@ def render_figure(block: FigureBlock, png_dpi: float | None = None) -> RenderedF
     svg_rc["svg.hashsalt"] = f"optnano-fig-{block.key}"  # ids unique to each inline figure
     pdf_rc = rc()
     pdf_rc.update(PDF_RC)
-    # font_manager logs that Helvetica's regular weight is named Medium, once per text style
-    fm_log = logging.getLogger("matplotlib.font_manager")
-    level = fm_log.level
-    fm_log.setLevel(logging.ERROR)
-    try:
+    with quiet_font_log():
         with matplotlib.rc_context(svg_rc):
             fig = block.draw(fig=None)
             text = io.StringIO()
@@ -78,8 +73,6 @@ def render_figure(block: FigureBlock, png_dpi: float | None = None) -> RenderedF
             core_texts(fig)
             data = io.BytesIO()
             fig.savefig(data, format="pdf", metadata={"CreationDate": None})
-    finally:
-        fm_log.setLevel(level)
     width, height = (float(v) for v in fig.get_size_inches())
     return RenderedFigure(block.key, compact_svg(text.getvalue()), data.getvalue(), width, height,
                           png)

@@ -12,13 +12,12 @@ the sections are the PDF's bookmarks.
 from __future__ import annotations
 
 import io
-import logging
 import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping
 
 from optnano.report.content import Code, FigureBlock, Para, Report, TableBlock
-from optnano.report.corefonts import PDF_RC, core_text
+from optnano.report.corefonts import PDF_RC, core_text, quiet_font_log
 from optnano.report.figbase import rc
 from optnano.report.pdfplace import Placement, place_figures
 
@@ -294,14 +293,8 @@ def render_pages(report: Report) -> tuple[bytes, list[Placement], list[tuple[str
     goes, and the sections' first pages (0-based) for the outline."""
     params = rc()
     params.update(PDF_RC)
-    # font_manager logs that Helvetica's regular weight is named Medium, once per text style
-    fm_log = logging.getLogger("matplotlib.font_manager")
-    level = fm_log.level
-    fm_log.setLevel(logging.ERROR)
-    try:
+    with quiet_font_log():
         return _render(report, params)
-    finally:
-        fm_log.setLevel(level)
 
 
 def _render(report: Report, params: Any) -> tuple[bytes, list[Placement], list[tuple[str, int]]]:
