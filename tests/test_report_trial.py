@@ -126,3 +126,44 @@ def test_a_bad_simulation_csv_names_its_line_not_numpy_advice(cli, tmp_path, bod
     assert res.code == 2 and expected in res.err, res.err
     assert "usecols" not in res.err and "Traceback" not in res.err
     assert not (folder / "report.html").exists() and not (folder / "report.pdf").exists()
+
+
+def _two_plants() -> list[Any]:
+    """Two loops k 2 pi 200 / s e^(-s 1e-4), k = 1 and 1.4: crossovers at 200 and 280 Hz (35 %
+    apart, at nearly the same phase), phase crossovers at 2.5 kHz; margins in closed form."""
+    from optnano.report.loopdata import LoopCurve
+
+    f = np.logspace(0, 4, 1500)
+    s = 2j * np.pi * f
+    out = []
+    for name, k in (("nominal", 1.0), ("stiffer", 1.4)):
+        L = k * 2 * np.pi * 200 / s * np.exp(-s * 1e-4)
+        fc, f180 = 200 * k, 2500.0
+        pm, gm = 90 - 360 * fc * 1e-4, -20 * np.log10(200 * k / f180)
+        out.append(LoopCurve(name, f, L, L, {"gm_db": gm, "pm_deg": pm, "ms_db": 3.0,
+                                             "gain_crossings_hz": [fc], "phase_margins_deg": [pm],
+                                             "phase_crossings_hz": [f180], "gain_margins_db": [gm]}))
+    return out
+
+
+def test_bode_labels_legend_and_nyquist_mark_do_not_overlap() -> None:
+    """The loop figure (and loop.png) had its legend over the curves with the Nyquist label
+    drawn through it, and margin labels of plants crossing 35 % apart drawn over each other."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Annotation
+
+    from optnano.report.fig_loop import plot_bode
+
+    fig = plot_bode(_two_plants(), nyquist_hz=5000.0)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    a_mag, a_ph = fig.axes
+    legend = a_mag.get_legend().get_window_extent(renderer)
+    assert not legend.overlaps(a_mag.get_window_extent(renderer))  # above the curves
+    (nyq,) = [t for t in a_mag.texts if "Nyquist" in t.get_text()]
+    assert not nyq.get_window_extent(renderer).overlaps(legend)
+    labels = [t for a in (a_mag, a_ph) for t in a.texts if isinstance(t, Annotation)]
+    assert sorted(t.get_text().split("\n")[0] for t in labels) == [
+        "GM 19.0 dB", "GM 21.9 dB", "PM 79.9°", "PM 82.8°"]
+    boxes = [t.get_window_extent(renderer) for t in labels]
+    for i, b in enumerate(boxes):
+        assert not any(b.overlaps(o) for o in boxes[:i]), labels[i].get_text()

@@ -42,6 +42,12 @@ LABEL_GM_MAX_DB = 40.0
 LABEL_PM_MAX_DEG = 150.0
 
 
+#: margin labels sit at their crossings, among the curves: above the curves and markers, on a
+#: light backing, so that they read where several plants' resonances cross
+_LABEL_BOX: dict[str, Any] = {"zorder": 6, "bbox": {"boxstyle": "square,pad=0.1", "fc": "white",
+                                                    "ec": "none", "alpha": 0.8}}
+
+
 def _place(done: list[tuple[float, float]], f0: float, margin: float) -> int | None:
     """Where a crossing's label goes: None when a label with the same margin (within 0.5)
     already sits within 35 % in frequency (coinciding curves share it), else how many other
@@ -54,10 +60,12 @@ def _place(done: list[tuple[float, float]], f0: float, margin: float) -> int | N
 
 
 def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: str,
-                    label: bool, done: dict[str, list[tuple[float, float]]]) -> None:
+                    label: bool, done: dict[str, list[tuple[float, float]]]) -> list[tuple[Any, int]]:
     """Markers at every crossing of the document; labels where they do not overlap another's
-    (coinciding curves share one label)."""
+    (coinciding curves share one label).  Returns the labels, each with the direction it may
+    move in to clear another (+1 up for PM labels, -1 down for GM labels)."""
     m = c.margins
+    labels: list[tuple[Any, int]] = []
     lf = np.log(c.f_hz)
 
     def side(f0: float) -> int:  # labels near the right edge go to the left of their marker
@@ -69,9 +77,10 @@ def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: 
         a_ph.plot([f0], [p0], "o", ms=3.5, color=color, mfc="white", zorder=5)
         slot = _place(done["pm"], f0, pm) if label and abs(pm) < LABEL_PM_MAX_DEG else None
         if slot is not None:
-            a_ph.annotate(f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4 * side(f0), 6 + 17 * slot),
-                          textcoords="offset points", fontsize=6.2, color=color,
-                          ha="left" if side(f0) > 0 else "right")
+            labels.append((a_ph.annotate(
+                f"PM {pm:.1f}°\n{f0:.4g} Hz", (f0, p0), xytext=(4 * side(f0), 6 + 17 * slot),
+                textcoords="offset points", fontsize=6.2, color=color,
+                ha="left" if side(f0) > 0 else "right", **_LABEL_BOX), 1))
     for f0, gm in zip(m.get("phase_crossings_hz") or [], m.get("gain_margins_db") or []):
         g0 = float(np.interp(np.log(f0), lf, _db(c.L)))
         p0 = float(np.interp(np.log(f0), lf, ph))
@@ -79,25 +88,59 @@ def _mark_crossings(a_mag: Any, a_ph: Any, c: LoopCurve, ph: np.ndarray, color: 
         a_ph.plot([f0], [p0], "s", ms=3.2, color=color, mfc="white", zorder=5)
         slot = _place(done["gm"], f0, gm) if label and abs(gm) < LABEL_GM_MAX_DB else None
         if slot is not None:
-            a_mag.annotate(f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4 * side(f0), -16 - 17 * slot),
-                           textcoords="offset points", fontsize=6.2, color=color,
-                           ha="left" if side(f0) > 0 else "right")
+            labels.append((a_mag.annotate(
+                f"GM {gm:.1f} dB\n{f0:.4g} Hz", (f0, g0), xytext=(4 * side(f0), -16 - 17 * slot),
+                textcoords="offset points", fontsize=6.2, color=color,
+                ha="left" if side(f0) > 0 else "right", **_LABEL_BOX), -1))
+    return labels
+
+
+def _separate(fig: Any, labels: Sequence[tuple[Any, int]], step_pt: float = 6.0,
+              tries: int = 8) -> None:
+    """Move each label, in drawing order, the least number of ``step_pt`` steps (first in its
+    own direction, then the other) for its box to overlap none of the labels before it and to
+    stay inside its axes; a label with no such place stays where it was (labels at crossings
+    of different plants, a few hertz and degrees apart, were drawn over each other).  Call
+    once the axes' limits are final: the boxes are measured where the labels are drawn."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    root = fig.get_figure(root=True) if hasattr(fig, "get_figure") else fig
+    canvas = root.canvas if hasattr(root.canvas, "get_renderer") else FigureCanvasAgg(root)
+    renderer = canvas.get_renderer()
+    placed: list[Any] = []
+    for ann, sign in labels:
+        dx, dy = ann.xyann
+        inside = ann.axes.get_window_extent(renderer)
+        for k in range(2 * tries + 1):  # steps 0, +1, -1, +2, -2, ... (+: its direction)
+            ann.xyann = (dx, dy + step_pt * ((k + 1) // 2) * (sign if k % 2 else -sign))
+            box = ann.get_window_extent(renderer)
+            if (box.y0 >= inside.y0 and box.y1 <= inside.y1
+                    and not any(box.overlaps(b) for b in placed)):
+                break
+        else:
+            ann.xyann = (dx, dy)
+        placed.append(ann.get_window_extent(renderer))
 
 
 def plot_bode(curves: Sequence[LoopCurve], nyquist_hz: float | None = None, fig: Any = None) -> Any:
     """Bode plot of L on every plant; circles mark every gain crossover (with its phase
     margin), squares every phase crossover (with its gain margin), from the gains document."""
     fig = new_figure(fig, 4.8)
-    a_mag, a_ph = axes_grid(fig, 2, 1, sharex=True, hspace_in=0.12, top_in=0.15)[:, 0]
+    ncol = 3 if len(curves) > 4 else max(len(curves), 1)
+    legend_rows = -(-max(len(curves), 1) // ncol)
+    # the legend stands above the axes (inside, it covered the curves and the Nyquist label)
+    a_mag, a_ph = axes_grid(fig, 2, 1, sharex=True, hspace_in=0.12,
+                            top_in=0.1 + 0.15 * legend_rows)[:, 0]
     labelled = annotated(curves)
     done: dict[str, list[tuple[float, float]]] = {"pm": [], "gm": []}
+    labels: list[tuple[Any, int]] = []
     lows, highs = [], []
     for i, c in enumerate(curves):
         col = f"C{i % 10}"
         ph = loop_phase_deg(c.L)
         a_mag.semilogx(c.f_hz, _db(c.L), color=col, label=c.name)
         a_ph.semilogx(c.f_hz, ph, color=col)
-        _mark_crossings(a_mag, a_ph, c, ph, col, i in labelled, done)
+        labels += _mark_crossings(a_mag, a_ph, c, ph, col, i in labelled, done)
         lows.append(np.min(ph))
         highs.append(np.max(ph))
     a_mag.axhline(0.0, color="k", lw=0.6)
@@ -109,16 +152,19 @@ def plot_bode(curves: Sequence[LoopCurve], nyquist_hz: float | None = None, fig:
     if nyquist_hz:
         for a in (a_mag, a_ph):
             a.axvline(nyquist_hz, color="0.5", lw=0.6, ls="--")
-        a_mag.text(nyquist_hz, a_mag.get_ylim()[1], " Nyquist", fontsize=6.2, color="0.4",
-                   ha="right", va="top", rotation=90)
+        a_mag.text(nyquist_hz, 1.0, " Nyquist", fontsize=6.2, color="0.4", ha="right",
+                   va="top", rotation=90, transform=a_mag.get_xaxis_transform())
     mag = np.concatenate([_db(c.L) for c in curves])
     a_mag.set_ylim(max(np.min(mag), -120) - 5, min(np.max(mag), 140) + 5)
     a_mag.set_ylabel("|L| [dB]")
     a_ph.set_ylabel("phase of L [deg]")
     a_ph.set_xlabel("frequency [Hz]")
-    a_mag.legend(loc="upper right", ncol=3 if len(curves) > 4 else 1, frameon=False)
+    a_mag.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), borderaxespad=0.1, ncol=ncol,
+                 frameon=False, fontsize=6.5, handlelength=1.5, columnspacing=1.2,
+                 labelspacing=0.2)
     for a in (a_mag, a_ph):
         style_axes(a, log_x=True)
+    _separate(fig, labels)
     return fig
 
 
