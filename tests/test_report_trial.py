@@ -167,3 +167,21 @@ def test_bode_labels_legend_and_nyquist_mark_do_not_overlap() -> None:
     boxes = [t.get_window_extent(renderer) for t in labels]
     for i, b in enumerate(boxes):
         assert not any(b.overlaps(o) for o in boxes[:i]), labels[i].get_text()
+
+
+def test_the_loop_figures_follow_a_resonance_not_a_polygon_through_it() -> None:
+    """The Nyquist plot of a lightly damped plant was a polygon (9 grid points over +-5
+    damping ratios: chords 20 % of the peak of |L| off the curve).  Checked against the plant's
+    exact response at the middle of every grid interval."""
+    from optnano.plants import MBK
+    from optnano.report.loopdata import loop_curves
+
+    m, k, zeta = 0.02, 1e5, 0.01
+    plant = MBK(m=m, b=2 * zeta * np.sqrt(k * m), k=k)
+    doc = {"schema": "optnano.gains/1", "structure": "pid",  # C = 1e5, continuous
+           "continuous": {"num": [1e5], "den": [1.0], "zeros": [], "poles": [], "gain": 1e5}}
+    (c,) = loop_curves(doc, [("p", plant)])
+    mid = np.sqrt(c.f_hz[1:] * c.f_hz[:-1])
+    chord = (c.L[1:] + c.L[:-1]) / 2
+    err = np.max(np.abs(1e5 * plant.freqresp(mid) - chord)) / np.max(np.abs(c.L))
+    assert err < 0.02

@@ -120,18 +120,26 @@ def loop_plants(gains: Mapping[str, Any], identified: Plant | None,
     return found, missing
 
 
+#: grid points over +-5 damping ratios about each lightly damped pole and zero: a quarter of a
+#: damping ratio apart, the straight segments drawn between them stay within 2 % of the peak
+#: of |L| of the exact curve (9 points: 20 %, the Nyquist plot a visible polygon)
+RESONANCE_POINTS = 41
+
+
 def loop_curves(gains: Mapping[str, Any], plants: Sequence[tuple[str, Plant]],
                 per_decade: int = 60) -> list[LoopCurve]:
     """The loop of a gains document on each plant, on the tuner's design grid (thinned).
 
     The grid runs to the Nyquist frequency (digital) and is densified around every lightly
-    damped pole and zero, so resonances are drawn at their peaks.
+    damped pole and zero (``RESONANCE_POINTS`` over +-5 damping ratios), so resonances are
+    drawn at their peaks and the Nyquist curve round a resonance is a curve, not a polygon.
     """
     if not plants:
         return []
     doc = gains_from_dict(gains)
     spec = loop_spec(doc)
-    w = design_grid([p for _, p in plants], spec, per_decade=per_decade, cluster_points=9)
+    w = design_grid([p for _, p in plants], spec, per_decade=per_decade,
+                    cluster_points=RESONANCE_POINTS)
     margins = {str(m.get("plant")): dict(m) for m in gains.get("margins") or []}
     out = []
     for name, plant in plants:
