@@ -185,3 +185,17 @@ def test_the_loop_figures_follow_a_resonance_not_a_polygon_through_it() -> None:
     chord = (c.L[1:] + c.L[:-1]) / 2
     err = np.max(np.abs(1e5 * plant.freqresp(mid) - chord)) / np.max(np.abs(c.L))
     assert err < 0.02
+
+
+def test_the_pdf_opens_with_its_bookmarks_shown() -> None:
+    import io
+
+    from pypdf import PdfReader
+
+    from optnano.report.pdf import render_pdf
+
+    report = Report("t", "s", [Section("one", "One", [Para("a")]),
+                               Section("two", "Two", [Para("b")])])
+    reader = PdfReader(io.BytesIO(render_pdf(report)))
+    assert [o.title for o in reader.outline] == ["1. One", "2. Two"]
+    assert reader.page_mode == "/UseOutlines"

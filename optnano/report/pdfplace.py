@@ -104,6 +104,8 @@ def place_figures(pages_pdf: bytes, placements: Sequence[Placement],
         page.compress_content_streams()
     for title, n in outline:
         writer.add_outline_item(title=title, page_number=n)
+    if outline:  # a viewer opens with the bookmarks shown (else they sit in a closed panel)
+        writer.page_mode = "/UseOutlines"
     out = io.BytesIO()
     writer.write(out)
     return out.getvalue()
