@@ -199,3 +199,36 @@ def test_the_pdf_opens_with_its_bookmarks_shown() -> None:
     reader = PdfReader(io.BytesIO(render_pdf(report)))
     assert [o.title for o in reader.outline] == ["1. One", "2. Two"]
     assert reader.page_mode == "/UseOutlines"
+
+
+def test_the_circles_legends_stand_under_the_panels_not_over_the_paths(tmp_path: Path) -> None:
+    """Fig. 8 of the default run had each panel's legend in the middle of its circle, its
+    handles and the long 'open-loop+compensation' over the paths."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from optnano.report.figrender import render_figure
+    from optnano.report.rundir import RunFolder, SimRun
+    from optnano.report.sections_motion import simulation_section
+
+    t = np.linspace(0.0, 0.2, 401)
+    rx, ry = 1e-5 * np.cos(2 * np.pi * 5 * t), 1e-5 * np.sin(2 * np.pi * 5 * t)
+    runs = []
+    for tr in ("trajectory_03_circle.csv", "trajectory_04_circle.csv"):
+        for ctrl, err in (("open-loop", 1e-6), ("open-loop+compensation", 8e-7), ("smc", 1e-8),
+                          ("mpc", 5e-9)):
+            cols = {"t": t, "r_x": rx, "y_x": rx * (1 - err / 1e-5), "r_y": ry,
+                    "y_y": ry * (1 - err / 1e-5)}
+            cols["e_x"], cols["e_y"] = cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"]
+            runs.append(SimRun(tr, ctrl, {"axes": {}}, "sim.csv", cols))
+    run = RunFolder(tmp_path, {"steps": {}}, sims=runs)
+    (block,) = [b for b in simulation_section(run, True).blocks
+                if isinstance(b, FigureBlock) and b.key == "circles"]
+    drawn = render_figure(block)
+    assert drawn.height_in == pytest.approx(block.height_in)
+    fig = block.draw(fig=None)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    assert len(fig.axes) == 2
+    for ax in fig.axes:
+        legend = ax.get_legend().get_window_extent(renderer)
+        assert not legend.overlaps(ax.get_window_extent(renderer))
+        assert legend.y0 >= 0  # inside the figure

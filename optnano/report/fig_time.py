@@ -10,7 +10,7 @@ import numpy as np
 from optnano.report.figbase import axes_grid, minmax_thin, new_figure, style_axes
 from optnano.report.rundir import SimRun
 
-__all__ = ["si_scale", "TRAJECTORIES_HEIGHT_IN", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
+__all__ = ["si_scale", "TRAJECTORIES_HEIGHT_IN", "circles_height_in", "plot_trajectories", "plot_tracking", "plot_circles", "plot_comparison",
            "contour_error"]
 
 _PREFIX = [(1e-9, "n"), (1e-6, "µ"), (1e-3, "m"), (1.0, "")]
@@ -108,17 +108,36 @@ def contour_error(cols: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.hypot(cols["r_x"] - cols["y_x"], cols["r_y"] - cols["y_y"])
 
 
-def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
-    """Each circle trajectory: the reference (dashed) and every controller's path with its
-    deviation from the reference magnified by a power of ten (each controller its own, given
-    in the legend), so that a 10 nm error on a 10 um circle shows its shape."""
+def _circle_groups(runs: Sequence[SimRun]) -> dict[str, list[SimRun]]:
     by: dict[str, list[SimRun]] = {}
     for r in runs:
         if r.columns is not None and "r_y" in r.columns:
             by.setdefault(r.trajectory, []).append(r)
+    return by
+
+
+#: the circles figure without its legends, and a legend line, inches
+_CIRCLES_BASE_IN, _LEGEND_LINE_IN = 2.9, 0.115
+
+
+def circles_height_in(runs: Sequence[SimRun]) -> float:
+    """Height of :func:`plot_circles`'s figure, inches: the panels and, under each, its legend
+    (one line per controller of the panel with the most)."""
+    lines = max((len(rs) for rs in _circle_groups(runs).values()), default=0)
+    return _CIRCLES_BASE_IN + _LEGEND_LINE_IN * lines
+
+
+def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400) -> Any:
+    """Each circle trajectory: the reference (dashed) and every controller's path with its
+    deviation from the reference magnified by a power of ten (each controller its own, given
+    in the legend under the panel: inside the circle, it covered the paths), so that a 10 nm
+    error on a 10 um circle shows its shape."""
+    by = _circle_groups(runs)
     n = max(len(by), 1)
-    fig = new_figure(fig, 2.9)
-    ax = axes_grid(fig, 1, n, wspace_in=0.55, top_in=0.35, left_in=0.55)[0]
+    fig = new_figure(fig, circles_height_in(runs))
+    legend_in = circles_height_in(runs) - _CIRCLES_BASE_IN
+    ax = axes_grid(fig, 1, n, wspace_in=0.55, top_in=0.35, left_in=0.55,
+                   bottom_in=0.45 + legend_in + 0.05)[0]
     ctrls = list(dict.fromkeys(r.label for r in runs))
     for a, (tr, rs) in zip(ax, by.items()):
         c0 = rs[0].columns
@@ -144,7 +163,8 @@ def plot_circles(runs: Sequence[SimRun], fig: Any = None, max_points: int = 400)
             a.plot(fac * x[kr], fac * y[kr], color=f"C{ctrls.index(r.label) % 10}", lw=0.8,
                    label=f"{r.label} × {mag:g}")
         a.set_title(f"{_label(tr)}: deviation magnified", fontsize=7.0)
-        a.legend(loc="center", frameon=False, fontsize=6.0)
+        a.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False, fontsize=6.0,
+                 handlelength=1.5, labelspacing=0.25, borderaxespad=0.0)
         a.set_aspect("equal", adjustable="datalim")
         a.set_xlabel(f"x [{p}m]")
         a.set_ylabel(f"y [{p}m]")

@@ -102,7 +102,7 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
         sec.blocks.append(FigureBlock(
             "circles", "The circles: reference (dashed) and each controller's path with its "
             "deviation from the reference magnified (each controller's factor in the legend).",
-            partial(ft.plot_circles, circles), 7.0, 2.9))
+            partial(ft.plot_circles, circles), 7.0, ft.circles_height_in(circles)))
     missing = [r for r in runs if r.columns is None]
     if missing:
         sec.blocks.append(Para(f"{len(missing)} simulation(s) have no CSV in the folder; their "
