@@ -116,6 +116,7 @@ def _run_folder_with_sim(folder: Path, sim_text: str) -> None:
 @pytest.mark.parametrize("body, expected", [
     ("0,1,2\n1e-4,1,2\n2e-4,1\n", "sim_01.csv: line 5 has 2 values, the header names 3 columns"),
     ("0,1,2\n1e-4,abc,2\n", "sim_01.csv: line 4: 'abc' is not a number."),
+    ("0,1,2\n# note\n1e-4,1,nan\n", "sim_01.csv: line 5, column u_x: nan (expected a finite"),
 ])
 def test_a_bad_simulation_csv_names_its_line_not_numpy_advice(cli, tmp_path, body, expected):
     """A truncated sim_*.csv was reported with numpy's advice ("use `usecols` to select a
@@ -232,3 +233,18 @@ def test_the_circles_legends_stand_under_the_panels_not_over_the_paths(tmp_path:
         legend = ax.get_legend().get_window_extent(renderer)
         assert not legend.overlaps(ax.get_window_extent(renderer))
         assert legend.y0 >= 0  # inside the figure
+
+
+def test_an_unreadable_problem_yaml_is_said_so_not_called_missing(cli, tmp_path) -> None:
+    """A run folder whose problem.yaml is there but broken was reported as holding none."""
+    import json
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "summary.json").write_text(json.dumps({"steps": {}}))
+    (folder / "problem.yaml").write_text("schema: [unclosed\n")
+    res = cli("report", folder)
+    assert res.code == 0, res.err
+    page = (folder / "report.html").read_text()
+    assert "problem.yaml could not be read as a problem file (" in page
+    assert "holds no problem.yaml" not in page

@@ -51,18 +51,19 @@ class ReportFiles:
                 "pdf_bytes": self.pdf_bytes, "figures": self.figures, "time_s": self.time_s}
 
 
-def _problem(run: RunFolder, given: Any = None) -> tuple[Any, str | None]:
+def _problem(run: RunFolder, given: Any = None) -> tuple[Any, str | None, str | None]:
+    """The folder's problem, its text, and why it could not be loaded (None when it was)."""
     from optnano.problem import load_problem
 
     if run.problem_path is None:
-        return None, None
-    text = run.problem_path.read_text(encoding="utf-8")
+        return None, None, None
+    text = run.problem_path.read_text(encoding="utf-8", errors="replace")
     if given is not None:
-        return given, text
+        return given, text, None
     try:
-        return load_problem(run.problem_path), text
-    except OptnanoError:  # e.g. a data file next to the original problem: show what we can
-        return None, text
+        return load_problem(run.problem_path), text, None
+    except OptnanoError as exc:  # e.g. a data file next to the original problem: show what we can
+        return None, text, str(exc)
 
 
 def _loop(run: RunFolder, plant: Any, problem: Any) -> tuple[list[Any], list[Any], list[str]]:
@@ -122,13 +123,13 @@ def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     from optnano.report.seedfigs import seed_of, seed_section
 
     run = load_run(folder, summary)
-    problem, problem_text = _problem(run, problem)
+    problem, problem_text, problem_error = _problem(run, problem)
     frf = read_frf(run.frf_path) if run.frf_path is not None else None
     plant = plant_from_dict(run.model, source=str(run.path / "model.json")) if run.model else None
     curves, steps, missing = _loop(run, plant, problem)
     units = (run.model or {}).get("units") or {}
     noise_units = f"{units.get('output', 'm')}/{units.get('input', 'V')}"
-    sections = [problem_section(problem, problem_text), fit_section(run, frf, plant),
+    sections = [problem_section(problem, problem_text, problem_error), fit_section(run, frf, plant),
                 loop_section(run, curves, steps, missing, noise_units), controller_section(run),
                 trajectory_section(run), simulation_section(run, _has_simulate())]
     title = f"optnano report: {run.summary.get('problem', run.path.name)}"

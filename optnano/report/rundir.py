@@ -119,8 +119,23 @@ def read_columns(path: Path, max_rows: int | None = None) -> Table:
     if data.size and data.shape[1] != len(names):
         raise ModelError(f"{path}: {data.shape[1]} values per row for {len(names)} columns.")
     if data.size and not np.all(np.isfinite(data)):
-        raise ModelError(f"{path}: contains NaN or infinite values.")
+        row, col = (int(v) for v in np.argwhere(~np.isfinite(data))[0])
+        raise ModelError(f"{path}: line {_data_line(path, header_line, row)}, column "
+                         f"{names[col]}: {data[row, col]} (expected a finite number).")
     return {n: data[:, i] if data.size else np.zeros(0) for i, n in enumerate(names)}
+
+
+def _data_line(path: Path, header_line: int, row: int) -> int:
+    """The line number of data row ``row`` (0-based, comments and blank lines skipped) of the
+    CSV whose header is line ``header_line``."""
+    with open(path, encoding="utf-8") as fh:
+        seen = -1
+        for n, line in enumerate(fh, 1):
+            if n > header_line and line.split("#", 1)[0].strip():
+                seen += 1
+                if seen == row:
+                    return n
+    return header_line + row + 1
 
 
 def _bad_row(path: Path, fh: Any, header_line: int, ncol: int) -> str:

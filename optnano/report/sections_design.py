@@ -60,13 +60,18 @@ def _value_text(v: Any) -> str:
     return str(v)
 
 
-def problem_section(problem: Problem | None, problem_text: str | None) -> Section:
+def problem_section(problem: Problem | None, problem_text: str | None,
+                    error: str | None = None) -> Section:
     """The problem: title, description, its source, and every sourced value, assumed ones
-    highlighted."""
+    highlighted.  ``error``: why the folder's problem.yaml could not be loaded, if it could
+    not."""
     sec = Section("problem", "The problem")
     if problem is None:
-        sec.blocks.append(Para("The run folder holds no problem.yaml: the problem's values and "
-                               "their sources cannot be shown.", "warn"))
+        why = (f"The run folder's problem.yaml could not be read as a problem file "
+               f"({(error or '').rstrip('.')})"
+               if problem_text is not None else "The run folder holds no problem.yaml")
+        sec.blocks.append(Para(f"{why}: the problem's values and their sources cannot be "
+                               "shown.", "warn"))
         return sec
     sec.blocks.append(Para(f"{problem.title} ({problem.name}). {problem.description}"))
     if problem_text:
