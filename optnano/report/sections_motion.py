@@ -15,7 +15,7 @@ __all__ = ["trajectory_section", "simulation_section", "sim_rows"]
 
 def trajectory_section(run: RunFolder) -> Section:
     """Every trajectory file: position, velocity, acceleration and jerk, with their peaks."""
-    from optnano.report.fig_time import plot_trajectories
+    from optnano.report.fig_time import TRAJECTORIES_HEIGHT_IN, plot_trajectories
 
     sec = Section("trajectories", "The trajectories")
     rows_by_file = {r.get("file"): r for r in run.step("trajectory").get("trajectories", [])}
@@ -41,7 +41,7 @@ def trajectory_section(run: RunFolder) -> Section:
     sec.blocks.append(FigureBlock(
         "trajectories", "Every trajectory: position, velocity, acceleration and jerk, each curve "
         "divided by its own peak (the peaks are in the table); x solid, y dashed.",
-        partial(plot_trajectories, dict(run.trajectories)), 7.0, 4.4))
+        partial(plot_trajectories, dict(run.trajectories)), 7.0, TRAJECTORIES_HEIGHT_IN))
     return sec
 
 
@@ -102,7 +102,7 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
         sec.blocks.append(FigureBlock(
             "circles", "The circles: reference (dashed) and each controller's path with its "
             "deviation from the reference magnified (each controller's factor in the legend).",
-            partial(ft.plot_circles, circles), 7.0, 2.9))
+            partial(ft.plot_circles, circles), 7.0, ft.circles_height_in(circles)))
     missing = [r for r in runs if r.columns is None]
     if missing:
         sec.blocks.append(Para(f"{len(missing)} simulation(s) have no CSV in the folder; their "
