@@ -15,8 +15,9 @@ from optnano.tune.structures.laglead import LagLead
 
 __all__ = ['LagLeadNotch', 'NOTCH_SHAPES', 'ZERO_PAIR_SHAPE', 'NOTCH_MODES', 'NOTCH_BASE_CORNERS_PER_DECADE']
 
-#: (zeta_z, zeta_p) of the notches the global stage tries at each mode: narrow and deep, wide
-NOTCH_SHAPES = ((0.02, 0.3), (0.1, 0.7), (0.4, 0.95))
+#: (zeta_z, zeta_p) of the notches the global stage tries at each mode: narrow and deep, wide;
+#: and (expand only) shallow and wide, a roll-off above the crossover at less phase than a pole
+NOTCH_SHAPES = ((0.02, 0.3), (0.1, 0.7), (0.4, 0.95), (0.34, 0.62))
 #: and a lightly damped zero pair over a critically damped double pole (zeta_p = 1): with the
 #: lead zeros, the PID's zero pair on a mode (bench/tune_reference_notch.py's best designs)
 ZERO_PAIR_SHAPE = (0.03, 1.0)
