@@ -369,12 +369,7 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
         simplest estimate (unless ``accept_poor_fit``).
     """
     t0 = time.perf_counter()
-    spec = model if isinstance(model, ModelSpec) else parse_model_spec(model)
-    if allow_unstable:
-        spec = dataclasses.replace(spec, stable=False)
-    meth = Method.parse(method)
-    if meth is Method.RESONANCE and spec.kind is not ModelKind.MBK:
-        raise ModelError(f"the resonance method gives an m-b-k model only (received --model {spec}).")
+    spec, meth = _spec_and_method(model, method, allow_unstable)
     frf_all, frf, weight = _band_data(data, spec, quantity, fmin_hz, fmax_hz, use_coherence)
     candidates: list[dict[str, Any]] = []
     if spec.auto:
@@ -398,6 +393,19 @@ def identify(data: Any, model: str | ModelSpec = "mbk", quantity: str | Quantity
         return _resonance_result(spec, res, fit, fitted, stderr, frf, candidates, t0)
     fit["time_s"] = time.perf_counter() - t0
     return IdentifyResult(spec, meth, fitted, stderr, fit, fitted, res, candidates)
+
+
+def _spec_and_method(model: str | ModelSpec, method: str | Method,
+                     allow_unstable: bool) -> tuple[ModelSpec, Method]:
+    """The model's spec (left-half-plane poles unless ``allow_unstable``) and the method, the
+    resonance method for an m-b-k model only."""
+    spec = model if isinstance(model, ModelSpec) else parse_model_spec(model)
+    if allow_unstable:
+        spec = dataclasses.replace(spec, stable=False)
+    meth = Method.parse(method)
+    if meth is Method.RESONANCE and spec.kind is not ModelKind.MBK:
+        raise ModelError(f"the resonance method gives an m-b-k model only (received --model {spec}).")
+    return spec, meth
 
 
 def _band_data(data: Any, spec: ModelSpec, quantity: str | Quantity | None,

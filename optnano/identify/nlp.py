@@ -90,6 +90,46 @@ class _Compiled:
     n_pad: int
 
 
+@dataclass
+class FitSolution:
+    """The optimum of one fit.
+
+    Attributes
+    ----------
+    theta : numpy.ndarray
+        Model parameters (unscaled), delay last if fitted.
+    theta_stderr : numpy.ndarray
+        Their standard errors (from the Jacobian at the optimum, robust weights).
+    objective : float
+        Final loss.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    residual_rms : float
+        RMS of the weighted log residual (magnitude and phase together).
+    p : numpy.ndarray
+        The scaled decision variables at the optimum.
+    residual_sigma : float
+        Robust (MAD) scale of the weighted log residual.
+    theta_cov : numpy.ndarray or None
+        Covariance of ``theta`` (its diagonal is ``theta_stderr`` squared).
+    """
+
+    theta: np.ndarray
+    theta_stderr: np.ndarray
+    objective: float
+    status: str
+    iterations: int
+    residual_rms: float
+    p: np.ndarray
+    residual_sigma: float = float("nan")
+    theta_cov: np.ndarray | None = None
+
+
+_ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
 @lru_cache(maxsize=64)
 def _compile(layout: Layout, n_pad: int) -> _Compiled:
     npar = layout.n
@@ -132,46 +172,6 @@ def _compile(layout: Layout, n_pad: int) -> _Compiled:
     th = ca.vertcat(*theta)
     post = ca.Function("fit_post", [p, P], [r, th, ca.jacobian(r, p), ca.jacobian(th, p)])
     return _Compiled(solver, post, n_pad)
-
-
-@dataclass
-class FitSolution:
-    """The optimum of one fit.
-
-    Attributes
-    ----------
-    theta : numpy.ndarray
-        Model parameters (unscaled), delay last if fitted.
-    theta_stderr : numpy.ndarray
-        Their standard errors (from the Jacobian at the optimum, robust weights).
-    objective : float
-        Final loss.
-    status : str
-        IPOPT's return status.
-    iterations : int
-        IPOPT iterations.
-    residual_rms : float
-        RMS of the weighted log residual (magnitude and phase together).
-    p : numpy.ndarray
-        The scaled decision variables at the optimum.
-    residual_sigma : float
-        Robust (MAD) scale of the weighted log residual.
-    theta_cov : numpy.ndarray or None
-        Covariance of ``theta`` (its diagonal is ``theta_stderr`` squared).
-    """
-
-    theta: np.ndarray
-    theta_stderr: np.ndarray
-    objective: float
-    status: str
-    iterations: int
-    residual_rms: float
-    p: np.ndarray
-    residual_sigma: float = float("nan")
-    theta_cov: np.ndarray | None = None
-
-
-_ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
 
 def _pack(w, H, wt, scale, w0, delta, n_pad):
