@@ -222,6 +222,24 @@ class Evaluator:
         return bool(np.max(np.abs(np.roots(char))) < 1 - 1e-9)
 
 
+
+def mode_clustered_grid(w: np.ndarray, model: dict[str, Any], ts: float,
+                        cluster: int) -> np.ndarray:
+    """``w`` (rad/s) with points closing in on the Nyquist frequency and ``cluster`` points
+    within +-8 damping ratios of each lightly damped plant pole and zero below it.
+
+    A filter pole far above the Nyquist frequency is a discrete pole near z = -1: a feature
+    narrower than the log spacing just below the Nyquist frequency; a zero pair near a plant
+    mode leaves phase wiggles a thousandth of the mode's frequency wide."""
+    wn = np.pi / ts
+    extra = [w, wn * (1.0 - np.geomspace(1e-4, 0.2, 200))]
+    for w0, z0 in plant_modes(model):
+        if 0 <= z0 < 0.3 and w0 < wn:
+            extra.append(w0 * (1 + max(z0, 1e-4) * np.linspace(-8, 8, cluster)))
+    out = np.unique(np.concatenate(extra))
+    return out[(out > 0) & (out <= wn)]
+
+
 def dense_check(model: dict[str, Any], ts: float, corners: np.ndarray, log_k: float,
                 n: int = 200000, evaluator: type | None = None) -> dict[str, Any]:
     """Every crossing on a far denser grid (the stored figures); ``evaluator`` the family's

@@ -70,13 +70,7 @@ class NotchEvaluator(ref.Evaluator):
     def __init__(self, model: dict[str, Any], ts: float, gm_db: float, pm_deg: float,
                  n: int = 4000) -> None:
         super().__init__(model, ts, gm_db, pm_deg, n)
-        wn = np.pi / ts
-        extra = [self.w, wn * (1.0 - np.geomspace(1e-4, 0.2, 200))]
-        for w0, z0 in ref.plant_modes(model):
-            if 0 <= z0 < 0.3 and w0 < wn:
-                extra.append(w0 * (1 + max(z0, 1e-4) * np.linspace(-8, 8, CLUSTER)))
-        w = np.unique(np.concatenate(extra))
-        self.w0 = w[(w > 0) & (w <= wn)]
+        self.w0 = ref.mode_clustered_grid(self.w, model, ts, CLUSTER)
 
     def controller(self, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         z1, z2, p1, p2, wn, zz, zp = corners

@@ -65,16 +65,7 @@ class PidEvaluator(ref.Evaluator):
     def __init__(self, model: dict[str, Any], ts: float, gm_db: float, pm_deg: float,
                  n: int = 4000) -> None:
         super().__init__(model, ts, gm_db, pm_deg, n)
-        # a filter pole far above the Nyquist frequency is a discrete pole near z = -1: a
-        # feature narrower than the log spacing just below the Nyquist frequency; a zero pair
-        # near a plant mode leaves phase wiggles a thousandth of the mode's frequency wide
-        wn = np.pi / ts
-        extra = [self.w, wn * (1.0 - np.geomspace(1e-4, 0.2, 200))]
-        for w0, z0 in ref.plant_modes(model):
-            if 0 <= z0 < 0.3 and w0 < wn:
-                extra.append(w0 * (1 + max(z0, 1e-4) * np.linspace(-8, 8, CLUSTER)))
-        w = np.unique(np.concatenate(extra))
-        self.w0 = w[(w > 0) & (w <= wn)]
+        self.w0 = ref.mode_clustered_grid(self.w, model, ts, CLUSTER)
 
     def controller(self, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         wz, zeta, wd = corners
