@@ -22,6 +22,8 @@ FLAGS: dict[str, str] = {
     "coherence": "--coherence", "outliers": "--outliers", "averages": "--averages",
     "model": "--model", "axis": "--axis", "fs_hz": "--fs", "period": "--period",
     "transient_periods": "--transient-periods", "leftover": "--leftover", "lines_from": "--excitation",
+    "min_integral_corner": "--integral-corner", "max_lf_sensitivity_db": "--lf-sensitivity",
+    "max_command_noise": "--max-command-noise",
     "scheduler": "--scheduler", "samples_per_period": "--samples-per-period", "df_hz": "--df",
 }
 

@@ -19,8 +19,8 @@ from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcS
 from optnano.linsys.margin_text import margins_text
 from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.blocks_io import block_list_controller, is_block_list, load_block_list
-from optnano.tune.bound_text import bound_reasons
-from optnano.tune.design import DesignBounds
+from optnano.tune.bound_text import bound_reasons, design_notes
+from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds, with_engineer_defaults
 from optnano.tune.check import CheckSettings, check_loop
 from optnano.tune.plant_args import load_plant_arg
 from optnano.tune.spec import DEFAULT_GM_DB, DEFAULT_PM_DEG
@@ -146,6 +146,19 @@ def _design_options(p: Any) -> None:
                    "error left after a move shrinks with it), e.g. 60@0.1")
     d.add_argument("--max-c", default=None, metavar="DB@HZ",
                    help="upper bound on |C| at every frequency above HZ, dB@Hz, e.g. 40@500")
+    d.add_argument("--integral-corner", default=None, metavar="R|off",
+                   help="lowest integral corner f_i = K_i/|C(j w_c)| as a fraction of the "
+                   f"crossover (default {ENGINEER_DEFAULTS.integral_corner:g}, i.e. f_c/20, for "
+                   "every structure with an integrator but smc; 'off' lifts it)")
+    d.add_argument("--lf-sensitivity", default=None, metavar="DB|off",
+                   help="highest |S| at f_c/20, dB (default "
+                   f"{ENGINEER_DEFAULTS.lf_sensitivity_db:g}: loop gain >= 10 a factor 20 below "
+                   "the crossover; 'off' lifts it)")
+    d.add_argument("--actuator-range", type=positive_float, default=None, metavar="U",
+                   help="the actuator's range, command units (largest |command|): with "
+                   "--sensor-noise or --quantisation the command noise is bounded by "
+                   f"{100 * ENGINEER_DEFAULTS.noise_share:g} %% of it unless "
+                   "--max-command-noise is given")
     d.add_argument("--poles-beyond-nyquist", action="store_true",
                    help="let a composition's pole frequencies go above the Nyquist frequency "
                    "(by default Nyquist bounds them)")
@@ -304,9 +317,32 @@ def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBound
                          "--quantisation M (the sensor's step).")
     if args.sensor_noise is not None and args.quantisation is not None:
         raise InputError("give --sensor-noise or --quantisation, not both.")
-    return DesignBounds(max_command_noise=args.max_command_noise, sensor_noise=args.sensor_noise,
-                        quantisation=args.quantisation, min_lf_gain_db=lf_db, min_lf_gain_hz=lf_hz,
-                        max_c_db=c_db, max_c_above_hz=c_hz, rejection_hz=rejection_hz)
+    smc = args.structure == Structure.SMC.value
+    corner = _off_or_float(args.integral_corner, "--integral-corner",
+                           None if smc else ENGINEER_DEFAULTS.integral_corner)
+    lf_s = _off_or_float(args.lf_sensitivity, "--lf-sensitivity",
+                         None if smc else ENGINEER_DEFAULTS.lf_sensitivity_db)
+    bounds = DesignBounds(max_command_noise=args.max_command_noise, sensor_noise=args.sensor_noise,
+                          quantisation=args.quantisation, min_lf_gain_db=lf_db,
+                          min_lf_gain_hz=lf_hz, max_c_db=c_db, max_c_above_hz=c_hz,
+                          rejection_hz=rejection_hz, min_integral_corner=corner,
+                          max_lf_sensitivity_db=lf_s)
+    return with_engineer_defaults(bounds, args.actuator_range, integral=False)
+
+
+def _off_or_float(text: str | None, option: str, default: float | None) -> float | None:
+    """An option that is a number or ``off`` (None); ``default`` when not given."""
+    if text is None:
+        return default
+    if str(text).strip().lower() == "off":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not math.isfinite(v):
+        raise InputError(f"{option} {text!r}: expected a number or off.")
+    return v
 
 
 def _structure(args: argparse.Namespace) -> tuple[Any, Any]:
@@ -349,6 +385,11 @@ def _print_design(result: Any) -> None:
         parts.append(f"peak |C| {fig['max_c_db']:.2f} dB above {result.design.max_c_above_hz:g} Hz")
     if "rejection_db" in fig:
         parts.append(f"|S| {fig['rejection_db']:.2f} dB at {result.design.rejection_hz:g} Hz")
+    if fig.get("integral_corner_hz") is not None:
+        parts.append(f"integral corner {fig['integral_corner_hz']:.4g} Hz "
+                     f"({fig['integral_corner_ratio']:.3g} x the crossover)")
+    if "lf_sensitivity_db" in fig:
+        parts.append(f"|S| {fig['lf_sensitivity_db']:.2f} dB at the crossover / 20")
     if parts:
         sys.stdout.write("  " + "; ".join(parts) + "\n")
 
@@ -451,6 +492,9 @@ def _print_result(result: Any, out: Path) -> None:
         sys.stderr.write("  note: the plant's low-frequency gain is negative, so the loop was "
                          "designed on -P and the controller's gain is negative (C P is the "
                          "loop designed; the parameters are those of -C)\n")
+    for text in design_notes(result.design, result.info.get("noise", {}).get("design") or {},
+                             result.structure.value == Structure.SMC.value):
+        sys.stderr.write(f"  note: {text}\n")
     for text in bound_reasons(result.info.get("at_bounds", []),
                               result.info.get("noise", {}).get("design"), result.margins,
                               result.loop.ts_s, result.blocks is not None):

@@ -111,6 +111,21 @@ class TuneSection:
     """The plants the controller must hold on."""
     bandwidth_hz: float | None = None
     """Lowest closed-loop bandwidth, Hz."""
+    integral_corner: float | None = quantity("1", 0.05)
+    """Lowest integral corner f_i = K_i / |C(j w_c)| as a fraction of the crossover (null:
+    none); every structure with an integrator but smc (docs/default-objective.md)."""
+    lf_sensitivity_db: float | None = quantity("dB", -20.0)
+    """Highest |S| at the crossover / 20, dB (null: none); every structure but smc."""
+    sensor_noise_rms: float | None = quantity(None, None)
+    """RMS of the sensor's noise, sensor units (default: from ``stage``)."""
+    sensor_quantisation: float | None = quantity(None, None)
+    """The sensor's quantisation step, sensor units (default: from ``stage.adc``)."""
+    command_range: float | None = quantity(None, None)
+    """The actuator's range, command units (the largest |command|; default: from
+    ``stage.dac``): the command noise is bounded by 1 % of it."""
+    max_command_noise: float | None = quantity(None, None)
+    """Highest RMS command from the sensor's noise, command units (default: 1 % of
+    ``command_range``)."""
 
     def __post_init__(self) -> None:
         from optnano.tune import Objective, Structure

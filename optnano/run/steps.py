@@ -202,8 +202,25 @@ def tune_problem(problem: Problem, identified: Plant, structure: str | None = No
     bands = [identified_band if n == "identified" else None for n in names]
     result = tune(plants, structure=structure, constraints=cons, ts_s=spec.get("ts_s"),
                   objective=spec.get("objective", "max-crossover"), plant_names=names, smc=smc,
-                  bands=bands if any(b is not None for b in bands) else None)
+                  bands=bands if any(b is not None for b in bands) else None,
+                  design=None if smc is not None else problem_design(problem))
     return result, plants, names, smc
+
+
+def problem_design(problem: Problem) -> Any:
+    """The engineer's design bounds of the problem's ``tune`` section (docs/default-objective.md):
+    the integral corner and |S| at the crossover / 20, and the command noise within 1 % of the
+    actuator's range for the stage's sensor (:func:`optnano.run.sensor.stage_sensor`)."""
+    from optnano.run.sensor import stage_sensor
+    from optnano.tune.design import DesignBounds, with_engineer_defaults
+
+    sec = problem.section("tune")
+    sensor = stage_sensor(problem)
+    bounds = DesignBounds(sensor_noise=sensor.noise_rms,
+                          max_command_noise=sec.max_command_noise if sec is not None else None,
+                          min_integral_corner=sec.integral_corner if sec is not None else None,
+                          max_lf_sensitivity_db=sec.lf_sensitivity_db if sec is not None else None)
+    return with_engineer_defaults(bounds, sensor.command_range, integral=False)
 
 
 def tune_step(problem: Problem, identified: IdentifyResult, staging: Path,

@@ -15,7 +15,7 @@ import numpy as np
 
 from optnano.tune.structures.blocks import BLOCK_PARAMS, BlockType, ParamKind
 
-__all__ = ["bound_reasons", "param_kind", "settling_time_s"]
+__all__ = ["bound_reasons", "design_notes", "param_kind", "settling_time_s"]
 
 #: the options that free each kind of bound (the command line's names)
 OPTIONS = {
@@ -23,7 +23,13 @@ OPTIONS = {
     "noise": "--max-command-noise V with --sensor-noise M or --quantisation M",
     "nyquist": "--poles-beyond-nyquist",
     "block": "a bound of its own, e.g. --structure 'peak@3.46[zeta_p=0.0005..1]'",
+    "corner": "--integral-corner R (a lower fraction, or off)",
+    "lf_s": "--lf-sensitivity DB (a higher level, or off)",
+    "max_noise": "--max-command-noise V (or a wider --actuator-range)",
+    "judge_noise": "--quantisation M or --sensor-noise M with --actuator-range U",
 }
+#: a design figure this close to its bound is said to sit on it (relative; dB for |S|)
+_ON_BOUND_REL, _ON_BOUND_DB = 0.02, 0.2
 _TWO_PI = 2.0 * np.pi
 
 
@@ -113,3 +119,33 @@ def bound_reasons(at_bounds: Sequence[dict[str, Any]], figures: dict[str, Any] |
     tau = settling_time_s(margins, ts_s)
     nyq = 0.5 / ts_s if ts_s else None
     return [_one(b, figures or {}, tau, nyq, composition) for b in at_bounds]
+
+
+def design_notes(design: Any, figures: dict[str, Any], smc: bool = False) -> list[str]:
+    """The engineer's bounds (:class:`~optnano.tune.design.DesignBounds`) that bind, what
+    they cost and what frees them; the controller without integral action; and a command
+    noise left unjudged for want of the sensor's noise or the actuator's range."""
+    out = []
+    r, fi = design.min_integral_corner, figures.get("integral_corner_ratio")
+    if r is not None and fi is not None and fi <= r * (1 + 2.5 * _ON_BOUND_REL):
+        out.append(f"the integral corner sits on its bound, {r:g} x the crossover "
+                   f"({figures['integral_corner_hz']:.4g} Hz): a stronger integral action "
+                   f"than the crossover alone would choose, paid for in crossover; {OPTIONS['corner']} "
+                   "trades it back.")
+    if "integral_corner_ratio" in figures and fi is None and not smc:
+        out.append("the controller has no integrator: a constant disturbance leaves a steady "
+                   "error (add an integrator block, or use lag-lead or pid).")
+    lim, s_db = design.max_lf_sensitivity_db, figures.get("lf_sensitivity_db")
+    if lim is not None and s_db is not None and s_db >= lim - _ON_BOUND_DB:
+        out.append(f"|S| at the crossover / 20 sits on its bound, {lim:g} dB: the loop gain "
+                   f"there is what limits the crossover; {OPTIONS['lf_s']} trades it back.")
+    cap, noise = design.max_command_noise, figures.get("command_noise_rms")
+    if cap is not None and noise is not None and noise >= cap * (1 - _ON_BOUND_REL):
+        out.append(f"the command noise sits on its bound, {cap:.4g} rms: the controller's "
+                   f"high-frequency gain is what limits the crossover; {OPTIONS['max_noise']} "
+                   "moves it.")
+    per_unit = figures.get("command_noise_per_unit")
+    if noise is None and per_unit is not None and not smc:
+        out.append(f"the command noise, {per_unit:.4g} rms per unit rms of sensor noise, was not "
+                   f"judged against the actuator's range: give {OPTIONS['judge_noise']}.")
+    return out

@@ -9,6 +9,14 @@
   disturbance shrinks with it).
 * ``max_c_db`` above ``max_c_above_hz``: peak |C| above that frequency at most this.
 * ``rejection_hz``: the frequency of the ``max-rejection`` objective (lowest |S| there).
+* ``min_integral_corner``: the integral corner f_i = K_i / min |C| at least this fraction of
+  the crossover f_c (K_i = lim s C(s), s -> 0; min |C| the controller's lowest gain between
+  1e-3 f_c and f_c, its proportional level: below f_i the integral action outweighs it, and an
+  error left under a constant disturbance decays with it).  A controller without an integrator has no integral corner: the bound does not apply
+  (``integral_corner_ratio`` is then None).
+* ``max_lf_sensitivity_db``: |S| at f_c / 20 (:data:`LF_SENSITIVITY_AT`) at most this, worst
+  plant: the loop's gain a factor 20 below the crossover; -20 dB is |L| >= 10 there (a pure
+  integral loop through f_c has |L| = 20 there, -26 dB).
 
 :func:`design_figures` evaluates all of them for a verified controller (exact loop, dense
 uniform grid for the noise); :func:`level_limits` gives the global stage's exact gain-level
@@ -17,17 +25,20 @@ limits per shape for the two |C| bounds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
 import numpy as np
 
 from optnano.errors import InputError
 
-__all__ = ["DesignBounds", "design_figures", "noise_points", "NOISE_POINTS"]
+__all__ = ["DesignBounds", "LF_SENSITIVITY_AT", "ENGINEER_DEFAULTS", "EngineerDefaults",
+           "with_engineer_defaults", "design_figures", "integral_corner_hz", "noise_points", "NOISE_POINTS"]
 
 #: points of the uniform grid over 0 .. Nyquist (or the design top) for the command noise
 NOISE_POINTS = 4096
+#: where the low-frequency sensitivity bound is read, a fraction of the crossover (f_c / 20)
+LF_SENSITIVITY_AT = 0.05
 
 
 def _positive(name: str, v: float | None) -> None:
@@ -53,6 +64,11 @@ class DesignBounds:
         Upper bound on |C| (dB) at every frequency above ``max_c_above_hz`` (Hz).
     rejection_hz : float or None
         Frequency of the ``max-rejection`` objective, Hz.
+    min_integral_corner : float or None
+        Lowest integral corner f_i / f_c (a fraction of the worst-case crossover, 0 < r < 1);
+        applies to controllers with an integrator.
+    max_lf_sensitivity_db : float or None
+        Highest worst-case |S| (dB, < 0) at f_c / 20.
     """
 
     max_command_noise: float | None = None
@@ -63,11 +79,21 @@ class DesignBounds:
     max_c_db: float | None = None
     max_c_above_hz: float | None = None
     rejection_hz: float | None = None
+    min_integral_corner: float | None = None
+    max_lf_sensitivity_db: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("max_command_noise", "sensor_noise", "quantisation", "min_lf_gain_hz",
-                     "max_c_above_hz", "rejection_hz"):
+                     "max_c_above_hz", "rejection_hz", "min_integral_corner"):
             _positive(name, getattr(self, name))
+        r = self.min_integral_corner
+        if r is not None and not r < 1.0:
+            raise InputError("`min_integral_corner` is a fraction of the crossover, 0 < r < 1 "
+                             f"(received {r!r}).")
+        s = self.max_lf_sensitivity_db
+        if s is not None and not (np.isfinite(s) and s < 0):
+            raise InputError("`max_lf_sensitivity_db` is a level of |S| below 0 dB "
+                             f"(received {s!r}).")
         if self.sensor_noise is not None and self.quantisation is not None:
             raise InputError("give the sensor noise or its quantisation step, not both.")
         if self.max_command_noise is not None and self.noise_rms is None:
@@ -93,17 +119,70 @@ class DesignBounds:
     def bounded(self) -> bool:
         """Whether any bound beyond the margins is asked for."""
         return any(v is not None for v in (self.max_command_noise, self.min_lf_gain_db,
-                                           self.max_c_db))
+                                           self.max_c_db, self.min_integral_corner,
+                                           self.max_lf_sensitivity_db))
 
     def to_dict(self) -> dict[str, float]:
         """The gains document's ``constraints`` additions (only what was given)."""
         out = {}
         for name in ("max_command_noise", "sensor_noise", "quantisation", "min_lf_gain_db",
-                     "min_lf_gain_hz", "max_c_db", "max_c_above_hz", "rejection_hz"):
+                     "min_lf_gain_hz", "max_c_db", "max_c_above_hz", "rejection_hz",
+                     "min_integral_corner", "max_lf_sensitivity_db"):
             v = getattr(self, name)
             if v is not None:
                 out[name] = float(v)
         return out
+
+
+@dataclass(frozen=True)
+class EngineerDefaults:
+    """The bounds ``optnano tune`` and ``optnano run`` put on a design unless told otherwise
+    (docs/default-objective.md says why these levels).
+
+    Attributes
+    ----------
+    integral_corner : float
+        Lowest integral corner f_i / f_c (f_i = K_i / |C(j w_c)|): 1/20.
+    lf_sensitivity_db : float
+        Highest |S| at f_c / 20, dB: -20 (|L| >= 10 there).
+    noise_share : float
+        Highest RMS command from the sensor's noise, as a fraction of the actuator's range
+        (its largest |command|): 1 %.
+    """
+
+    integral_corner: float = 0.05
+    lf_sensitivity_db: float = -20.0
+    noise_share: float = 0.01
+
+
+#: the one place of the default levels
+ENGINEER_DEFAULTS = EngineerDefaults()
+
+
+def with_engineer_defaults(bounds: DesignBounds, command_range: float | None = None,
+                           integral: bool = True,
+                           defaults: EngineerDefaults = ENGINEER_DEFAULTS) -> DesignBounds:
+    """``bounds`` with every engineer's bound it does not set given its default.
+
+    Parameters
+    ----------
+    bounds : DesignBounds
+        What was asked (a field that is set is kept).
+    command_range : float, optional
+        The actuator's range, command units (the largest |command|); with the sensor's noise
+        in ``bounds`` the command noise is bounded by ``noise_share`` of it.
+    integral : bool
+        Whether to fill the integral-corner and low-frequency sensitivity bounds.
+    """
+    out = bounds
+    if integral and out.min_integral_corner is None:
+        out = replace(out, min_integral_corner=defaults.integral_corner)
+    if integral and out.max_lf_sensitivity_db is None:
+        out = replace(out, max_lf_sensitivity_db=defaults.lf_sensitivity_db)
+    if (out.max_command_noise is None and out.noise_rms is not None and command_range
+            and command_range > 0):
+        out = replace(out, max_command_noise=defaults.noise_share * float(command_range))
+    return out
 
 
 def noise_points(ts_s: float | None, top_rad_s: float) -> tuple[np.ndarray, float]:
@@ -124,7 +203,8 @@ def command_noise(c_resp: np.ndarray, p_loop: Sequence[np.ndarray], sigma: float
 
 
 def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: float | None,
-                   top_rad_s: float) -> dict[str, Any]:
+                   top_rad_s: float, crossover_hz: float | None = None,
+                   integrators: int = 0, w_min_rad_s: float | None = None) -> dict[str, Any]:
     """The verified design figures and which bounds they meet.
 
     Parameters
@@ -137,13 +217,21 @@ def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: floa
         w (rad/s) -> list of each plant's loop response (as the controller sees it).
     ts_s, top_rad_s : float
         Sample time (None: analogue) and the design range's top (rad/s).
+    crossover_hz : float, optional
+        The verified worst-case (lowest) crossover, Hz: the integral corner is read against it.
+    integrators : int
+        The controller's poles at s = 0 (the integral corner is defined for one or more).
+    w_min_rad_s : float, optional
+        The design range's lowest frequency, rad/s: the controller's lowest gain below the
+        crossover is sought above it.
 
     Returns
     -------
     dict
         ``command_noise`` (RMS per unit sensor-noise RMS, and with the noise given),
         ``lf_gain_db``, ``max_c_db``, ``rejection_db`` (|S| at the rejection frequency, worst
-        plant), ``misses`` (what fails, in words) and ``shortfall`` (summed relative misses).
+        plant), ``integral_corner_hz`` and ``integral_corner_ratio`` (f_i and f_i / f_c),
+        ``misses`` (what fails, in words) and ``shortfall`` (summed relative misses).
     """
     out: dict[str, Any] = {"misses": [], "shortfall": 0.0}
     w, _ = noise_points(ts_s, top_rad_s)
@@ -172,9 +260,58 @@ def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: floa
             out["misses"].append(f"peak |C| {peak:.2f} dB above {bounds.max_c_above_hz:g} Hz > "
                                  f"{bounds.max_c_db:g} dB")
             out["shortfall"] += (peak - bounds.max_c_db) / 20.0
+    if crossover_hz is not None and np.isfinite(crossover_hz) and crossover_hz > 0:
+        _integral_corner(out, bounds, c_of_w, float(crossover_hz), integrators, w_min_rad_s)
+        _lf_sensitivity(out, bounds, c_of_w, responses, float(crossover_hz))
     if bounds.rejection_hz is not None:
         w0 = np.array([2 * np.pi * bounds.rejection_hz])
         c0 = c_of_w(w0)[0]
         out["rejection_db"] = float(max(-20 * np.log10(abs(1.0 + c0 * pl[0]))
                                         for pl in responses(w0)))
     return out
+
+
+#: the frequency (a fraction of the crossover) at which K_i = lim w |C(j w)| is read, and the
+#: points of the log grid on which the controller's lowest gain below the crossover is found
+_KI_AT, _MIN_POINTS = 1e-5, 400
+
+
+def integral_corner_hz(c_of_w: Any, crossover_hz: float, w_min: float | None = None) -> float:
+    """f_i = K_i / min |C| / (2 pi), Hz: where the integral action's asymptote K_i / w meets the
+    controller's lowest gain below the crossover (its proportional level: a PI's plateau, a
+    lead's foot, an integral controller's gain at the crossover).  K_i = w |C(j w)| read at
+    1e-5 w_c (a controller with one integrator); min |C| over w_min .. w_c on a log grid
+    (w_min, rad/s: default 1e-3 w_c)."""
+    wc = 2 * np.pi * crossover_hz
+    w_lo = _KI_AT * wc
+    w = np.geomspace(w_min if w_min else 1e-3 * wc, wc, _MIN_POINTS)
+    c = np.abs(c_of_w(np.concatenate([[w_lo], w])))
+    return float(w_lo * c[0] / np.min(c[1:]) / (2 * np.pi))
+
+
+def _integral_corner(out: dict[str, Any], bounds: DesignBounds, c_of_w: Any, fc: float,
+                     integrators: int, w_min: float | None) -> None:
+    """The integral corner's figures (and its miss) into ``out``."""
+    if integrators < 1:
+        out["integral_corner_hz"] = out["integral_corner_ratio"] = None
+        return
+    fi = integral_corner_hz(c_of_w, fc, w_min)
+    out["integral_corner_hz"], out["integral_corner_ratio"] = fi, fi / fc
+    r = bounds.min_integral_corner
+    if r is not None and fi < r * fc * (1 - 1e-9):
+        out["misses"].append(f"integral corner {fi:.4g} Hz < {r:g} x the crossover {fc:.4g} Hz")
+        out["shortfall"] += float(np.log(r * fc / fi))
+
+
+def _lf_sensitivity(out: dict[str, Any], bounds: DesignBounds, c_of_w: Any, responses: Any,
+                    fc: float) -> None:
+    """The worst |S| at f_c / 20 (and its miss) into ``out``."""
+    w0 = np.array([2 * np.pi * LF_SENSITIVITY_AT * fc])
+    c0 = c_of_w(w0)[0]
+    s_db = float(max(-20 * np.log10(abs(1.0 + c0 * pl[0])) for pl in responses(w0)))
+    out["lf_sensitivity_db"] = s_db
+    lim = bounds.max_lf_sensitivity_db
+    if lim is not None and s_db > lim + 1e-9:
+        out["misses"].append(f"|S| {s_db:.2f} dB at {LF_SENSITIVITY_AT * fc:.4g} Hz (the "
+                             f"crossover / {1 / LF_SENSITIVITY_AT:g}) > {lim:g} dB")
+        out["shortfall"] += (s_db - lim) / 20.0

@@ -49,15 +49,17 @@ def noise(problem: TuneProblem, ctrl: Controller, dc: DiscreteController | None)
             "rms": rms, "area_ratio": area}
 
 
-def figures_of(problem: TuneProblem, ctrl: Controller,
-               dc: DiscreteController | None) -> dict[str, Any]:
+def figures_of(problem: TuneProblem, ctrl: Controller, dc: DiscreteController | None,
+               crossover_hz: float | None = None) -> dict[str, Any]:
     """The design figures of a controller as it runs (:func:`optnano.tune.design.design_figures`:
-    command noise, |C| at low and high frequencies, |S| at the rejection frequency)."""
+    command noise, |C| at low and high frequencies, |S| at the rejection frequency, the
+    integral corner against the verified worst-case crossover ``crossover_hz``)."""
     def c_of_w(w: np.ndarray) -> np.ndarray:
         return dc.freqresp_w(w) if dc is not None else ctrl.freqresp_w(w)
 
     return design_figures(problem.design, c_of_w, problem.loop_responses_cached,
-                          problem.loop.ts_s, float(problem.w[-1]))
+                          problem.loop.ts_s, float(problem.w[-1]), crossover_hz,
+                          problem.n_int_ctrl, float(problem.w[0]))
 
 
 def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: Constraints,
@@ -85,7 +87,7 @@ def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: C
     viol += sum(r.shortfall_db for r in beyond if not r.ok)
     cross = [m.crossover_hz for m in margins]
     nz = noise(problem, ctrl, dc)
-    figures = figures_of(problem, ctrl, dc)
+    figures = figures_of(problem, ctrl, dc, float(min(cross)) if cross else None)
     if figures["misses"]:
         feasible = False
         viol += 1.0 + float(figures["shortfall"])

@@ -175,6 +175,9 @@ class Tuner:
             # are met by the global stage's exact levels, and every start is verified
             cands += clock.run("verify", lambda: self._all_eased(local, tried))
             rounds = 0
+            if not any(c.feasible for c in cands):  # e.g. a model's fitted band the global
+                # stage's levels do not know: the loop above it must be gain-stabilised
+                cands += clock.run("fallback", lambda: self._low_gain(local, cands, tried))
         else:
             cands += self._nlp_stages(clock, local, tried, starts, cands)
             more, rounds = clock.run("back-off", lambda: back_off(local, cands, self.max_backoff))
@@ -318,6 +321,19 @@ class Tuner:
         if abs(np.log(wc / best.prewarp)) <= _REWARP_LOG:
             return []
         return local.solve_from(best.x, wc)
+
+    def _low_gain(self, local: LocalSearch, cands: list[Candidate],
+                  starts: list[Start]) -> list[Candidate]:
+        """The global-only path's recovery: a low-gain version of the best near miss (or
+        start), verified with every design bound (no NLP climb: it knows the margins only)."""
+        def verified(x: np.ndarray, prewarp: float) -> Candidate | None:
+            return evaluate(self.problem, x, as_given("low-gain fallback (verified as given)"),
+                            local.cons, local.objective, prewarp)
+
+        near = sorted((c for c in cands if c.violation < UNSTABLE_VIOLATION), key=lambda c: c.violation)
+        bases = [(c.x, c.prewarp or starts[0][1]) for c in near[:2]] + starts[:3]
+        found = low_gain_fallback(self.problem, bases, verified)
+        return [] if found is None else [found]
 
     def _fallback(self, local: LocalSearch, cands: list[Candidate],
                   starts: list[Start]) -> list[Candidate]:

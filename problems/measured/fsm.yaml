@@ -45,5 +45,7 @@ tune:
   ts_s: {value: 1.5625e-4, unit: s, source: "the data's 6.4 kHz sample rate (facts.data.sample_rate_hz)"}
   objective: max-crossover
   plants: [identified, measured]
+  sensor_noise_rms: {value: 1.32e-8, unit: m, source: "the output y1's period-to-period spread in the six records (median of 5.5e-9 to 7.1e-8 m rms; the sensor's noise and any disturbance together)"}
+  command_range: {value: 0.512, unit: V, source: "the largest input u1 in the records (0.512 V peak, r1_e1.npz): the piezo amplifier's own range is not in the data set, so this is a range it certainly has"}
 
 export: {formats: [c, json], name: fsm_pid}

@@ -48,5 +48,7 @@ tune:
   ts_s: {value: 1.0e-3, unit: s, source: "the stage's 1 kHz sample rate (facts.data.sample_rate_hz)"}
   objective: max-crossover
   plants: [identified, measured]
+  sensor_quantisation: {value: 3.125e-4, unit: mm, source: "enc1's step read from the data: the smallest difference between its recorded values in exp1.mat (0.3125 um)"}
+  command_range: {value: 0.5, unit: V, source: "the largest input the stage was driven with in these records (input (V) peak 0.5 V, exp1.mat): the amplifier's own range is not in the data set, so this is a range it certainly has"}
 
 export: {formats: [c, json], name: lsb250_pid}

@@ -45,5 +45,7 @@ tune:
   ts_s: {value: 4.0e-4, unit: s, source: "the bench's 2.5 kHz sample rate (facts.data.sample_rate_hz)"}
   objective: max-crossover
   plants: [identified, measured]
+  sensor_quantisation: {value: 5.992e-6, unit: rad, source: "the motor encoder's step read from the data: theta_mx lies on a lattice of 2 pi / 2^20 rad (a 20-bit encoder; MultisineTypeA.mat, every sample within 0.12 steps of it, the rest the file's 1e-6 rounding)"}
+  command_range: {value: 13.94, unit: A, source: "the largest current the bench was driven with in this record (iq_refx peak, MultisineTypeA.mat): the drive's own limit is not in the data set, so this is a range it certainly has"}
 
 export: {formats: [c, json], name: motor_pid}
