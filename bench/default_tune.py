@@ -10,7 +10,7 @@ stage's sensor (declared in the problem, or read from the measured data: the enc
 the period-to-period spread) against the actuator's range, and every parameter on a bound
 with whether a reason was printed.
 
-    python bench/default_tune.py [--case NAME] [--before] [--opts "--integral-corner off"]
+    python bench/default_tune.py [--case NAME] [--before] [--as-run] [--opts "..."]
 
 prints one row per plant (CPU seconds of the tune beside it; the load average at the end).
 """
@@ -88,9 +88,18 @@ def noise_per_unit(gains: dict, model: dict, ts: float) -> float:
     return float(np.sqrt(np.mean(np.abs(C / (1.0 + C * P)) ** 2)))
 
 
-def run_case(name: str, folder: Path, opts: list[str], before: bool) -> dict:
+def as_run(problem: object) -> list[str]:
+    """The problem's own structure, objective and margins (what ``optnano run`` tunes)."""
+    sec = problem.section("tune")  # type: ignore[attr-defined]
+    out = ["--structure", sec.structure, "--objective", sec.objective, "--gm", repr(sec.gm_db),
+           "--pm", repr(sec.pm_deg)]
+    return out + (["--ms", repr(sec.ms_db)] if sec.ms_db is not None else [])
+
+
+def run_case(name: str, folder: Path, opts: list[str], before: bool, run: bool) -> dict:
     model_path, ts = model_of(name, folder)
     problem = load_problem(str(ROOT / "problems" / f"{name}.yaml"))
+    opts = opts + (as_run(problem) if run else [])
     sensor = stage_sensor(problem)
     out = folder / f"{Path(name).name}_gains.json"
     cmd = [sys.executable, "-m", "optnano_cli.main", "tune", "--plant", str(model_path),
@@ -128,6 +137,9 @@ def main() -> None:
     ap.add_argument("--opts", default="", help="extra options of optnano tune (quoted)")
     ap.add_argument("--before", action="store_true",
                     help="as before the engineer's default bounds (all of them off)")
+    ap.add_argument("--as-run", action="store_true",
+                    help="the problem's own structure, objective and margins (optnano run's "
+                    "tune, here on the model alone)")
     ap.add_argument("--keep", default=None, metavar="DIR", help="keep the models and gains here")
     args = ap.parse_args()
     rows = []
@@ -135,7 +147,7 @@ def main() -> None:
         folder = Path(args.keep or tmp)
         folder.mkdir(parents=True, exist_ok=True)
         for name in args.case or CASES:
-            rows.append(run_case(name, folder, args.opts.split(), args.before))
+            rows.append(run_case(name, folder, args.opts.split(), args.before, args.as_run))
     head = (f"{'stage':>12} {'structure':>10} {'fc Hz':>8} {'GM dB':>6} {'PM deg':>6} {'Ms dB':>6} "
             f"{'fi/fc':>7} {'S@fc/20':>8} {'S@1Hz':>7} {'noise rms':>10} {'% range':>8}  bounds")
     print(head)

@@ -25,6 +25,7 @@ from optnano.tune.check import CheckSettings, check_loop
 from optnano.tune.plant_args import load_plant_arg
 from optnano.tune.spec import DEFAULT_GM_DB, DEFAULT_PM_DEG
 from optnano.tune.structures import make_structure
+from optnano.tune.structures.composition import Composition
 from optnano_cli.common import (
     Formatter,
     Once,
@@ -123,7 +124,10 @@ def _method_options(p: Any) -> None:
                    help="multi-start: starting points")
     p.add_argument("--pareto", metavar="CSV", default=None,
                    help="sweep bandwidth against amplifier noise (min-noise) and write the "
-                   "trade-off curve to this CSV file instead of a gains file")
+                   "trade-off curve to this CSV file instead of a gains file; for a composition, "
+                   "the crossover against the command noise (max-crossover under a sweep of "
+                   "--max-command-noise bounds; per unit sensor noise unless --sensor-noise or "
+                   "--quantisation is given)")
     p.add_argument("--pareto-points", type=positive_int, default=8, metavar="N",
                    help="points of the sweep")
     p.add_argument("--check", metavar="GAINS", default=None,
@@ -359,6 +363,11 @@ def _structure(args: argparse.Namespace) -> tuple[Any, Any]:
     return make_structure(text, poles_beyond_nyquist=args.poles_beyond_nyquist), None
 
 
+def is_composition_structure(structure: Any) -> bool:
+    """Whether ``--structure`` gave a composition (or a block list)."""
+    return isinstance(structure, Composition)
+
+
 def _check_document(path: str) -> Any:
     """The gains document, or the controller of a block list, to check."""
     from optnano.jsonable import read_json
@@ -439,6 +448,8 @@ def run(args: argparse.Namespace) -> int:
     design = _design(args, rejection_hz)
     structure, start = _structure(args)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
+    if args.pareto and is_composition_structure(structure):
+        return _run_front(args, plants, names, bands, structure, cons, design)
     if args.pareto:
         return _run_pareto(args, plants, names, structure, cons, smc)
     if not args.out:
@@ -477,6 +488,31 @@ def _run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], s
     else:
         sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
                          f"trade-off points feasible, written to {args.pareto}\n")
+    return 0
+
+
+def _run_front(args: argparse.Namespace, plants: list[Any], names: list[str], bands: list[Any],
+               structure: Any, cons: Any, design: DesignBounds) -> int:
+    """``--pareto CSV`` of a composition: the crossover against the command noise (max-crossover
+    designs under a sweep of --max-command-noise bounds), written as CSV."""
+    from optnano.tune.front import front_csv, noise_front
+
+    check_writable(args.pareto)
+
+    def solve(d: DesignBounds) -> Any:
+        return tune(plants, structure, cons, ts_s=args.ts, plant_names=names,
+                    compute_delay_samples=args.compute_delay, method=args.discretise,
+                    n_starts=args.starts, bands=bands,
+                    trust_beyond_band=args.trust_model_beyond_band, design=d)
+
+    progress("optnano tune: sweeping the crossover against the command noise ...")
+    points = noise_front(solve, design, n_points=args.pareto_points)
+    atomic_write(args.pareto, front_csv(points))
+    if args.json:
+        emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
+    else:
+        sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
+                         f"crossover-noise points feasible, written to {args.pareto}\n")
     return 0
 
 

@@ -143,7 +143,9 @@ def test_tune_defaults_to_gm_6_pm_45_and_says_so(cli, docs, tmp_path):
     # and the engineer's default bounds (issue 20: the integral action effective)
     assert doc["constraints"] == {"gm_db": 6.0, "pm_deg": 45.0, "min_integral_corner": 0.05,
                                   "max_lf_sensitivity_db": -20.0}
-    assert min(m["pm_deg"] for m in doc["margins"]) >= 45.0 - 1e-6
+    # the phase margin at every crossing as a distance (signed: a crossing whose phase lies
+    # beyond -180 deg has a negative pm_deg)
+    assert min(abs(m["pm_deg"]) for m in doc["margins"]) >= 45.0 - 1e-6
     r = cli("tune", "--plant", docs["model"], "--gm", "-3", "-o", tmp_path / "h.json")
     assert r.code == 2 and "--gm must be a gain margin > 0 dB (received -3.0)" in r.err
 

@@ -204,7 +204,8 @@ def command_noise(c_resp: np.ndarray, p_loop: Sequence[np.ndarray], sigma: float
 
 def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: float | None,
                    top_rad_s: float, crossover_hz: float | None = None,
-                   integrators: int = 0, w_min_rad_s: float | None = None) -> dict[str, Any]:
+                   integrators: int = 0, w_min_rad_s: float | None = None,
+                   lf_judged: Sequence[bool] | None = None) -> dict[str, Any]:
     """The verified design figures and which bounds they meet.
 
     Parameters
@@ -224,6 +225,8 @@ def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: floa
     w_min_rad_s : float, optional
         The design range's lowest frequency, rad/s: the controller's lowest gain below the
         crossover is sought above it.
+    lf_judged : sequence of bool, optional
+        Per plant: whether |S| at f_c / 20 is read on it (default every plant).
 
     Returns
     -------
@@ -262,7 +265,7 @@ def design_figures(bounds: DesignBounds, c_of_w: Any, responses: Any, ts_s: floa
             out["shortfall"] += (peak - bounds.max_c_db) / 20.0
     if crossover_hz is not None and np.isfinite(crossover_hz) and crossover_hz > 0:
         _integral_corner(out, bounds, c_of_w, float(crossover_hz), integrators, w_min_rad_s)
-        _lf_sensitivity(out, bounds, c_of_w, responses, float(crossover_hz))
+        _lf_sensitivity(out, bounds, c_of_w, responses, float(crossover_hz), lf_judged)
     if bounds.rejection_hz is not None:
         w0 = np.array([2 * np.pi * bounds.rejection_hz])
         c0 = c_of_w(w0)[0]
@@ -304,11 +307,15 @@ def _integral_corner(out: dict[str, Any], bounds: DesignBounds, c_of_w: Any, fc:
 
 
 def _lf_sensitivity(out: dict[str, Any], bounds: DesignBounds, c_of_w: Any, responses: Any,
-                    fc: float) -> None:
-    """The worst |S| at f_c / 20 (and its miss) into ``out``."""
+                    fc: float, judged: Sequence[bool] | None) -> None:
+    """The worst |S| at f_c / 20 over the judged plants (and its miss) into ``out``."""
     w0 = np.array([2 * np.pi * LF_SENSITIVITY_AT * fc])
     c0 = c_of_w(w0)[0]
-    s_db = float(max(-20 * np.log10(abs(1.0 + c0 * pl[0])) for pl in responses(w0)))
+    resp = responses(w0)
+    keep = [pl for i, pl in enumerate(resp) if judged is None or judged[i]]
+    if not keep:
+        return
+    s_db = float(max(-20 * np.log10(abs(1.0 + c0 * pl[0])) for pl in keep))
     out["lf_sensitivity_db"] = s_db
     lim = bounds.max_lf_sensitivity_db
     if lim is not None and s_db > lim + 1e-9:

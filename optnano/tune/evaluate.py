@@ -20,6 +20,7 @@ from optnano.tune.beyond import BeyondResult, beyond_band
 from optnano.tune.candidate import Candidate
 from optnano.tune.measured import MeasuredPlant, is_measured
 from optnano.tune.design import design_figures
+from optnano.tune.levels import lf_judged
 from optnano.tune.setup import TuneProblem
 from optnano.tune.solver import SolveOutcome, SolverStatus
 from optnano.tune.spec import Constraints, Objective
@@ -59,7 +60,7 @@ def figures_of(problem: TuneProblem, ctrl: Controller, dc: DiscreteController | 
 
     return design_figures(problem.design, c_of_w, problem.loop_responses_cached,
                           problem.loop.ts_s, float(problem.w[-1]), crossover_hz,
-                          problem.n_int_ctrl, float(problem.w[0]))
+                          problem.n_int_ctrl, float(problem.w[0]), lf_judged(problem.plants))
 
 
 def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: Constraints,

@@ -26,7 +26,7 @@ from optnano.errors import InputError
 from optnano.tune.setup import TuneProblem
 from optnano.tune.spec import Constraints, Objective
 
-__all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
+__all__ = ["lf_judged", "LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
            "nyquist_stable_levels"]
 
 #: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
@@ -333,6 +333,9 @@ def _lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
     from optnano.tune.design import LF_SENSITIVITY_AT
 
     lim = float(problem.design.max_lf_sensitivity_db or 0.0)
+    judged = np.array(lf_judged(problem.plants))
+    if not judged.any():
+        return t
     ok_t = np.isfinite(t)
     tt = np.where(ok_t, t, 0.0)
     wc = _crossover(w, a, tt)
@@ -343,8 +346,17 @@ def _lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
     rows = np.arange(a.shape[0])
     L0 = -np.exp(a + 1j * phase)  # (S, P, N): L at unit gain, psi = arg L0 + pi
     L = ((1 - f) * L0[rows, :, i0] + f * L0[rows, :, i0 + 1]) * np.exp(-tt)[:, None]
-    s_db = np.max(-20 * np.log10(np.abs(1.0 + L)), axis=1)
+    s_db = np.max(-20 * np.log10(np.abs(1.0 + L[:, judged])), axis=1)
     return np.where(ok_t & (s_db <= lim), t, np.inf)
+
+
+def lf_judged(plants: Any) -> list[bool]:
+    """Which plants the low-frequency sensitivity bound reads: every model, and measured data
+    with a model standing in below its band (data alone say nothing a factor 20 below the
+    crossover when it lies below their lowest line)."""
+    from optnano.tune.measured import MeasuredPlant
+
+    return [not (isinstance(p, MeasuredPlant) and p.stand_in is None) for p in plants]
 
 
 def _integral_rounds(problem: TuneProblem, cols: list[np.ndarray], w: np.ndarray,
