@@ -312,8 +312,11 @@ def _db_at(text: str | None, option: str) -> tuple[float | None, float | None]:
     return vdb, vhz
 
 
-def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBounds:
-    """The design bounds of the options (InputError naming the option)."""
+def _design(args: argparse.Namespace, rejection_hz: float | None,
+            objective: Objective = Objective.MAX_CROSSOVER) -> DesignBounds:
+    """The design bounds of the options (InputError naming the option); the engineer's bounds
+    by default with the default objective, max-crossover (the other objectives are a choice
+    the user made: only what is asked)."""
     lf_db, lf_hz = _db_at(args.min_lf_gain, "--min-lf-gain")
     c_db, c_hz = _db_at(args.max_c, "--max-c")
     if args.max_command_noise is not None and args.sensor_noise is None and args.quantisation is None:
@@ -321,7 +324,7 @@ def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBound
                          "--quantisation M (the sensor's step).")
     if args.sensor_noise is not None and args.quantisation is not None:
         raise InputError("give --sensor-noise or --quantisation, not both.")
-    smc = args.structure == Structure.SMC.value
+    smc = args.structure == Structure.SMC.value or objective is not Objective.MAX_CROSSOVER
     corner = _off_or_float(args.integral_corner, "--integral-corner",
                            None if smc else ENGINEER_DEFAULTS.integral_corner)
     lf_s = _off_or_float(args.lf_sensitivity, "--lf-sensitivity",
@@ -331,7 +334,7 @@ def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBound
                           min_lf_gain_hz=lf_hz, max_c_db=c_db, max_c_above_hz=c_hz,
                           rejection_hz=rejection_hz, min_integral_corner=corner,
                           max_lf_sensitivity_db=lf_s)
-    return with_engineer_defaults(bounds, args.actuator_range, integral=False)
+    return with_engineer_defaults(bounds, None if smc else args.actuator_range, integral=False)
 
 
 def _off_or_float(text: str | None, option: str, default: float | None) -> float | None:
@@ -445,7 +448,7 @@ def run(args: argparse.Namespace) -> int:
         args.compute_delay = 1.0
     cons = _constraints(args)
     objective, rejection_hz = Objective.parse_with_frequency(args.objective)
-    design = _design(args, rejection_hz)
+    design = _design(args, rejection_hz, objective)
     structure, start = _structure(args)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
     if args.pareto and is_composition_structure(structure):

@@ -203,18 +203,23 @@ def tune_problem(problem: Problem, identified: Plant, structure: str | None = No
     result = tune(plants, structure=structure, constraints=cons, ts_s=spec.get("ts_s"),
                   objective=spec.get("objective", "max-crossover"), plant_names=names, smc=smc,
                   bands=bands if any(b is not None for b in bands) else None,
-                  design=None if smc is not None else problem_design(problem))
+                  design=problem_design(problem) if smc is None else None)
     return result, plants, names, smc
 
 
 def problem_design(problem: Problem) -> Any:
-    """The engineer's design bounds of the problem's ``tune`` section (docs/default-objective.md):
-    the integral corner and |S| at the crossover / 20, and the command noise within 1 % of the
-    actuator's range for the stage's sensor (:func:`optnano.run.sensor.stage_sensor`)."""
+    """The engineer's design bounds of the problem's ``tune`` section with the default
+    objective, max-crossover (docs/default-objective.md): the integral corner and |S| at the
+    crossover / 20, and the command noise within 1 % of the actuator's range for the stage's
+    sensor (:func:`optnano.run.sensor.stage_sensor`); none with another objective."""
     from optnano.run.sensor import stage_sensor
     from optnano.tune.design import DesignBounds, with_engineer_defaults
 
+    from optnano.tune import Objective
+
     sec = problem.section("tune")
+    if sec is not None and Objective.parse(sec.objective) is not Objective.MAX_CROSSOVER:
+        return DesignBounds()  # another objective is the problem's own choice
     sensor = stage_sensor(problem)
     bounds = DesignBounds(sensor_noise=sensor.noise_rms,
                           max_command_noise=sec.max_command_noise if sec is not None else None,

@@ -308,18 +308,26 @@ def _log_ki(problem: TuneProblem, cols: list[np.ndarray], w0: float, S: int) -> 
 def _beyond_band_floor(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
                        G: float) -> np.ndarray:
     """The lowest level that gain-stabilises the loop above each model's fitted band
-    (|L| <= -GM there, :mod:`optnano.tune.beyond`), where the search has no local NLP after
-    it (design bounds, ``max-rejection``): its verified starts must meet that rule as they
-    stand.  Nothing when the models are trusted there or measured data may cover it."""
+    (|L| <= -GM there, :mod:`optnano.tune.beyond`) and above the measured data that continue
+    it, where the search has no local NLP after it (design bounds, ``max-rejection``): its
+    verified starts must meet that rule as they stand.  Nothing when the models are trusted
+    there."""
     from optnano.tune.measured import MeasuredPlant
 
     floor = np.full(a.shape[0], -np.inf)
-    data = any(isinstance(p, MeasuredPlant) and p.model_band is None for p in problem.plants)
-    if problem.trust_beyond_band or data or not (problem.design.bounded
-                                                  or problem.design.rejection_hz is not None):
+    if problem.trust_beyond_band or not (problem.design.bounded
+                                         or problem.design.rejection_hz is not None):
         return floor
+    data = [p.data.band_hz for p in problem.plants
+            if isinstance(p, MeasuredPlant) and p.model_band is None]
     for j, band in enumerate(problem.bands):
-        sel = w > 2 * np.pi * band[1] if band is not None else np.zeros(w.size, bool)
+        if band is None:
+            continue
+        top = float(band[1])
+        for lo, hi in sorted(data):  # data that start inside the covered range extend it
+            if lo <= top * (1 + 1e-9):
+                top = max(top, float(hi))
+        sel = w > 2 * np.pi * top * (1 + 1e-9)
         if sel.any():
             floor = np.maximum(floor, np.max(a[:, j, sel], axis=1) + G + _INSIDE)
     return floor
