@@ -12,12 +12,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from optnano.atomic import atomic_write, check_writable
+from optnano.atomic import check_writable
 from optnano.errors import InputError, SolveError
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
-                          SolverStatus, Tuner, load_gains, save_gains, tune)
+                          SolverStatus, load_gains, save_gains, tune)
 from optnano.linsys.margin_text import margins_text
-from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.blocks_io import block_list_controller, is_block_list, load_block_list
 from optnano.tune.bound_text import bound_reasons, design_notes
 from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds, with_engineer_defaults
@@ -26,6 +25,7 @@ from optnano.tune.plant_args import load_plant_arg
 from optnano.tune.spec import DEFAULT_GM_DB, DEFAULT_PM_DEG
 from optnano.tune.structures import make_structure
 from optnano.tune.structures.composition import Composition
+from optnano_cli.tune_front import run_front, run_pareto
 from optnano_cli.common import (
     Formatter,
     Once,
@@ -452,9 +452,9 @@ def run(args: argparse.Namespace) -> int:
     structure, start = _structure(args)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
     if args.pareto and is_composition_structure(structure):
-        return _run_front(args, plants, names, bands, structure, cons, design)
+        return run_front(args, plants, names, bands, structure, cons, design)
     if args.pareto:
-        return _run_pareto(args, plants, names, structure, cons, smc)
+        return run_pareto(args, plants, names, structure, cons, smc)
     if not args.out:
         raise InputError("give -o/--out PATH for the gains document (or --check / --pareto).")
     out = Path(args.out)
@@ -471,51 +471,6 @@ def run(args: argparse.Namespace) -> int:
         emit_json({"gains": str(out), **result.to_dict()})
     else:
         _print_result(result, out)
-    return 0
-
-
-def _run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], structure: Any,
-                cons: Any, smc: Any) -> int:
-    """``--pareto CSV``: the bandwidth-noise trade-off, written as CSV."""
-    check_writable(args.pareto)
-    if smc is not None:
-        raise InputError("--pareto works with lag-lead, pid and lag-lead+notch; not smc.")
-    st = make_structure(structure, n_notches=args.notches)
-    tuner = Tuner(plants, st, LoopSpec(args.ts, args.compute_delay), names,
-                  DiscreteMethod.parse(args.discretise), n_starts=args.starts)
-    progress("optnano tune: sweeping bandwidth against noise ...")
-    points = pareto(tuner, cons, n_points=args.pareto_points)
-    atomic_write(args.pareto, pareto_csv(points))
-    if args.json:
-        emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
-    else:
-        sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
-                         f"trade-off points feasible, written to {args.pareto}\n")
-    return 0
-
-
-def _run_front(args: argparse.Namespace, plants: list[Any], names: list[str], bands: list[Any],
-               structure: Any, cons: Any, design: DesignBounds) -> int:
-    """``--pareto CSV`` of a composition: the crossover against the command noise (max-crossover
-    designs under a sweep of --max-command-noise bounds), written as CSV."""
-    from optnano.tune.front import front_csv, noise_front
-
-    check_writable(args.pareto)
-
-    def solve(d: DesignBounds) -> Any:
-        return tune(plants, structure, cons, ts_s=args.ts, plant_names=names,
-                    compute_delay_samples=args.compute_delay, method=args.discretise,
-                    n_starts=args.starts, bands=bands,
-                    trust_beyond_band=args.trust_model_beyond_band, design=d)
-
-    progress("optnano tune: sweeping the crossover against the command noise ...")
-    points = noise_front(solve, design, n_points=args.pareto_points)
-    atomic_write(args.pareto, front_csv(points))
-    if args.json:
-        emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
-    else:
-        sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
-                         f"crossover-noise points feasible, written to {args.pareto}\n")
     return 0
 
 

@@ -20,7 +20,7 @@ from optnano.tune.beyond import BeyondResult, beyond_band
 from optnano.tune.candidate import Candidate
 from optnano.tune.measured import MeasuredPlant, is_measured
 from optnano.tune.design import design_figures
-from optnano.tune.levels import lf_judged
+from optnano.tune.level_bounds import lf_judged
 from optnano.tune.setup import TuneProblem
 from optnano.tune.solver import SolveOutcome, SolverStatus
 from optnano.tune.spec import Constraints, Objective

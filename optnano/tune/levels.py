@@ -18,22 +18,22 @@ grid points is linearly interpolated, in log magnitude and phase.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from optnano.errors import InputError
+from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
+                                       integral_rounds, lf_sensitivity_filter)
 from optnano.tune.setup import TuneProblem
 from optnano.tune.spec import Constraints, Objective
 
-__all__ = ["lf_judged", "LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
+__all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
            "nyquist_stable_levels"]
 
 #: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
 _CHUNK_ELEMENTS = 4_000_000
-#: how far inside the free set the chosen level lies (nats: 0.2 % of gain), and the free
-#: components per shape whose stability is counted (the first stable one is taken)
-_INSIDE, _COMPONENTS = 2e-3, 4
+#: the free components per shape whose stability is counted (the first stable one is taken)
+_COMPONENTS = 4
 
 
 @dataclass
@@ -235,23 +235,6 @@ def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int
     return np.all(ok, axis=2)
 
 
-def _crossover(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Worst-case (over plants) lowest crossover, rad/s, of each shape at level t; (S,)."""
-    below = a < t[:, None, None]
-    idx = np.argmax(below, axis=2)  # (S, P)
-    none = ~below.any(axis=2)
-    i = np.clip(idx, 1, w.size - 1)
-    S, P = idx.shape
-    ss, pp = np.meshgrid(np.arange(S), np.arange(P), indexing="ij")
-    a_prev, a_here = a[ss, pp, i - 1], a[ss, pp, i]
-    tt = t[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.clip((a_prev - tt) / (a_prev - a_here), 0.0, 1.0)
-    wc = np.exp(np.log(w[i - 1]) + f * np.log(w[i] / w[i - 1]))
-    wc = np.where(none, w[-1], np.where(idx == 0, w[0], wc))
-    return np.min(wc, axis=1)
-
-
 def _design_limits(problem: TuneProblem, st_cols: list[np.ndarray], lm: np.ndarray,
                    w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lowest, highest) gain level of each shape from the design's |C| bounds: peak |C| above
@@ -293,119 +276,6 @@ def _noise_excess(problem: TuneProblem, w: np.ndarray, lm: np.ndarray, a: np.nda
 
 #: rounds of raising a shape's level until its coarse command noise meets the bound
 _NOISE_ROUNDS = 4
-#: rounds of lowering a shape's crossover until its integral corner meets the bound, and the
-#: frequency (a fraction of the grid's lowest) where K_i = w |C0| is read
-_INTEGRAL_ROUNDS, _KI_BELOW = 4, 1e-5
-
-
-def _log_ki(problem: TuneProblem, cols: list[np.ndarray], w0: float, S: int) -> np.ndarray:
-    """log K_i of each shape at unit gain: log (w |C0(j w)|) far below the grid."""
-    w_lo = np.array([w0 * _KI_BELOW])
-    lm_lo, _ = problem.structure.logpolar(w_lo[None, :], cols, [np.log(c) for c in cols])
-    return np.asarray(lm_lo, float).reshape(S, -1)[:, 0] + float(np.log(w_lo[0]))
-
-
-def _beyond_band_floor(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
-                       G: float) -> np.ndarray:
-    """The lowest level that gain-stabilises the loop above each model's fitted band
-    (|L| <= -GM there, :mod:`optnano.tune.beyond`) and above the measured data that continue
-    it, where the search has no local NLP after it (design bounds, ``max-rejection``): its
-    verified starts must meet that rule as they stand.  Nothing when the models are trusted
-    there."""
-    from optnano.tune.measured import MeasuredPlant
-
-    floor = np.full(a.shape[0], -np.inf)
-    if problem.trust_beyond_band or not (problem.design.bounded
-                                         or problem.design.rejection_hz is not None):
-        return floor
-    data = [p.data.band_hz for p in problem.plants
-            if isinstance(p, MeasuredPlant) and p.model_band is None]
-    for j, band in enumerate(problem.bands):
-        if band is None:
-            continue
-        top = float(band[1])
-        for lo, hi in sorted(data):  # data that start inside the covered range extend it
-            if lo <= top * (1 + 1e-9):
-                top = max(top, float(hi))
-        sel = w > 2 * np.pi * top * (1 + 1e-9)
-        if sel.any():
-            floor = np.maximum(floor, np.max(a[:, j, sel], axis=1) + G + _INSIDE)
-    return floor
-
-
-def _lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
-                           phase: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The levels of the shapes whose worst |S| at f_c / 20 meets the bound (t = inf for the
-    others; the loop at level t read between the grid's points, at the grid's lowest point
-    when f_c / 20 lies below it)."""
-    from optnano.tune.design import LF_SENSITIVITY_AT
-
-    lim = float(problem.design.max_lf_sensitivity_db or 0.0)
-    judged = np.array(lf_judged(problem.plants))
-    if not judged.any():
-        return t
-    ok_t = np.isfinite(t)
-    tt = np.where(ok_t, t, 0.0)
-    wc = _crossover(w, a, tt)
-    x = np.clip(np.interp(np.log(LF_SENSITIVITY_AT * wc), np.log(w), np.arange(w.size)),
-                0, w.size - 1)
-    i0 = np.minimum(x.astype(int), w.size - 2)
-    f = (x - i0)[:, None]
-    rows = np.arange(a.shape[0])
-    L0 = -np.exp(a + 1j * phase)  # (S, P, N): L at unit gain, psi = arg L0 + pi
-    L = ((1 - f) * L0[rows, :, i0] + f * L0[rows, :, i0 + 1]) * np.exp(-tt)[:, None]
-    s_db = np.max(-20 * np.log10(np.abs(1.0 + L[:, judged])), axis=1)
-    return np.where(ok_t & (s_db <= lim), t, np.inf)
-
-
-def lf_judged(plants: Any) -> list[bool]:
-    """Which plants the low-frequency sensitivity bound reads: every model, and measured data
-    with a model standing in below its band (data alone say nothing a factor 20 below the
-    crossover when it lies below their lowest line)."""
-    from optnano.tune.measured import MeasuredPlant
-
-    return [not (isinstance(p, MeasuredPlant) and p.stand_in is None) for p in plants]
-
-
-def _integral_rounds(problem: TuneProblem, cols: list[np.ndarray], w: np.ndarray,
-                     lm: np.ndarray, a: np.ndarray, t: np.ndarray, chosen: Any) -> np.ndarray:
-    """The levels with the integral-corner bound met: f_i = K_i / min |C0| >= r f_c (the
-    lowest |C0| on the grid at or below w_c).
-
-    The bound is gain-free (K_i and |C0| scale alike) but moves with the crossover: a shape
-    that misses it at its level gets the first free stable level whose crossover lies at or
-    below the highest grid frequency where it holds; still missing after
-    :data:`_INTEGRAL_ROUNDS`, it is refused (t = inf).
-    """
-    r = float(problem.design.min_integral_corner or 0.0)
-    S = lm.shape[0]
-    lw = np.log(w)
-    low = np.minimum.accumulate(lm, axis=1)  # the lowest log |C0| at or below each w_j
-    g = _log_ki(problem, cols, float(w[0]), S)[:, None] - low - lw[None, :] - np.log(r)
-    lowest = np.minimum.accumulate(np.min(a, axis=1), axis=1)  # level putting w_c <= w_j
-    rows = np.arange(S)
-
-    def excess(tt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        wc = _crossover(w, a, np.where(np.isfinite(tt), tt, 0.0))
-        x = np.clip(np.interp(np.log(wc), lw, np.arange(w.size)), 0, w.size - 1)
-        i0 = np.minimum(x.astype(int), w.size - 2)
-        f = x - i0
-        return -((1 - f) * g[rows, i0] + f * g[rows, i0 + 1]), wc
-
-    for _ in range(_INTEGRAL_ROUNDS):
-        over, wc = excess(t)
-        bad = np.isfinite(t) & (over > 0)
-        if not bad.any():
-            return t
-        ok = (g >= 0) & (w[None, :] < wc[:, None])
-        j = w.size - 1 - np.argmax(ok[:, ::-1], axis=1)
-        has = ok.any(axis=1)
-        t_from = np.where(has, np.maximum(lowest[rows, j] + _INSIDE, t), np.inf)
-        t = np.where(bad, np.where(has, chosen(np.where(has, t_from, 0.0)), np.inf), t)
-    over, _ = excess(t)
-    return np.where(np.isfinite(t) & (over > 1e-3), np.inf, t)
-
-
 def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
                     aP: np.ndarray, phP: np.ndarray, cons: Constraints,
                     t_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -428,14 +298,14 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     for j in range(a.shape[1]):  # measured data stopping below Nyquist: |L| < 1 above their top
         i = problem.top_index(j, w)
         if i is not None:
-            t_min = np.maximum(t_min, np.max(a[:, j, i:], axis=1) + _INSIDE)
+            t_min = np.maximum(t_min, np.max(a[:, j, i:], axis=1) + INSIDE)
             closed[j] = True
-    t_min = np.maximum(t_min, _beyond_band_floor(problem, w, a, G))
+    t_min = np.maximum(t_min, beyond_band_floor(problem, w, a, G))
     # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
     t_max = np.minimum(np.minimum(np.min(a[:, :, 0], axis=1), t_cap), t_hi_d)
 
     def chosen(t_from: np.ndarray) -> np.ndarray:
-        cand = free_levels(lo, hi, t_from, _COMPONENTS) + _INSIDE
+        cand = free_levels(lo, hi, t_from, _COMPONENTS) + INSIDE
         ok = np.isfinite(cand) & (cand < t_max[:, None])
         ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
                                     + np.array(problem.n_int_plant), np.array(problem.n_unstable),
@@ -453,10 +323,10 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     else:
         t = np.where(_noise_excess(problem, w, lm, a, phase, t) > 1e-3, np.inf, t)
     if problem.design.min_integral_corner is not None and problem.n_int_ctrl > 0:
-        t = _integral_rounds(problem, cols, w, lm, a, t, chosen)
+        t = integral_rounds(problem, cols, w, lm, a, t, chosen)
     if problem.design.max_lf_sensitivity_db is not None:
-        t = _lf_sensitivity_filter(problem, w, a, phase, t)
-    wc = np.where(np.isfinite(t), _crossover(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
+        t = lf_sensitivity_filter(problem, w, a, phase, t)
+    wc = np.where(np.isfinite(t), crossover_rad_s(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
     return t, wc
 
 

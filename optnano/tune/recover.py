@@ -12,11 +12,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from optnano.errors import InfeasibleError
 from optnano.tune.candidate import Candidate
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.setup import TuneProblem
+from optnano.tune.spec import Constraints
+from optnano.tune.structures.base import ControllerStructure
 
-__all__ = ["back_off", "low_gain_fallback"]
+__all__ = ["back_off", "low_gain_fallback", "infeasible_error"]
 
 #: rounds after which the back-off over-tightens by 1.5x (a 1:1 step can creep up on a bound)
 _CREEP_ROUNDS, _CREEP_FACTOR = 3, 1.5
@@ -112,3 +115,23 @@ def low_gain_fallback(problem: TuneProblem, bases: Sequence[tuple[np.ndarray, fl
                 f_bad = mid
         return best
     return None
+
+
+def infeasible_error(structure: ControllerStructure, cons: Constraints,
+                cands: list[Candidate]) -> InfeasibleError:
+    """The error for no verified candidate, with the best margins reached."""
+    best_m = min(cands, key=lambda c: c.violation).margins if cands else []
+    reached_by_plant = {m.plant: {"gm_db": m.gm_db, "pm_deg": m.pm_deg, "ms_db": m.ms_db,
+                                  "stable": m.stable} for m in best_m}
+    best_c = min(cands, key=lambda c: c.violation) if cands else None
+    beyond = [r for r in (best_c.beyond if best_c is not None else []) if not r.ok]
+    if best_m:
+        reached = "; ".join(f"{m.plant}: GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, "
+                            f"{m.ms_text()}, {'stable' if m.stable else 'UNSTABLE'}" for m in best_m)
+    else:
+        reached = "no start converged"
+    return InfeasibleError(
+        f"no {structure.structure.value} controller meets GM >= {cons.gm_db} dB, "
+        f"PM >= {cons.pm_deg} deg" + (f", Ms <= {cons.ms_db} dB" if cons.ms_db else "")
+        + f" on every plant; best reached: {reached}."
+        + "".join(f" Above its fitted band: {r.message()}." for r in beyond), best=reached_by_plant)

@@ -21,7 +21,7 @@ from typing import Any, Callable, Sequence, TypeVar
 
 import numpy as np
 
-from optnano.errors import InfeasibleError, InputError
+from optnano.errors import InputError
 from optnano.linsys.discretise import DiscreteMethod
 from optnano.linsys.loop import LoopSpec
 from optnano.plants.base import Plant
@@ -34,7 +34,7 @@ from optnano.tune.coarse import CoarseResult, global_starts, uses_grid_search
 from optnano.tune.evaluate import as_given, eased_gain, evaluate
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.measured import is_measured
-from optnano.tune.recover import back_off, low_gain_fallback
+from optnano.tune.recover import back_off, infeasible_error, low_gain_fallback
 from optnano.tune.result import TuneResult
 from optnano.tune.scan import starting_points
 from optnano.tune.setup import DESIGN_PER_DECADE, TuneProblem, build_problem
@@ -190,7 +190,7 @@ class Tuner:
                 "stages_cpu_s": dict(clock.cpu)}
         chosen = local.best(cands)
         if chosen is None:
-            raise _infeasible(self.structure, cons, cands)
+            raise infeasible_error(self.structure, cons, cands)
         check_bounded(local, chosen)
         info["at_bounds"] = at_bounds(local, chosen)
         return chosen, info
@@ -348,26 +348,6 @@ class Tuner:
         if found is None:
             return []
         return [found] + local.climb(found.x, found.prewarp, found)
-
-
-def _infeasible(structure: ControllerStructure, cons: Constraints,
-                cands: list[Candidate]) -> InfeasibleError:
-    """The error for no verified candidate, with the best margins reached."""
-    best_m = min(cands, key=lambda c: c.violation).margins if cands else []
-    reached_by_plant = {m.plant: {"gm_db": m.gm_db, "pm_deg": m.pm_deg, "ms_db": m.ms_db,
-                                  "stable": m.stable} for m in best_m}
-    best_c = min(cands, key=lambda c: c.violation) if cands else None
-    beyond = [r for r in (best_c.beyond if best_c is not None else []) if not r.ok]
-    if best_m:
-        reached = "; ".join(f"{m.plant}: GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, "
-                            f"{m.ms_text()}, {'stable' if m.stable else 'UNSTABLE'}" for m in best_m)
-    else:
-        reached = "no start converged"
-    return InfeasibleError(
-        f"no {structure.structure.value} controller meets GM >= {cons.gm_db} dB, "
-        f"PM >= {cons.pm_deg} deg" + (f", Ms <= {cons.ms_db} dB" if cons.ms_db else "")
-        + f" on every plant; best reached: {reached}."
-        + "".join(f" Above its fitted band: {r.message()}." for r in beyond), best=reached_by_plant)
 
 
 def tune(plants: Sequence[Plant],

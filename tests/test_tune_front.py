@@ -1,0 +1,54 @@
+"""The crossover-noise front of a composition (issue 20, item 2): ``optnano tune --pareto`` of a
+composition, each point checked by ``tests/independent_model_loop.py`` (python-control's exact
+ZOH of the model, scipy's ``sosfreqz`` of the written sections: no optnano code)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+import independent_model_loop as iml
+from optnano.problem import load_problem
+from optnano.tune import Constraints, tune
+from optnano.tune.design import DesignBounds
+from optnano.tune.front import noise_front
+
+TS = 1e-4
+
+
+def test_front_points_meet_their_noise_bounds_and_margins_independently() -> None:
+    model = load_problem("piezo_2dof").plants()[0]
+    loop = iml.ModelLoop(model.to_dict(), TS)
+
+    def solve(d: DesignBounds):  # type: ignore[no-untyped-def]
+        return tune([model], "integrator+lead+lowpass", Constraints(6.0, 45.0), ts_s=TS, design=d)
+
+    points = noise_front(solve, DesignBounds(sensor_noise=1.0), n_points=2, span=3.0)
+    assert [p.max_command_noise is None for p in points] == [True, False, False]
+    assert all(p.feasible for p in points)
+    prev = np.inf
+    for p in points:
+        got = loop.figures(np.array(p.result.discrete.sos), 50.0)
+        assert got["stable"] and got["gm_db"] >= 6 - 0.05 and got["pm_deg"] >= 45 - 0.1
+        # the command noise read independently (8192 uniform points against the tuner's 4096)
+        assert abs(got["noise"] / p.command_noise_rms - 1) < 0.01
+        if p.max_command_noise is not None:
+            assert got["noise"] <= p.max_command_noise * 1.01
+        # a tighter noise bound cannot raise the crossover (the feasible sets are nested)
+        assert p.crossover_hz <= prev * (1 + 1e-3)
+        prev = p.crossover_hz
+    assert points[-1].command_noise_rms < points[0].command_noise_rms / 2.5
+
+
+def test_pareto_of_a_composition_writes_the_front_csv(cli, tmp_path) -> None:
+    (tmp_path / "m.json").write_text(json.dumps(load_problem("piezo_2dof").plants()[0].to_dict()))
+    out = tmp_path / "front.csv"
+    r = cli("tune", "--plant", tmp_path / "m.json", "--ts", "1e-4", "--structure",
+            "integrator+lead+lowpass", "--pareto", out, "--pareto-points", "2", "--json")
+    assert r.code == 0, r
+    rows = [line.split(",") for line in out.read_text().splitlines()]
+    assert rows[0] == ["max_command_noise", "feasible", "crossover_hz", "command_noise_rms",
+                       "gm_db", "pm_deg", "ms_db"]
+    assert len(rows) == 4 and rows[1][0] == "" and all(row[1] == "1" for row in rows[1:])
+    assert len(json.loads(r.out)["points"]) == 3
