@@ -153,3 +153,37 @@ def test_data_that_start_above_the_friction_pole_need_the_model_to_count() -> No
         assert both.stable is true_stable
         verdicts.append(true_stable)
     assert verdicts == [True, False]
+
+
+def test_the_count_below_the_data_reaches_under_the_controllers_own_zeros() -> None:
+    """The LSB250 case (issue 16's xfail): a mass on guides with friction (an integrator and a
+    pole at 0.33 Hz, negative gain) and a mode at 13.4 Hz, measured on 0.2-20 Hz, under a PID
+    whose integral zeros sit at 0.00075 Hz, 270 times below the data's lowest line.  The model
+    stands in below the data; the count must follow it down past those zeros, where the two
+    integrators (the plant's and the PID's) dominate, before the indentation closes the curve.
+    Stopped at a hundredth of the lowest line (0.002 Hz) it called a stable loop unstable.
+    Reference: the closed-loop poles of the true plant (python-control, Pade(6) delay), for
+    the PID as tuned and with 100 times its gain (past its 35 dB gain margin: unstable)."""
+    from optnano.plants import Modal, Mode, Rigid
+
+    tau = 1.039e-3
+    model = Modal(modes=[Mode(13.3771, 0.0814, -2128.2)], feedthrough=-0.0612,
+                  rigid=Rigid(-6221.56, 0.333139), delay_s=tau)
+    s = control.tf("s")
+    wn, a = TWO_PI * 13.3771, TWO_PI * 0.333139
+    num, den = control.pade(tau, 6)
+    truth = (-6221.56 / (s * (s + a)) - 2128.2 / (s ** 2 + 2 * 0.0814 * wn * s + wn ** 2)
+             - 0.0612) * control.tf(num, den)
+    f = np.arange(1, 101) * 0.20004
+    plant = DataPlant(FRF(f, model.freqresp(f)), "stage", poles_at_zero=1)
+    zeros = np.array([-0.000245778 + 0.004741968j, -0.000245778 - 0.004741968j])
+    verdicts = []
+    for k in (1.0, 100.0):
+        ctrl = Controller(zeros, np.array([0.0, -7.67545]), -0.0223915 * k)
+        assert np.max(np.abs(ctrl.zeros)) < TWO_PI * f[0] / 100
+        cl = control.feedback(control.tf(*ctrl.num_den()) * truth, 1)
+        true_stable = bool(np.max(np.real(control.poles(cl))) < 0)
+        m = data_margins(plant, LoopSpec(None), controller=ctrl, model=model)
+        assert m.stable is true_stable, (k, m.stability_method)
+        verdicts.append(true_stable)
+    assert verdicts == [True, False]

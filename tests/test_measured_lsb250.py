@@ -190,31 +190,48 @@ def test_identify_a_free_two_mass_stage(cli, tmp_path):
     assert np.median(np.abs(M[band] / H2[band] - 1)) <= 1.25 * spread
 
 
-def _control_margins(L: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """python-control's gain crossings (Hz) and phase margins (deg) of L on the points f."""
+def _control_margins(L: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, ...]:
+    """python-control's gain crossings (Hz) and phase margins (deg), and its phase crossings
+    (Hz) and gain margins (dB), of L on the points f."""
     import control
 
-    _, pm, _, _, wgc, _ = control.stability_margins(control.frd(L, 2 * np.pi * f), returnall=True)
-    order = np.argsort(wgc)
-    return np.asarray(wgc)[order] / (2 * np.pi), np.asarray(pm)[order]
+    gm, pm, _, wpc, wgc, _ = control.stability_margins(control.frd(L, 2 * np.pi * f),
+                                                       returnall=True)
+    og, op = np.argsort(wgc), np.argsort(wpc)
+    return (np.asarray(wgc)[og] / (2 * np.pi), np.asarray(pm)[og],
+            np.asarray(wpc)[op] / (2 * np.pi), 20 * np.log10(np.asarray(gm)[op]))
+
+
+def _step_between_lines(L: np.ndarray, f: np.ndarray, fc: float) -> tuple[float, float]:
+    """How far two interpolations between the points may differ at ``fc``: the phase change
+    (deg) between the two lines around it, and the range of |L| (dB) over the four lines
+    around it (python-control's ``stability_margins`` interpolates the points by a spline,
+    ``FRD(smooth=True)``, whose pieces span four points; ours is piecewise in log f)."""
+    i = min(max(int(np.searchsorted(f, fc)) - 1, 0), f.size - 2)
+    db = 20 * np.log10(np.abs(L[max(i - 1, 0):i + 3]))
+    return abs(float(np.degrees(np.angle(L[i + 1] / L[i])))), float(np.ptp(db))
 
 
 def _assert_check_equals_python_control(margins: dict, L: np.ndarray, f: np.ndarray) -> None:
-    """Same crossings, each within one line spacing, its phase margin within the phase change
-    between the two points around it (the two interpolate differently between points), Ms on
-    the points equal."""
-    gc, pm = _control_margins(L, f)
+    """Same gain and phase crossings, each within one line spacing; each phase margin within
+    the phase change and each gain margin within the range of |L| over the points
+    around it (the two interpolate differently between points, :func:`_step_between_lines`);
+    Ms on the points equal."""
+    gc, pm, pc, gm = _control_margins(L, f)
     assert len(margins["gain_crossings_hz"]) == gc.size >= 1
     np.testing.assert_allclose(margins["gain_crossings_hz"], gc, atol=FS / 4999)
     for fc, ours, theirs in zip(gc, margins["phase_margins_deg"], pm):
-        i = int(np.searchsorted(f, fc)) - 1
-        step = abs(np.degrees(np.angle(L[i + 1] / L[i])))
+        step = _step_between_lines(L, f, fc)[0]
         assert abs(ours - theirs) <= step + 0.05, (fc, ours, theirs, step)
     assert margins["pm_deg"] == pytest.approx(min(margins["phase_margins_deg"]))
     ms = 20 * np.log10(np.max(1 / np.abs(1 + L)))
     assert margins["ms_db"] >= ms - 1e-9 and margins["ms_db"] - ms < 0.5
-    assert not margins["phase_crossings_hz"] and not len(np.flatnonzero(
+    assert len(margins["phase_crossings_hz"]) == pc.size == len(np.flatnonzero(
         (np.sign(L.imag[:-1]) != np.sign(L.imag[1:])) & (L.real[:-1] < 0)))
+    np.testing.assert_allclose(margins["phase_crossings_hz"], pc, atol=FS / 4999)
+    for fc, ours, theirs in zip(pc, margins["gain_margins_db"], gm):
+        step = _step_between_lines(L, f, fc)[1]
+        assert abs(ours - theirs) <= step + 0.05, (fc, ours, theirs, step)
 
 
 def _pid_gains(path: Path, kp: float, fi: float, fd: float, ff: float) -> None:
@@ -250,16 +267,17 @@ def test_check_a_hand_pid_on_the_data_equals_python_control(cli, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "open (issue 16 follow-up): since a model of sampled data needs --ts, the PID tuned at 1 kHz "
-    "on the model alone is judged unstable on the data by the check's Nyquist count (with the "
-    "model's one pole at s = 0); tuned on model and data together "
-    "(problems/measured/lsb250.yaml) the PID meets on the data; not yet settled whether the "
-    "model-only design is unstable on the stage"))
 def test_tune_on_the_model_and_check_on_the_data(cli, tmp_path):
     """A PID tuned on the identified model (GM 6 dB, PM 45 deg) holds its margins on the
-    measured FRF (the loop is stable by the Nyquist count with the model's two poles at
-    s = 0), and the check's margins equal python-control's."""
+    measured FRF (stable by the Nyquist count with the plant's one pole at s = 0 and the PID's
+    integrator, the model standing in below and above the data), and the check's margins
+    equal python-control's.
+
+    This was an xfail: the count's grid below the data stopped at a hundredth of the lowest
+    line (2 mHz), above this PID's integral zeros (0.75 mHz), and closed the curve by the
+    integrators' indentation where they do not dominate; it called the loop unstable.  A
+    numpy count on the same data, the model below them down to 1 nHz, finds no encirclement
+    (docs/loop-on-data.md)."""
     data, model, _ = _identify(cli, tmp_path)
     gains = tmp_path / "pid.json"
     # the model is of data measured through the loop's D/A and A/D: it describes the digital

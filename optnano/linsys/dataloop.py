@@ -24,7 +24,7 @@ the plant on or right of the axis cannot be seen in data: they are given
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -43,6 +43,8 @@ __all__ = ["DataPlant", "DataLoopMargins", "data_loop_response", "data_margins",
 N_DENSE = 20000
 #: points of the closure from L at the band's top to 0 (|L| < 1 there)
 _N_CLOSE = 64
+#: |L| the count's grid below the data reaches down to when integrators close it
+_LOW_GAIN = 10.0
 
 
 @dataclass(frozen=True)
@@ -210,15 +212,23 @@ def controller_boundary_poles(controller: Controller | None,
     return int(np.sum(on)), int(np.sum((p.real > 1e-12) & ~on))
 
 
-def _low_end_unknown(h0: complex, n_int: int) -> str:
+def _low_end_unknown(h0: complex, n_int: int, f0_hz: float | None = None) -> str:
     """Why the indentation cannot close the curve below the data (empty when it can): with
-    integrators, |L| > 1 at the lowest line and its phase within 90 deg of their -n 90 deg."""
+    integrators, |L| > 1 at the lowest point and its phase within 90 deg of their -n 90 deg.
+    ``f0_hz``: the lowest point is a stand-in model's, at that frequency (else the data's
+    lowest line)."""
     if n_int == 0:
         return ""
     ph = float(np.degrees(np.angle(h0)))
     off = (ph + 90.0 * n_int + 180.0) % 360.0 - 180.0
     if abs(h0) > 1.0 and abs(off) < 90.0:
         return ""
+    if f0_hz is not None:
+        return (f"not determined: at {f0_hz:.3g} Hz, below every feature of the loop, the loop "
+                f"on the stand-in model has |L| = {abs(h0):.3g} and a phase of {ph:.0f} deg, "
+                f"not the {-90 * n_int} deg of {n_int} integrator(s) (the plant's declared "
+                "poles at s = 0 and the controller's): the declared count does not match the "
+                "model's")
     return (f"not determined: at the data's lowest line the loop has |L| = {abs(h0):.3g} and a "
             f"phase of {ph:.0f} deg, not the {-90 * n_int} deg of its {n_int} integrator(s) "
             "alone, so the curve below the data is unknown (give a model of the plant, --model, "
@@ -226,9 +236,10 @@ def _low_end_unknown(h0: complex, n_int: int) -> str:
 
 
 def _stability(h: np.ndarray, n_int: int, n_unst: int, reaches_nyquist: bool,
-               check_low: bool = True) -> tuple[bool, str]:
-    """The Nyquist count on the data (``h``: L on the dense grid, increasing frequency)."""
-    why = _low_end_unknown(complex(h[0]), n_int) if check_low else ""
+               f0_hz: float | None = None) -> tuple[bool, str]:
+    """The Nyquist count on the data (``h``: L on the dense grid, increasing frequency;
+    ``f0_hz``: its first point is a stand-in model's at that frequency)."""
+    why = _low_end_unknown(complex(h[0]), n_int, f0_hz)
     if why:
         return False, why
     top = abs(h[-1])
@@ -248,24 +259,56 @@ def _stability(h: np.ndarray, n_int: int, n_unst: int, reaches_nyquist: bool,
                 f"unstable{closure})")
 
 
-def _outside_grid(plant: DataPlant, model: Plant, loop: LoopSpec) -> tuple[np.ndarray, np.ndarray]:
+def _controller_wn(controller: Controller | None,
+                   discrete: DiscreteController | None) -> np.ndarray:
+    """Natural frequencies (rad/s) of the controller's zeros and poles off s = 0 (z = 1):
+    a PID's integral zero, say, which the count's grid below the data must reach under."""
+    if discrete is not None:
+        r = np.concatenate([np.asarray(discrete.zeros, complex),
+                            np.asarray(discrete.poles, complex)])
+        r = r[(np.abs(r) > 1e-12) & (np.abs(r - 1.0) > 1e-9)]
+        wn = np.abs(np.log(r)) / discrete.ts_s
+    elif controller is not None:
+        wn = np.abs(np.concatenate([np.asarray(controller.zeros, complex),
+                                    np.asarray(controller.poles, complex)]))
+    else:
+        return np.zeros(0)
+    return wn[wn > 1e-12]
+
+
+def _outside_grid(plant: DataPlant, model: Plant, loop: LoopSpec,
+                  controller_wn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Angular frequencies (rad/s) below and above the data's band where the model stands in
-    for the data in the Nyquist count: from a fiftieth of the model's lowest feature (at most
-    a hundredth of the band's bottom) up to the band, and from the band's top to Nyquist
-    (digital) or a hundred times the band's top or the model's highest feature (analogue)."""
+    for the data in the Nyquist count: from a fiftieth of the loop's lowest feature (the
+    model's and the controller's poles and zeros; at most a hundredth of the band's bottom)
+    up to the band, and from the band's top to Nyquist (digital) or a hundred times the band's
+    top or the loop's highest feature (analogue)."""
     from optnano.linsys.features import plant_features
 
     lo, hi = 2 * np.pi * np.array(plant.band_hz)
-    wn, _ = plant_features(model)
+    wn_model, _ = plant_features(model)
+    wn = np.concatenate([wn_model, controller_wn])
     w0 = min(lo / 100.0, float(np.min(wn)) / 50.0) if wn.size else lo / 100.0
     w1 = loop.nyquist_rad_s if loop.digital else 100.0 * max(hi, float(np.max(wn)) if wn.size else hi)
-    below = np.geomspace(w0, lo, 2000)[:-1]
+    below = np.geomspace(w0, lo, max(2000, int(400 * np.log10(lo / w0))))[:-1]
     above = np.geomspace(hi, w1, 4000)[1:] if w1 > hi else np.zeros(0)
     if wn.size:
         near = np.concatenate([m * (1 + np.linspace(-0.02, 0.02, 81)) for m in wn])
         below = np.unique(np.concatenate([below, near[(near > w0) & (near < lo)]]))
         above = np.unique(np.concatenate([above, near[(near > hi) & (near < w1)]]))
     return below, above
+
+
+def _reach_integrators(w: np.ndarray, h: np.ndarray, n_int: int,
+                       L: Callable[[np.ndarray], np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The grid below the data extended down until the loop's integrators alone lift |L| to
+    :data:`_LOW_GAIN` (below every feature of the loop L ~ K / (j w)^n, so |L| rises as
+    w^-n): the indentation closes the count only where they dominate."""
+    if n_int == 0 or not h.size or abs(h[0]) >= _LOW_GAIN or abs(h[0]) == 0:
+        return w, h
+    w_ext = w[0] * (abs(h[0]) / _LOW_GAIN) ** (1.0 / n_int)
+    w_new = np.geomspace(w_ext, w[0], 400)[:-1]
+    return np.concatenate([w_new, w]), np.concatenate([L(w_new), h])
 
 
 def _model_loop(model: Plant, w: np.ndarray, plant: DataPlant, loop: LoopSpec,
@@ -314,14 +357,20 @@ def data_stability(plant: DataPlant, loop: LoopSpec, controller: Controller | No
     grid = np.unique(np.concatenate([np.geomspace(w_lo, w_hi, n_dense),
                                      lines[(lines > w_lo) & (lines < w_hi)]]))
     c_int, c_unst = controller_boundary_poles(controller, discrete)
+    n_int = c_int + plant.poles_at_zero
     h = data_loop_response(plant, grid, loop, controller, discrete, zoh)
+    f0_hz = None
     if model is not None:
-        below, above = _outside_grid(plant, model, loop)
-        h = np.concatenate([_model_loop(model, below, plant, loop, controller, discrete, zoh), h,
-                            _model_loop(model, above, plant, loop, controller, discrete, zoh)])
+        below, above = _outside_grid(plant, model, loop, _controller_wn(controller, discrete))
+
+        def model_loop(w: np.ndarray) -> np.ndarray:
+            return _model_loop(model, w, plant, loop, controller, discrete, zoh)
+
+        below, h_below = _reach_integrators(below, model_loop(below), n_int, model_loop)
+        h = np.concatenate([h_below, h, model_loop(above)])
         reaches_nyquist = reaches_nyquist or (loop.digital and above.size > 0)
-    stable, how = _stability(h, c_int + plant.poles_at_zero,
-                             c_unst + plant.unstable_poles, reaches_nyquist, model is None)
+        f0_hz = float(below[0] / (2 * np.pi))
+    stable, how = _stability(h, n_int, c_unst + plant.unstable_poles, reaches_nyquist, f0_hz)
     if model is not None:
         how += "; the model below and above the data"
     return stable, how
