@@ -10,6 +10,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
@@ -82,6 +83,37 @@ def test_paragraphs_and_code_keep_every_character(tmp_path):
     text = _pdf_text(tmp_path, [Para(para), Code(code, "code")])
     flat = "".join(text.split())
     assert "".join(para.split()) in flat and "".join(code.split()) in flat
+
+
+def _word_boxes(path: Path) -> list[tuple[str, float, float]]:
+    """(word, yMin, yMax) of every word on the first page, points from the top, by
+    ``pdftotext -bbox`` (the boxes are the font's ascent and descent about each baseline)."""
+    html = subprocess.run(["pdftotext", "-bbox", "-f", "1", "-l", "1", str(path), "-"],
+                          capture_output=True, text=True, check=True).stdout
+    pattern = r'<word xMin="[^"]+" yMin="([^"]+)" xMax="[^"]+" yMax="([^"]+)">([^<]*)</word>'
+    return [(m[3], float(m[1]), float(m[2])) for m in re.finditer(pattern, html)]
+
+
+@pytest.mark.skipif(shutil.which("pdftotext") is None,
+                    reason="poppler-utils (pdftotext) not installed; .ci/run installs it")
+def test_contents_lines_are_evenly_spaced_whatever_their_glyphs(tmp_path):
+    """The contents on page 1, as pdftotext reads it back: one line per section, each a
+    layout line (8.5 pt x 1.32) below the previous, to 0.1 pt.  Drawn as one multi-line text,
+    matplotlib stepped the core-font lines by their own glyphs: "7. The seed's figures beside
+    this run's" came 3 pt low, onto "8. The problem" (the default run's report)."""
+    titles = ["Results", "The data and the fit", "The simulations",
+              "The seed's figures beside this run's", "The problem", "Provenance"]
+    path = tmp_path / "t.pdf"
+    path.write_bytes(render_pdf(Report("contents", "test", [
+        Section(f"s{i}", t, [Para("text")]) for i, t in enumerate(titles)])))
+    words = _word_boxes(path)
+    tops = []
+    for i, t in enumerate(titles, 1):
+        first = [w for w in words if w[0] == f"{i}."]
+        assert first, (i, t)
+        tops.append(first[0][2])  # the contents line comes before the section's heading
+    steps = np.diff(tops)
+    np.testing.assert_allclose(steps, 8.5 * 1.32, atol=0.1)
 
 
 def _axes(x: float, y: float) -> dict:

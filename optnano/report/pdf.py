@@ -38,9 +38,13 @@ def _chars(width_in: float, size_pt: float, mono: bool = False) -> int:
     return max(int(width_in * 72 / (size_pt * (0.61 if mono else _CHAR_EM))), 8)
 
 
-#: line step in font sizes: matplotlib steps a multi-line text by ``linespacing`` em
-#: (DejaVu Sans' "lp" is 1 em high), so the layout's line height and the drawn one agree
+#: line step in font sizes: every line of page text is drawn this far below the previous one
+#: (:meth:`_Pager.text`), the line height the layout reserves
 _LINESPACING = 1.32
+
+
+#: a line's baseline below its top, in font sizes (Helvetica's ascender, AFM: 718/1000 em)
+_ASCENT_EM = 0.718
 
 
 def _line_h(size_pt: float) -> float:
@@ -79,21 +83,33 @@ class _Pager:
             self.new_page()
 
     def text(self, x_in: float, y_top_in: float, s: str, size: float, **kw: Any) -> None:
-        """Page text (not figure text) at inches from the top-left."""
+        """Page text (not figure text) at inches from the top-left: one artist per line, the
+        lines a layout line height (:func:`_line_h`) apart, each on its baseline.
+
+        Not one multi-line artist: matplotlib steps the lines of a core-font text by each
+        line's own glyph extents, unevenly (a contents line "7. The seed's figures beside
+        this run's" came 3 pt lower and ran into the next), and aligning each line's top
+        would shift lines by their tallest glyph."""
         mono = kw.pop("family", None) is not None
+        kw.pop("linespacing", None)
         kw.setdefault("weight", "medium")  # the core fonts' regular weight is called medium
-        self.page.text(x_in / PAGE_W_IN, 1 - y_top_in / PAGE_H_IN, core_text(s), fontsize=size,
-                       va="top", ha="left", family="monospace" if mono else "sans-serif", **kw)
+        h = _line_h(size)
+        for i, line in enumerate(s.split("\n")):
+            if not line.strip():
+                continue
+            base = y_top_in + i * h + _ASCENT_EM * size / 72
+            self.page.text(x_in / PAGE_W_IN, 1 - base / PAGE_H_IN, core_text(line),
+                           fontsize=size, va="baseline", ha="left",
+                           family="monospace" if mono else "sans-serif", **kw)
 
     def lines(self, lines: list[str], size: float, x_in: float = MARGIN_IN, **kw: Any) -> None:
-        """Lines of text from the cursor on, one text artist per page they fall on (drawing
-        text is most of a page's cost)."""
+        """Lines of text from the cursor on, across pages."""
         h = _line_h(size)
         while lines:
             self.need(h)
             fit = max(int(self.room() / h), 1)
             chunk, lines = lines[:fit], lines[fit:]
-            self.text(x_in, self.y, "\n".join(chunk), size, linespacing=_LINESPACING, **kw)
+            self.text(x_in, self.y, "\n".join(chunk), size, **kw)
             self.y += h * len(chunk)
 
 
@@ -134,7 +150,7 @@ def _table(p: _Pager, t: TableBlock) -> None:
         cells = [_wrap(h, widths[j]) for j, h in enumerate(t.header)]
         h = max(len(c) for c in cells) * lh + 0.04
         for j, c in enumerate(cells):
-            p.text(xs[j], p.y, "\n".join(c), size, weight="bold", linespacing=_LINESPACING)
+            p.text(xs[j], p.y, "\n".join(c), size, weight="bold")
         p.y += h
         p.page.add_artist(_rule(p.y - 0.02))
 
@@ -153,11 +169,9 @@ def _table(p: _Pager, t: TableBlock) -> None:
             header()
         if i < len(t.flagged) and t.flagged[i]:
             p.page.add_artist(_band(p.y - 0.01, n * lh))
-        # one artist per cell, placed at its row (a multi-line artist's line step is the
-        # font's, which drifts from the layout's over a long table)
         for j, c in enumerate(cells):
             if any(c):
-                p.text(xs[j], p.y, "\n".join(c), size, linespacing=_LINESPACING)
+                p.text(xs[j], p.y, "\n".join(c), size)
         p.y += n * lh
     p.y += 0.15
 
