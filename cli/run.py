@@ -64,7 +64,8 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write(f"optnano run: removed {len(result.removed)} file(s) of the earlier run in "
                          f"{args.out} that this run does not write: {', '.join(result.removed)}\n")
     sim = next((st.summary for st in result.steps if st.name == "simulate"), {})
-    for warning in sim.get("warnings", []):
+    tune = next((st.summary for st in result.steps if st.name == "tune"), {})
+    for warning in (tune.get("check_on_data") or {}).get("warnings", []) + sim.get("warnings", []):
         sys.stderr.write(f"optnano run: WARNING: {warning}\n")
     if args.json:
         emit_json(result.to_dict())

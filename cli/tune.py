@@ -275,6 +275,8 @@ def _run_check(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(f"optnano tune --check {args.check}:\n")
         _print_check(result)
+    for w in result.warnings:
+        sys.stderr.write(f"  warning: {w}\n")
     if misses:
         raise SolveError(f"{args.check}: " + "; ".join(x.text for x in misses) + ".")
     return 0

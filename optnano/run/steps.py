@@ -248,7 +248,8 @@ def _check_on_data(doc: Mapping[str, Any], plants: list[Plant],
                    names: list[str]) -> dict[str, Any] | None:
     """The gains document checked on every measured plant as ``optnano tune --check GAINS
     --plant DATA`` does (its own loop and bounds): meets or which bound it misses, the band,
-    the Nyquist count; None without measured plants."""
+    the Nyquist count, the declared poles at s = 0 against the model and the data (warnings
+    in words); None without measured plants."""
     from optnano.tune.check import check_loop
     from optnano.tune.measured import MeasuredPlant
     from optnano.tune.plant_args import PlantArg
@@ -267,7 +268,9 @@ def _check_on_data(doc: Mapping[str, Any], plants: list[Plant],
     return {"meets": not res.misses(), "misses": [x.text for x in res.misses()],
             "bounds": bounds, "band_hz": [float(band[0]), float(band[1])],
             "stability": f"{'stable' if m.stable else 'NOT stable'} ({m.stability_method})",
-            "margins": [mm.to_dict() for mm in res.margins]}
+            "margins": [mm.to_dict() for mm in res.margins],
+            "poles_at_zero": [c.to_dict() for c in res.poles_at_zero],
+            "warnings": res.warnings}
 
 
 def export_step(problem: Problem, staging: Path,

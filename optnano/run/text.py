@@ -77,6 +77,7 @@ def summary_text(result: RunResult) -> str:
                      + ("meets " + ", ".join(chk["bounds"]) if chk["meets"] else
                         "MISSES: " + "; ".join(chk["misses"]))
                      + f"; {chk['stability']}")
+        lines += [f"  WARNING   {w}" for w in chk.get("warnings", [])]
     e = d.get("export", {})
     lines.append(f"  export    {e.get('name')}: " + ", ".join(
         next(s.files for s in result.steps if s.name == "export")))

@@ -22,6 +22,7 @@ from optnano.linsys.dataloop import data_margins
 from optnano.linsys.discretise import DiscreteController, DiscreteMethod, discretise
 from optnano.linsys.loop import LoopSpec
 from optnano.linsys.margins import LoopMargins
+from optnano.linsys.polecount import PolesAtZeroCheck, poles_at_zero_check
 from optnano.linsys.verify import verify_controller
 from optnano.plants.base import Plant
 from optnano.tune.beyond import BeyondResult, beyond_band, margin_dicts, summary_status
@@ -237,6 +238,9 @@ class CheckResult:
         The loop checked (sample time, computation delay).
     zoh : bool
         Whether the digital controller's output was held.
+    poles_at_zero : list of PolesAtZeroCheck
+        Per measured plant: its declared poles at s = 0 against its model's and its data's
+        low-frequency slope (:mod:`optnano.linsys.polecount`).
     """
 
     margins: list[LoopMargins]
@@ -244,6 +248,13 @@ class CheckResult:
     bounds: Bounds
     loop: LoopSpec
     zoh: bool
+    poles_at_zero: list[PolesAtZeroCheck] = field(default_factory=list)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Every disagreement found beside the margins, in words (the declared poles at s = 0
+        against the model and the data)."""
+        return [w for c in self.poles_at_zero for w in c.warnings]
 
     def misses(self) -> list[Miss]:
         """Every bound missed, per plant (only those missed), and the models whose loop above
@@ -264,7 +275,9 @@ class CheckResult:
                 "beyond_band": summary_status(self.beyond),
                 "loop": {"ts": self.loop.ts_s,
                          "compute_delay_samples": self.loop.compute_delay_samples,
-                         "zoh": bool(self.zoh and self.loop.digital)}}
+                         "zoh": bool(self.zoh and self.loop.digital)},
+                "poles_at_zero": [c.to_dict() for c in self.poles_at_zero],
+                "warnings": self.warnings}
 
 
 def _loop_of(doc: GainsDocument | None, dc: DiscreteController | None,
@@ -345,4 +358,5 @@ def check_loop(controller: Controller | GainsDocument | Mapping[str, Any],
                                       bounds.gm_db if bounds.gm_db is not None else 0.0,
                                       ctrl, dc, data, settings.trust_model_beyond_band,
                                       held=id(p) in held))
-    return CheckResult(margins, beyond, bounds, loop, zoh)
+    poles = [poles_at_zero_check(p.data, p.stand_in) for p in plants if p.data is not None]
+    return CheckResult(margins, beyond, bounds, loop, zoh, poles)

@@ -18,6 +18,7 @@ import numpy as np
 from optnano.errors import ModelError
 from optnano.frf.data import FRF
 from optnano.linsys.dataloop import DataPlant
+from optnano.linsys.polecount import boundary_poles
 from optnano.plants.base import Plant
 
 __all__ = ["PlantArg", "load_plant_arg", "model_band", "boundary_poles", "is_model_document"]
@@ -79,17 +80,6 @@ def model_band(doc: Mapping[str, Any], source: str = "") -> tuple[float, float] 
         raise ModelError(f"{w}field fit.band_hz must be [low, high] in Hz with 0 < low < high "
                          f"(received {b!r}).")
     return float(b[0]), float(b[1])
-
-
-def boundary_poles(plant: Plant) -> tuple[int, int]:
-    """A model's poles at s = 0 and right of the imaginary axis (for the Nyquist count)."""
-    A = plant.state_space().A
-    if A.size == 0:
-        return 0, 0
-    ev = np.linalg.eigvals(A)
-    scale = max(float(np.max(np.abs(ev))), 1.0)
-    on = np.abs(ev) < 1e-9 * scale
-    return int(np.sum(on)), int(np.sum((ev.real > 1e-9 * scale) & ~on))
 
 
 def is_model_document(path: str | os.PathLike[str]) -> bool:
