@@ -80,8 +80,10 @@ def register(sub: Any) -> None:
 
 def _problem_options(p: Any) -> None:
     """The plants, the structure, the margins and the loop."""
-    p.add_argument("--plant", action="append", metavar="MODEL", default=[],
-                   help="a model document (model.json, any kind); repeat for several plants")
+    p.add_argument("--plant", action="append", metavar="PLANT", default=[],
+                   help="a model document (model.json, any kind) or measured FRF data (CSV, "
+                        ".mat, or FOLDER:y/u of a MIMO FRF folder); repeat for several plants "
+                        "(every bound holds on every one)")
     p.add_argument("--axis", default=None, metavar="NAME", action=Once,
                    help="the axis to tune of a coupled (multi-axis ss) plant document, e.g. x")
     p.add_argument("--structure", default="lag-lead", metavar="S",
@@ -128,7 +130,8 @@ def _method_options(p: Any) -> None:
                    help="points of the sweep")
     p.add_argument("--check", metavar="GAINS", default=None,
                    help="evaluate the controller of this gains document on the --plant models "
-                   "(margins at every crossing, crossover, Ms, stability) instead of tuning")
+                   "and data (margins at every crossing, crossover, Ms, stability) instead of "
+                   "tuning")
 
 
 def _design_options(p: Any) -> None:

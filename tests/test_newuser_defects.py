@@ -306,3 +306,28 @@ def test_a_closed_stdout_is_quiet_not_a_traceback(tmp_path):
     proc.stdout.close()
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141 and "Traceback" not in err, err
+
+
+# -- found by the new-user pass of 2026-12-23 evening (issue 21 item 6 / 17 item 6) ----------
+
+def test_a_time_series_given_as_an_frf_is_pointed_to_frf_estimate(cli, docs):
+    """A trajectory (or any record with a time column) where an FRF is expected: exit 2 naming
+    the column, and saying what the file is and which command makes an FRF of it."""
+    r = cli("frf", "info", docs["circle"])
+    assert r.code == 2
+    assert "unknown column 't'" in r.err and "time series" in r.err
+    assert "optnano frf estimate" in r.err and "Traceback" not in r.err
+
+
+def test_report_of_a_missing_folder_says_any_folder_of_documents(cli, tmp_path):
+    r = cli("report", tmp_path / "none")
+    assert r.code == 2 and "no such folder" in r.err and "folder of optnano documents" in r.err
+
+
+def test_tune_help_says_plant_takes_measured_data_too():
+    """``tune --plant`` takes an FRF file or a MIMO channel as well as a model document (the
+    help said "a model document" only, and --check "on the --plant models")."""
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    text = " ".join(sub.choices["tune"].format_help().split())
+    assert "measured FRF data (CSV, .mat, or FOLDER:y/u" in text
+    assert "on the --plant models and data" in text

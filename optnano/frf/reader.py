@@ -75,6 +75,9 @@ class FrfFile:
     file_quantity: Quantity | None = None
 
 
+#: header names of a time column (a time series given where an FRF is expected)
+_TIME_COLUMNS = ("t", "time", "time_s", "t_s")
+
 def _read_bytes(p: Path) -> bytes:
     if p.is_dir():
         raise DataError(f"{p}: is a folder; expected a CSV or .mat file of frequency-response data.")
@@ -137,8 +140,11 @@ def _header(line: str, row: int, source: str) -> tuple[list[str], ColumnSet]:
             raise DataError(f"{where}: header cell {j + 1} is empty; every column needs a name "
                             f"({_EXAMPLE}).")
         if name not in KNOWN_COLUMNS:
+            hint = (" A time column: this is a time series, not frequency-response data; "
+                    "estimate the FRF from it first (optnano frf estimate)."
+                    if name in _TIME_COLUMNS else "")
             raise DataError(f"{where}: unknown column {name!r}; known columns: "
-                            f"{', '.join(KNOWN_COLUMNS)}.")
+                            f"{', '.join(KNOWN_COLUMNS)}.{hint}")
         if names.index(name) != j:
             raise DataError(f"{where}: column {name!r} appears twice (header cells "
                             f"{names.index(name) + 1} and {j + 1}); each column may appear once.")

@@ -209,10 +209,11 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     t0 = time.perf_counter()
     path = Path(folder)
     if path.exists() and not path.is_dir():
-        raise InputError(f"{path}: is a file, not a folder (optnano report reads a folder that "
-                         "optnano run wrote).")
+        raise InputError(f"{path}: is a file, not a folder (optnano report reads a folder of "
+                         "optnano documents, such as one that optnano run wrote).")
     if not path.is_dir():
-        raise InputError(f"{path}: no such folder (optnano report reads a folder that optnano run wrote).")
+        raise InputError(f"{path}: no such folder (optnano report reads a folder of optnano "
+                         "documents, such as one that optnano run wrote).")
     for name in REPORT_FILES:
         check_writable(path / name)
     report = build_report(path, summary, command_line, problem)
