@@ -89,7 +89,7 @@ def run_case(case: dict[str, Any], repeat: int, structure: str = "lag-lead") -> 
     assert r is not None and r.discrete is not None
     chk = independent_check(case, r.discrete.sos)
     return {"hz": float(r.objective_value), "time_s": statistics.median(times),
-            "first_s": times[0], "cpu_s": statistics.median(cpu), "check": chk, "at_bounds": r.info.get("at_bounds", [])}
+            "first_s": times[0], "cpu_s": statistics.median(cpu), "check": chk, "at_bounds": r.info.at_bounds}
 
 
 def xy_cases(repeat: int) -> list[dict[str, Any]]:

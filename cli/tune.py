@@ -336,7 +336,7 @@ def _check_document(path: str) -> Any:
 def _print_design(result: Any) -> None:
     """The verified design figures in words (command noise, |C| at the bounds' frequencies,
     the rejection)."""
-    fig = result.info.get("noise", {}).get("design") or {}
+    fig = result.info.noise.get("design") or {}
     parts = []
     if "command_noise_rms" in fig:
         parts.append(f"command noise {fig['command_noise_rms']:.4g} rms from the sensor noise")
@@ -446,12 +446,12 @@ def _print_result(result: Any, out: Path) -> None:
                      f"{result.time_s:.2f} s; wrote {out}\n")
     _print_margins(result.margins)
     _print_design(result)
-    _print_beyond(result.info.get("beyond_band", []))
-    if result.info.get("plant_sign", 1) < 0:
+    _print_beyond(result.info.beyond_band)
+    if result.info.plant_sign < 0:
         sys.stderr.write("  note: the plant's low-frequency gain is negative, so the loop was "
                          "designed on -P and the controller's gain is negative (C P is the "
                          "loop designed; the parameters are those of -C)\n")
-    for text in bound_reasons(result.info.get("at_bounds", []),
-                              result.info.get("noise", {}).get("design"), result.margins,
+    for text in bound_reasons(result.info.at_bounds,
+                              result.info.noise.get("design"), result.margins,
                               result.loop.ts_s, result.blocks is not None):
         sys.stderr.write(f"  note: {text}\n")

@@ -68,7 +68,7 @@ def test_composition_reaches_its_reference_without_the_nlp(case: dict, compositi
     reference, reaches 0.97 of it by the design-grid evolution and climb, with no IPOPT solve."""
     res = tune([plant_from_dict(case["model"])], composition,
                Constraints(case["gm_db"], case["pm_deg"]), ts_s=case["ts_s"])
-    assert res.info["solves"] == 0
+    assert res.info.solves == 0
     _poles_below_nyquist(res, case["ts_s"])
     assert res.objective_value >= 0.97 * case["reference"][composition]["crossover_hz"]
     assert all(m.meets(case["gm_db"], case["pm_deg"], None) for m in res.margins)

@@ -14,6 +14,7 @@ from optnano.linsys.loop import LoopSpec
 from optnano.linsys.margins import LoopMargins
 from optnano.linsys.sampled import sample_plant
 from optnano.tune.check import check
+from optnano.tune.info import TuneInfo
 from optnano.tune.pareto import ParetoPoint, pareto
 from optnano.tune.result import TuneResult
 from optnano.tune.solver import SolverStatus
@@ -22,7 +23,7 @@ from optnano.tune.structures import SmcSpec, Structure, smc_plants
 from optnano.tune.tuner import Tuner, tune
 
 __all__ = [
-    "tune", "check", "pareto", "ParetoPoint", "Tuner", "TuneResult", "Constraints", "Objective",
+    "tune", "check", "pareto", "ParetoPoint", "Tuner", "TuneResult", "TuneInfo", "Constraints", "Objective",
     "Structure", "SmcSpec", "smc_plants", "Controller", "DiscreteController", "DiscreteMethod",
     "discretise", "LoopSpec", "LoopMargins", "sample_plant", "SolverStatus", "save_gains",
     "load_gains",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 
@@ -15,6 +15,7 @@ from optnano.tune.beyond import margin_dicts, summary_status
 from optnano.tune.solver import SolverStatus
 from optnano.tune.spec import Constraints, Objective
 from optnano.tune.design import DesignBounds
+from optnano.tune.info import TuneInfo
 from optnano.tune.structures.base import ControllerStructure, Structure
 from optnano.tune.structures.composition import Composition
 
@@ -55,8 +56,10 @@ class TuneResult:
         Wall time of the whole tuning, s.
     loop : LoopSpec
         Sample time and computation delay.
-    info : dict
-        Starts, solves, iterations, back-off rounds, noise figures.
+    info : TuneInfo
+        Starts, solves, iterations, back-off rounds, stage times, parameters on bounds,
+        noise figures, the loop beyond the fitted bands, the plants' sign
+        (``info.to_dict()``: the same as a plain dict).
     units : dict
         ``{"error": ..., "command": ...}``: the controller's input (the plants' output unit)
         and output (the plants' input unit).
@@ -74,7 +77,7 @@ class TuneResult:
     native_status: str
     time_s: float
     loop: LoopSpec
-    info: dict[str, Any] = field(default_factory=dict)
+    info: TuneInfo = field(default_factory=TuneInfo)
     units: dict[str, str] = field(default_factory=lambda: {"error": "m", "command": "V"})
     #: the composition's text and block list (compositions only)
     structure_text: str = ""
@@ -83,14 +86,12 @@ class TuneResult:
 
     @classmethod
     def from_candidate(cls, st: ControllerStructure, cand: Any, cons: Constraints, obj: Objective,
-                       loop: LoopSpec, info: dict[str, Any], time_s: float,
+                       loop: LoopSpec, info: TuneInfo, time_s: float,
                        design: DesignBounds | None = None) -> "TuneResult":
         """Assemble from the tuner's chosen candidate."""
         named = getattr(st, "named_gains", None)
         params = named(cand.x) if callable(named) else st.params_dict(cand.x)
-        full = dict(info)
-        full["noise"] = cand.noise
-        full["beyond_band"] = list(cand.beyond)
+        full = replace(info, noise=cand.noise, beyond_band=list(cand.beyond))
         blocks = st.blocks_document(cand.x) if isinstance(st, Composition) else None
         text = st.text if isinstance(st, Composition) else ""
         return cls(st.structure, params, cand.ctrl, cand.discrete, cand.margins, cons, obj,
@@ -105,8 +106,9 @@ class TuneResult:
 
     def to_dict(self) -> dict[str, Any]:
         """The gains document of the contract."""
-        noise = self.info.get("noise", {})
-        margins = margin_dicts(self.margins, self.info.get("beyond_band", []))
+        info = self.info
+        noise = info.noise
+        margins = margin_dicts(self.margins, info.beyond_band)
         out: dict[str, Any] = {
             "schema": GAINS_SCHEMA,
             "structure": self.structure_text or self.structure.value,
@@ -124,18 +126,18 @@ class TuneResult:
             "loop": {"ts": self.loop.ts_s, "compute_delay_samples": self.loop.compute_delay_samples,
                      "zoh": bool(self.loop.digital)},
             "solver": {"status": self.status_name, "ipopt_status": self.native_status,
-                       "time_s": float(self.time_s), "starts": self.info.get("starts"),
-                       "solves": self.info.get("solves"), "iterations": self.info.get("iterations"),
-                       "backoff_rounds": self.info.get("backoff_rounds"),
-                       "at_bounds": list(self.info.get("at_bounds", [])),
+                       "time_s": float(self.time_s), "starts": info.starts,
+                       "solves": info.solves, "iterations": info.iterations,
+                       "backoff_rounds": info.backoff_rounds,
+                       "at_bounds": list(info.at_bounds),
                        "verified": "dense grid + refined crossings + closed-loop poles"},
         }
-        if self.info.get("plant_sign", 1) < 0:
+        if info.plant_sign < 0:
             out["plant_sign"] = -1
             out["sign_note"] = ("the plants' low-frequency gain is negative: the loop was designed "
                                 "on -P and the controller's gain is negative (parameters are "
                                 "those of -C)")
-        status = summary_status(self.info.get("beyond_band", []))
+        status = summary_status(info.beyond_band)
         if status is not None:
             out["beyond_band"] = status
         if self.blocks is not None:

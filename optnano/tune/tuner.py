@@ -32,6 +32,7 @@ from optnano.tune.design import DesignBounds
 from optnano.tune.pattern import verified_pattern
 from optnano.tune.coarse import CoarseResult, global_starts, uses_grid_search
 from optnano.tune.evaluate import as_given, eased_gain, evaluate
+from optnano.tune.info import TuneInfo
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.measured import is_measured
 from optnano.tune.recover import back_off, low_gain_fallback
@@ -72,8 +73,8 @@ _T = TypeVar("_T")
 
 
 class _StageClock:
-    """Wall and CPU time per named stage of one solve (``info["stages_s"]``,
-    ``info["stages_cpu_s"]``: on a shared machine the CPU time is the stage's own cost)."""
+    """Wall and CPU time per named stage of one solve (``info.stages_s``,
+    ``info.stages_cpu_s``: on a shared machine the CPU time is the stage's own cost)."""
 
     def __init__(self) -> None:
         self.times: dict[str, float] = {}
@@ -148,7 +149,7 @@ class Tuner:
         return [(x, base.prewarp or wc) for x in st.from_lag_lead(base.x, order)]
 
     def solve(self, cons: Constraints, objective: Objective,
-              seeds: Sequence[Start] = ()) -> tuple[Candidate, dict[str, Any]]:
+              seeds: Sequence[Start] = ()) -> tuple[Candidate, TuneInfo]:
         """Best verified candidate for ``objective`` under ``cons`` (InfeasibleError if none).
 
         ``seeds`` are (parameters, prewarp rad/s) pairs tried first: each is verified as it
@@ -159,7 +160,7 @@ class Tuner:
             return self._solve(cons, objective, seeds)
 
     def _solve(self, cons: Constraints, objective: Objective,
-               seeds: Sequence[Start]) -> tuple[Candidate, dict[str, Any]]:
+               seeds: Sequence[Start]) -> tuple[Candidate, TuneInfo]:
         t0 = time.perf_counter()
         if objective is Objective.MIN_NOISE and not cons.bandwidth_hz:
             raise InputError("`objective` min-noise needs a required bandwidth (`bandwidth_hz`, Hz).")
@@ -181,15 +182,13 @@ class Tuner:
             cands += more
             if not any(c.feasible for c in cands):
                 cands += clock.run("fallback", lambda: self._fallback(local, cands, starts))
-        info = {"time_s": time.perf_counter() - t0, "iterations": local.iterations,
-                "solves": local.solves, "starts": len(seeds) + len(starts), "backoff_rounds": rounds,
-                "stages_s": dict(clock.times),
-                "stages_cpu_s": dict(clock.cpu)}
+        info = TuneInfo(time.perf_counter() - t0, local.iterations, local.solves,
+                        len(seeds) + len(starts), rounds, dict(clock.times), dict(clock.cpu))
         chosen = local.best(cands)
         if chosen is None:
             raise _infeasible(self.structure, cons, cands)
         check_bounded(local, chosen)
-        info["at_bounds"] = at_bounds(local, chosen)
+        info.at_bounds = at_bounds(local, chosen)
         return chosen, info
 
     # -- the stages of solve ------------------------------------------------------------------
@@ -449,7 +448,7 @@ def tune(plants: Sequence[Plant],
         result.controller = negate_controller(result.controller)
         if result.discrete is not None:
             result.discrete = negate_discrete(result.discrete)
-        result.info["plant_sign"] = -1
+        result.info.plant_sign = -1
     return result
 
 
