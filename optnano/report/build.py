@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
@@ -25,8 +25,8 @@ from optnano.report.rundir import RunFolder, load_run
 if TYPE_CHECKING:
     from optnano.report.pdfplace import Placement
 
-__all__ = ["build_report", "write_report", "draw_figures", "ReportFiles", "REPORT_FILES",
-           "DESIGN_SECTIONS"]
+__all__ = ["build_report", "write_report", "draw_figures", "ReportFiles", "ReportMemo",
+           "REPORT_FILES", "DESIGN_SECTIONS"]
 
 REPORT_FILES = ("report.html", "report.pdf")
 #: the sections whose figures show only what exists before the simulations (data and fit, the
@@ -50,6 +50,34 @@ class ReportFiles:
         return {"html": self.html.name, "pdf": self.pdf.name, "html_bytes": self.html_bytes,
                 "pdf_bytes": self.pdf_bytes, "figures": self.figures, "time_s": self.time_s,
                 "sections": list(self.sections)}
+
+
+@dataclass
+class ReportMemo:
+    """What one build of a folder's report read and computed from the design documents, kept
+    for the next build of the same folder while those documents are unchanged (``optnano run``
+    builds the report twice: its design figures while the simulations run, then the whole
+    report; the second build reuses the first's FRF, model, loop and trajectory tables).
+
+    Attributes
+    ----------
+    frf : FRF or None
+        ``frf.csv`` as read.
+    plant : Plant or None
+        ``model.json``'s plant.
+    loop : tuple or None
+        The loop curves, step responses and plants that could not be rebuilt (:func:`_loop`).
+    tables : dict
+        The trajectory tables, file name -> columns.
+    filled : bool
+        Whether a build has filled it.
+    """
+
+    frf: Any = None
+    plant: Any = None
+    loop: tuple[list[Any], list[Any], list[str]] | None = None
+    tables: dict[str, Any] = field(default_factory=dict)
+    filled: bool = False
 
 
 def _problem(run: RunFolder, given: Any = None) -> tuple[Any, str | None, str | None]:
@@ -114,7 +142,8 @@ def _provenance_now(now: dict[str, Any]) -> Section:
 
 
 def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
-                 command_line: Sequence[str] | None = None, problem: Any = None) -> Report:
+                 command_line: Sequence[str] | None = None, problem: Any = None,
+                 memo: ReportMemo | None = None) -> Report:
     """The report of a run folder (no file written).
 
     Parameters
@@ -128,6 +157,10 @@ def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         The command building the report (for provenance; default ``sys.argv``).
     problem : Problem, optional
         The loaded ``problem.yaml`` (``optnano run`` has it already); default: read it.
+    memo : ReportMemo, optional
+        Filled by this build when empty; when filled (by an earlier build of the same folder,
+        whose design documents have not changed since), its FRF, plant, loop and trajectory
+        tables are used instead of reading and computing them again.
     """
     from optnano.frf.reader import read_frf
     from optnano.plants.document import plant_from_dict
@@ -145,11 +178,16 @@ def build_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
     if sweep is not None:  # a sweep's folder: its section, by the same renderers
         now = provenance_record(None, None, command_line)
         return sweep_report(Path(folder), sweep, _provenance_now(now))
-    run = load_run(folder, summary)
+    memo = ReportMemo() if memo is None else memo
+    run = load_run(folder, summary, memo.tables)
     problem, problem_text, problem_error = _problem(run, problem)
-    frf = read_frf(run.frf_path) if run.frf_path is not None else None
-    plant = plant_from_dict(run.model, source=str(run.model_path)) if run.model else None
-    curves, steps, missing = _loop(run, plant, problem, frf)
+    if not memo.filled:
+        memo.frf = read_frf(run.frf_path) if run.frf_path is not None else None
+        memo.plant = plant_from_dict(run.model, source=str(run.model_path)) if run.model else None
+        memo.loop = _loop(run, memo.plant, problem, memo.frf)
+        memo.filled = True
+    frf, plant = memo.frf, memo.plant
+    curves, steps, missing = memo.loop or ([], [], [])
     units = (run.model or {}).get("units") or {}
     noise_units = f"{units.get('output', 'm')}/{units.get('input', 'V')}"
     # results first, then how they came about; the problem's inputs last
@@ -183,7 +221,8 @@ def _has_simulate() -> bool:
 
 def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
                  command_line: Sequence[str] | None = None, problem: Any = None,
-                 figures: Mapping[str, RenderedFigure] | None = None) -> ReportFiles:
+                 figures: Mapping[str, RenderedFigure] | None = None,
+                 memo: ReportMemo | None = None) -> ReportFiles:
     """Build the report of ``folder`` and write ``report.html`` and ``report.pdf`` into it.
 
     Both are rendered in memory first and then written atomically, so a failure leaves any
@@ -196,6 +235,9 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         Figures drawn already (figure key -> :class:`RenderedFigure`, e.g. by
         :func:`draw_figures` while the run was still simulating); the report's other figures
         are drawn here.
+    memo : ReportMemo, optional
+        What an earlier build of this folder's report read and computed (:func:`draw_figures`'s),
+        reused (see :func:`build_report`).
 
     Raises
     ------
@@ -215,7 +257,7 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
         raise InputError(f"{path}: no such folder (optnano report reads a folder that optnano run wrote).")
     for name in REPORT_FILES:
         check_writable(path / name)
-    report = build_report(path, summary, command_line, problem)
+    report = build_report(path, summary, command_line, problem, memo)
     have = {k: v for k, v in (figures or {}).items() if k in {b.key for b in report.figures()}}
     drawn = {**have, **render_figures([b for b in report.figures() if b.key not in have])}
     pages, placements, outline = render_pages(report)
@@ -231,7 +273,8 @@ def write_report(folder: str | os.PathLike[str], summary: dict[str, Any] | None 
 
 def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
                  problem: Any = None, sections: Sequence[str] = DESIGN_SECTIONS,
-                 png: Mapping[str, float] | None = None) -> dict[str, RenderedFigure]:
+                 png: Mapping[str, float] | None = None,
+                 memo: ReportMemo | None = None) -> dict[str, RenderedFigure]:
     """The figures of ``sections`` of the report of ``folder`` as it is now, drawn (those
     named in ``png``, figure key -> dots per inch, also as PNG).
 
@@ -239,7 +282,7 @@ def draw_figures(folder: str | os.PathLike[str], summary: dict[str, Any],
     documents they show (the data, the model, the gains, the trajectories) are complete by
     then and no longer change, so each figure is the one the finished report would draw.
     """
-    report = build_report(folder, summary, problem=problem)
+    report = build_report(folder, summary, problem=problem, memo=memo)
     blocks = [b for sec in report.sections if sec.key in sections for b in sec.blocks
               if isinstance(b, FigureBlock)]
     drawn = render_figures(blocks, png=png)

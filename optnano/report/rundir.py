@@ -241,7 +241,8 @@ def _mpc_note(path: Path, doc: dict[str, Any] | None) -> str | None:
     return None
 
 
-def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None) -> RunFolder:
+def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = None,
+             tables: dict[str, Table] | None = None) -> RunFolder:
     """Read every document of a folder.
 
     A folder ``optnano run`` wrote is read by its ``summary.json``; ``summary`` stands in for it
@@ -249,6 +250,9 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
     summary that lists the report).  Any other folder is read by content
     (:func:`optnano.report.discover.discover`): every model, gains and MPC document by its
     schema, FRF, trajectory and simulation CSVs by their headers.
+
+    ``tables``: the trajectory tables read already by an earlier load of the same folder (file
+    name -> columns; the files have not changed since), reused, and the ones read now added.
 
     Raises
     ------
@@ -265,7 +269,8 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
                          "documents).")
     if summary is None:
         summary = _optional_json(path / "summary.json", "a run summary (summary.json)")
-    run = _run_folder(path, summary) if summary is not None else _documents_folder(path)
+    run = (_run_folder(path, summary, {} if tables is None else tables) if summary is not None
+           else _documents_folder(path))
     note = _mpc_note(run.mpc_path, run.mpc) if run.mpc_path is not None else None
     if note:
         run.notes.append(note)
@@ -273,7 +278,7 @@ def load_run(folder: str | os.PathLike[str], summary: dict[str, Any] | None = No
     return run
 
 
-def _run_folder(path: Path, summary: dict[str, Any]) -> RunFolder:
+def _run_folder(path: Path, summary: dict[str, Any], tables: dict[str, Table]) -> RunFolder:
     """A folder optnano run wrote, read by the names it gives its documents."""
     run = RunFolder(path, summary,
                     model=_optional_json(path / "model.json", "a model document (model.json)"),
@@ -290,7 +295,9 @@ def _run_folder(path: Path, summary: dict[str, Any]) -> RunFolder:
         run.problem_path = path / "problem.yaml"
     for name in sorted(p.name for p in [*path.glob("trajectory_*.csv"),
                                         *path.glob("trajectory_*.npy")]):
-        run.trajectories[name] = read_columns(path / name)
+        if name not in tables:
+            tables[name] = read_columns(path / name)
+        run.trajectories[name] = tables[name]
     run.sims = _sim_runs(path, summary)
     exported = [*run.step("export").get("files", []),
                 *[f for f in run.step("mpc").get("files", []) if f.endswith((".h", ".c"))]]

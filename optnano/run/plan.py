@@ -14,7 +14,7 @@ from optnano.problem import Problem
 from optnano.run.checks import check_mpc_references, simulation_warnings
 from optnano.run.executor import Step
 from optnano.run.mpc import MpcDesign, mpc_design_step, mpc_runs
-from optnano.run.report import design_figures, report_step, stage_problem
+from optnano.run.report import DesignFigures, design_figures, report_step, stage_problem
 from optnano.run.result import StepResult
 from optnano.run.simulate import simulate_step
 from optnano.run.steps import (export_step, identify_step, measure_step, trajectory_step,
@@ -95,7 +95,7 @@ def design_steps(r: Results) -> list[StepResult]:
     return [r["measure"][1], r["identify"][1], r["tune"][1], r["export"], r["trajectory"]]
 
 
-def _figures(ctx: RunContext, r: Results) -> dict[str, Any]:
+def _figures(ctx: RunContext, r: Results) -> DesignFigures:
     return design_figures(ctx.problem, ctx.staging, design_steps(r), ctx.out_dir)
 
 
