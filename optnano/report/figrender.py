@@ -18,6 +18,7 @@ from typing import Iterable, Mapping
 
 from optnano.report.content import FigureBlock
 from optnano.report.corefonts import PDF_RC, core_texts, quiet_font_log
+from optnano.report.figreplay import svg_and_pdf
 
 __all__ = ["RenderedFigure", "render_figure", "render_figures", "compact_svg"]
 
@@ -62,20 +63,21 @@ def render_figure(block: FigureBlock, png_dpi: float | None = None) -> RenderedF
     with quiet_font_log():
         with matplotlib.rc_context(svg_rc):
             fig = block.draw(fig=None)
-            text = io.StringIO()
-            fig.savefig(text, format="svg", metadata={"Date": None})
-            png = None
-            if png_dpi is not None:
+        svg, pdf = svg_and_pdf(fig, svg_rc, pdf_rc)  # one drawing for both, where it can
+        png = None
+        if png_dpi is not None:
+            with matplotlib.rc_context(svg_rc):
                 raster = io.BytesIO()
                 fig.savefig(raster, format="png", dpi=png_dpi)
                 png = raster.getvalue()
-        with matplotlib.rc_context(pdf_rc):  # the same artists, drawn again by the PDF writer
-            core_texts(fig)
-            data = io.BytesIO()
-            fig.savefig(data, format="pdf", metadata={"CreationDate": None})
+        if pdf is None:  # the same artists, drawn again by the PDF writer
+            with matplotlib.rc_context(pdf_rc):
+                core_texts(fig)
+                data = io.BytesIO()
+                fig.savefig(data, format="pdf", metadata={"CreationDate": None})
+                pdf = data.getvalue()
     width, height = (float(v) for v in fig.get_size_inches())
-    return RenderedFigure(block.key, compact_svg(text.getvalue()), data.getvalue(), width, height,
-                          png)
+    return RenderedFigure(block.key, compact_svg(svg), pdf, width, height, png)
 
 
 def render_figures(blocks: Iterable[FigureBlock],
