@@ -152,7 +152,8 @@ def _record_svg(fig: Any, metadata: dict[str, Any]) -> tuple[str, _Recorder]:
 
     from optnano.report.corefonts import _figure_texts
 
-    FigureCanvasSVG(fig)._is_saving = True  # the figure's canvas, as savefig sets it
+    canvas: Any = FigureCanvasSVG(fig)  # the figure's canvas, as savefig switches to it
+    canvas._is_saving = True  # as savefig sets it (animated artists are drawn)
     out = io.StringIO()
     dpi = fig.dpi
     fig.dpi = 72  # the SVG's unit is the point
@@ -209,7 +210,8 @@ def _draw_live(artist: Any, renderer: Any) -> None:
 
     from optnano.report.corefonts import core_text
 
-    texts = [artist] if isinstance(artist, Text) else [*artist.get_texts(), artist.get_title()]
+    texts: list[Any] = ([artist] if isinstance(artist, Text)
+                        else [*artist.get_texts(), artist.get_title()])
     kept = [t._text for t in texts]
     for t in texts:
         t._text = core_text(t._text)
@@ -275,8 +277,7 @@ def _replay_pdf(fig: Any, calls: list[Call], metadata: dict[str, Any]) -> bytes:
     return out.getvalue()
 
 
-def svg_and_pdf(fig: Any, svg_rc: dict[str, Any],
-                pdf_rc: dict[str, Any]) -> tuple[str, bytes | None]:
+def svg_and_pdf(fig: Any, svg_rc: Any, pdf_rc: Any) -> tuple[str, bytes | None]:
     """``fig`` as SVG text (drawn in ``svg_rc``) and as a one-page PDF (in ``pdf_rc``) from the
     same drawing (see the module's docstring); None for the PDF when the figure holds what the
     replay does not cover (then draw it again for the PDF)."""
