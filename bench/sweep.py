@@ -134,7 +134,8 @@ def _cpu() -> float:
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def _sweep(spec: dict[str, Any], folder: Path, workers: int) -> dict[str, Any]:
+def _sweep(spec: dict[str, Any], folder: Path, workers: int,
+           require_ok: bool = True) -> dict[str, Any]:
     from optnano.sweep.api import run_sweep
 
     out = Path(tempfile.mkdtemp(dir=folder))
@@ -142,8 +143,9 @@ def _sweep(spec: dict[str, Any], folder: Path, workers: int) -> dict[str, Any]:
     run = run_sweep(spec, out, workers=workers, report=False)
     wall, cpu = time.perf_counter() - t0, _cpu() - c0
     eng = run.summary["engine"]
-    assert run.summary["ok"] == run.summary["points"], run.summary.get("failures")
-    return {"wall": wall, "cpu": cpu, **eng}
+    if require_ok:
+        assert run.summary["ok"] == run.summary["points"], run.summary.get("failures")
+    return {"wall": wall, "cpu": cpu, "ok": run.summary["ok"], **eng}
 
 
 def _empty_task_overhead(n: int = 200) -> float:
@@ -163,17 +165,44 @@ def _row(name: str, n: int, wall: float, cpu: float, loop: float) -> str:
             f"{cpu / n * 1e3:10.3f} {cpu / n / loop:7.2f}")
 
 
+def _tune_rows(folder: Path, points: int, total: int) -> None:
+    """The tune rows: ``points`` smc tunes on 2 workers (run, not extrapolated, when
+    ``points >= total``)."""
+    tune = _sweep(_spec(folder, points, None, ["tune"]), folder, 2, require_ok=False)
+    print(f"{'case':58s} {'points':>7s} {'wall s':>9s} {'cpu s':>9s} {'wall s/pt':>10s} "
+          f"{'cpu s/pt':>10s}")
+    print(f"{f'sweep tune (smc) points, 2 workers, {points} points run':58s} {points:7d} "
+          f"{tune['wall']:9.1f} {tune['cpu']:9.1f} {tune['wall'] / points:10.3f} "
+          f"{tune['cpu'] / points:10.3f}")
+    if points < total:
+        per = (tune["wall"] - tune.get("start_s", 0.0)) / points
+        print(f"tune points extrapolated to {total}: {per * total:.0f} s wall on 2 workers "
+              f"({per * 1e3:.0f} ms a point after the start, {tune['cpu'] / points:.2f} s CPU a "
+              "point; measured on the sample above, not run)")
+    else:
+        print(f"{points} tune points run: {tune['wall']:.1f} s wall on 2 workers including the "
+              f"cluster's start {tune.get('start_s', 0.0):.2f} s, {tune['cpu']:.1f} s CPU; "
+              f"{tune['ok']} of {points} points ok, batch {tune['batch']}, "
+              f"{tune['tasks']} tasks")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=10_000)
     ap.add_argument("--plain", type=int, default=100, help="points of the plain loop (a sample)")
     ap.add_argument("--scaling", type=int, default=2_000, help="points of the 1 / 2 worker runs")
-    ap.add_argument("--tune", type=int, default=24, help="tune points run (0: skip)")
+    ap.add_argument("--tune-points", "--tune", type=int, default=24, dest="tune",
+                    help="tune points run (0: skip; 1000: the issue's 1,000, ~25 min of CPU)")
     ap.add_argument("--tune-total", type=int, default=1_000, help="tune points extrapolated to")
+    ap.add_argument("--tune-only", action="store_true", help="only the tune rows")
     args = ap.parse_args()
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} "
           f"(1, 5, 15 min), {os.cpu_count()} cores")
     folder = Path(tempfile.mkdtemp(prefix="optnano-bench-sweep-"))
+    if args.tune_only:
+        _tune_rows(folder, args.tune, args.tune_total)
+        print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())} (1, 5, 15 min)")
+        return
     gains = _gains(folder)
     spec = lambda n, run=("simulate",): _spec(folder, n, gains, list(run))  # noqa: E731
     loop = _loop_time(spec(1))
@@ -196,11 +225,6 @@ def main() -> None:
                        (f"sweep LocalCluster 2 workers, {args.points} points (incl. start)",
                         args.points, big)):
         print(_row(name, n, r["wall"], r["cpu"], loop))
-    tune = None
-    if args.tune:
-        tune = _sweep(_spec(folder, args.tune, None, ["tune"]), folder, 2)
-        print(_row(f"sweep tune (smc) points, 2 workers, {args.tune} points", args.tune,
-                   tune["wall"], tune["cpu"], loop))
     over = (big["wall"] * 2 - big["work_s"]) / max(big["tasks"], 1)
     print(f"{args.points}-point sweep (the target: 10000 points < 15 s): {big['wall']:.1f} s wall "
           f"on 2 workers including the cluster's "
@@ -215,11 +239,8 @@ def main() -> None:
     print(f"engine overhead per task: {task * 1e3:.2f} ms (empty tasks), {over * 1e3:.1f} ms "
           f"(the {args.points}-point sweep: (wall x 2 - work) / tasks, start included); work "
           f"per task {big['work_s'] / max(big['tasks'], 1) * 1e3:.0f} ms")
-    if tune is not None and args.tune < args.tune_total:
-        per = (tune["wall"] - tune.get("start_s", 0.0)) / args.tune
-        print(f"tune points extrapolated to {args.tune_total}: {per * args.tune_total:.0f} s wall "
-              f"on 2 workers ({per * 1e3:.0f} ms a point after the start, {tune['cpu'] / args.tune:.2f}"
-              " s CPU a point; measured on the sample above, not run)")
+    if args.tune:
+        _tune_rows(folder, args.tune, args.tune_total)
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())} (1, 5, 15 min)")
 
 
