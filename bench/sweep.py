@@ -128,8 +128,12 @@ def _plain(spec: dict[str, Any], n: int, folder: Path) -> tuple[float, float]:
     return (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
 
-def _cpu() -> float:
-    """CPU seconds (user + system) of this process and its waited-for children."""
+def _cpu(who: int = -1) -> float:
+    """CPU seconds (user + system) of this process and its waited-for children (``who``:
+    ``resource.RUSAGE_SELF`` for this process alone)."""
+    if who == resource.RUSAGE_SELF:
+        me = resource.getrusage(who)
+        return me.ru_utime + me.ru_stime
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
@@ -139,13 +143,15 @@ def _sweep(spec: dict[str, Any], folder: Path, workers: int,
     from optnano.sweep.api import run_sweep
 
     out = Path(tempfile.mkdtemp(dir=folder))
-    c0, t0 = _cpu(), time.perf_counter()
+    c0, s0, t0 = _cpu(), _cpu(resource.RUSAGE_SELF), time.perf_counter()
     run = run_sweep(spec, out, workers=workers, report=False)
     wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    client = _cpu(resource.RUSAGE_SELF) - s0
     eng = run.summary["engine"]
     if require_ok:
         assert run.summary["ok"] == run.summary["points"], run.summary.get("failures")
-    return {"wall": wall, "cpu": cpu, "ok": run.summary["ok"], **eng}
+    return {"wall": wall, "cpu": cpu, "client_cpu": client, "ok": run.summary["ok"],
+            "points": run.summary["points"], **eng}
 
 
 def _empty_task_overhead(n: int = 200) -> float:
@@ -158,6 +164,11 @@ def _empty_task_overhead(n: int = 200) -> float:
         t0 = time.perf_counter()
         client.gather(client.map(abs, range(1000, 1000 + n)))
         return (time.perf_counter() - t0) / n * 2  # per task and worker
+
+
+def _rate(r: dict[str, Any]) -> float:
+    """Points a second after the cluster's start."""
+    return float(r["points"]) / max(r["wall"] - r.get("start_s", 0.0), 1e-9)
 
 
 def _row(name: str, n: int, wall: float, cpu: float, loop: float) -> str:
@@ -234,8 +245,14 @@ def main() -> None:
     print(f"plain loop extrapolated to {args.points} points: {plain * args.points:.1f} s wall "
           f"(sweep on 2 workers: {big['wall']:.1f} s, {plain * args.points / big['wall']:.2f}x "
           "faster)")
-    print(f"scaling 1 -> 2 workers ({args.scaling} points): {one['wall'] / two['wall']:.2f}x; "
-          f"batch {big['batch']} points, {big['tasks']} tasks")
+    print(f"scaling 1 -> 2 workers ({args.scaling} points): {one['wall'] / two['wall']:.2f}x "
+          f"wall (start included), {_rate(two) / _rate(one):.2f}x after the start; batch "
+          f"{big['batch']} points, {big['tasks']} tasks")
+    for name, r in (("1 worker", one), ("2 workers", two), (f"2 workers, {args.points} points", big)):
+        print(f"  {name}: CPU a point where it ran {r['work_cpu_s'] / r['points'] * 1e3:.3f} ms "
+              f"(wall {r['work_s'] / r['points'] * 1e3:.3f} ms: the rest is waiting for a core); "
+              f"the client's CPU {r['client_cpu']:.2f} s (scheduler, results, chunks), start "
+              f"{r.get('start_s', 0.0):.2f} s")
     print(f"engine overhead per task: {task * 1e3:.2f} ms (empty tasks), {over * 1e3:.1f} ms "
           f"(the {args.points}-point sweep: (wall x 2 - work) / tasks, start included); work "
           f"per task {big['work_s'] / max(big['tasks'], 1) * 1e3:.0f} ms")

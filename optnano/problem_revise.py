@@ -80,7 +80,9 @@ def _rebuild(section: Any, raw: dict[str, Any], node: Any, prefix: tuple[str, ..
             and isinstance(raw.get(name), dict)):
         raise LookupError(name)  # not the shape the base had: the whole section is re-read
     sub, sub_raw = _rebuild(child, raw[name], node[name], prefix[1:], f"{path}.{name}", ctx)
-    return dataclasses.replace(section, **{name: sub}), {**raw, name: sub_raw}
+    revised = getattr(section, "revised", None)  # a section that re-checks only the change
+    new = revised(**{name: sub}) if callable(revised) else dataclasses.replace(section, **{name: sub})
+    return new, {**raw, name: sub_raw}
 
 
 def revise_fields(problem: Any, doc: dict[str, Any], paths: Iterable[str]) -> Any:
@@ -118,11 +120,13 @@ def revise_fields(problem: Any, doc: dict[str, Any], paths: Iterable[str]) -> An
             for prefix in _prefixes(type(section), [p[1:] for p in split if p[0] == top]):
                 section, checked = _rebuild(section, checked, doc[top], prefix, top, ctx)
             sections[top], raw[top] = section, checked
-        if "plant" in tops:
-            build_system(raw["plant"], problem.path)
+        built = build_system(raw["plant"], problem.path) if "plant" in tops else None
     except Exception:  # noqa: BLE001 - refused here: the whole sections say why, as at load
         return None
-    return dataclasses.replace(
+    out = dataclasses.replace(
         problem, provenance={**problem.provenance, **ctx.provenance},
         units={**problem.units, **ctx.units}, plant_spec=raw["plant"], identify=raw["identify"],
         export=raw["export"], sections=sections, raw_sections=raw)
+    if built is not None:  # the plant built for the check serves the point's first use
+        out.keep_built(built)
+    return out

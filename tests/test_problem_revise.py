@@ -26,7 +26,8 @@ BASE = load_problem(PIEZO)
 DOC = read_yaml(PIEZO.read_text(), str(PIEZO))
 REL = VarySpec(uniform=[0.5, 1.5], relative=True)
 VARY = {"plant.x.m": REL, "plant.y.k": REL, "plant.c_xy": REL,
-        "stage.hysteresis.alpha": REL, "stage.sensor_noise_rms": REL}
+        "stage.hysteresis.alpha": REL, "stage.sensor_noise_rms": REL, "stage.creep.gamma": REL,
+        "stage.amplifier.gain": REL}
 
 
 def _both(params: dict[str, float]) -> tuple[object, object]:
@@ -85,3 +86,40 @@ def test_paths_outside_the_typed_sections_are_left_to_the_whole_sections():
     vary = {"tune.gm_db": VarySpec(list=[5.0, 7.0])}
     doc, _ = apply_point(DOC, {"tune.gm_db": 7.0}, vary, str(PIEZO))
     assert revise_fields(BASE, doc, ["tune.gm_db"]) is None  # the trajectories depend on tune
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(-0.5, 2.0), st.floats(-0.5, 2.0), st.sampled_from([None, "drop"]))
+def test_a_stage_section_revised_is_the_section_replaced(alpha, gamma, creep):
+    """``StageSection.revised`` (the settings re-converted for the changed field only) gives
+    the settings of ``dataclasses.replace`` (every field converted again), and refuses what it
+    refuses with the same message."""
+    import dataclasses
+
+    from optnano.errors import InputError
+
+    section = BASE.section("stage")
+    hy = dataclasses.replace(section.hysteresis, alpha=alpha)
+    changes = {"hysteresis": hy, "creep": None if creep else dataclasses.replace(
+        section.creep, gamma=gamma)}
+    try:
+        whole = dataclasses.replace(section, **changes)
+    except InputError as exc:
+        with pytest.raises(InputError) as got:
+            section.revised(**changes)
+        assert str(got.value) == str(exc)
+        return
+    fast = section.revised(**changes)
+    assert fast == whole
+    assert fast.settings() == whole.settings()
+    assert section.settings().hysteresis.alpha == BASE.section("stage").hysteresis.alpha
+
+
+def test_a_point_s_plant_built_for_its_check_is_given_once():
+    """The plant ``revise_fields`` builds to check a point serves the first ``system()`` and
+    the first ``plants()``; later calls build afresh (a caller may change what it is given)."""
+    fast, whole = _both({"plant.x.m": 1.25})
+    first, again = fast.system(), fast.system()  # type: ignore[attr-defined]
+    assert first is not again and first == again == whole.system()  # type: ignore[attr-defined]
+    p1, p2 = fast.plants(), fast.plants()  # type: ignore[attr-defined]
+    assert p1 is not p2 and p1 == p2 == whole.plants()  # type: ignore[attr-defined]

@@ -7,6 +7,7 @@ plant's input unit, V or A, or m for the position A/D; not converted).  The sect
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass
 from typing import Any
@@ -88,10 +89,41 @@ class StageSection:
         return cached  # type: ignore[no-any-return]
 
     def _build_settings(self) -> StageSettings:
-        def plain(v: Any) -> Any:
-            if dataclasses.is_dataclass(v) and not isinstance(v, type):
-                return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)
-                        if getattr(v, f.name) is not None}
-            return v
+        return StageSettings.from_dict(_plain(self), where="")
 
-        return StageSettings.from_dict(plain(self), where="")
+    def revised(self, **changes: Any) -> "StageSection":
+        """``dataclasses.replace(self, **changes)``, its settings built from this section's
+        with only the changed fields converted again (a sweep's point changes one
+        sub-section).  The same checks as building the whole settings: each field of
+        :meth:`StageSettings.from_dict` is converted from its own value alone, and the
+        settings have no check across fields.
+
+        Raises
+        ------
+        InputError
+            A changed value the settings refuse (the message names the field as
+            :meth:`settings` does).
+        """
+        converted = {}
+        for name, value in changes.items():
+            plain = _plain(value)
+            converted[name] = (StageSettings.convert_field(name, plain) if plain is not None
+                               else _DEFAULTS[name])
+        settings = dataclasses.replace(self.settings(), **converted)
+        new = copy.copy(self)  # frozen: the fields set as replace would, __post_init__'s
+        for name, value in changes.items():  # one check (the settings) done above
+            object.__setattr__(new, name, value)
+        new.__dict__["_settings"] = settings
+        return new
+
+
+def _plain(v: Any) -> Any:
+    """A section as the mapping :meth:`StageSettings.from_dict` reads (None fields left out)."""
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v)
+                if getattr(v, f.name) is not None}
+    return v
+
+
+#: each settings field's default (a section field given as None)
+_DEFAULTS = {f.name: getattr(StageSettings(), f.name) for f in dataclasses.fields(StageSettings)}

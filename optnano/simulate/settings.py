@@ -206,12 +206,21 @@ class StageSettings:
         InputError
             An unknown key (the message lists the known ones) or a value out of range.
         """
-        return _from_mapping(cls, values, where, {
-            "operating_point": _number, "dac": ConverterSettings.from_dict,
-            "amplifier": AmplifierSettings.from_dict, "hysteresis": HysteresisSettings.from_dict,
-            "creep": CreepSettings.from_dict, "adc": ConverterSettings.from_dict,
-            "sensor_noise_rms": lambda v, w: _number(v, w, 0.0),
-            "workspace": _workspace})
+        return _from_mapping(cls, values, where, _STAGE_FIELDS)
+
+    @classmethod
+    def convert_field(cls, name: str, value: Any, where: str = "") -> Any:
+        """One field's value as :meth:`from_dict` converts it (``where``: the enclosing
+        path, as given to :meth:`from_dict`).
+
+        Raises
+        ------
+        InputError
+            The value is out of range (or ``name`` is not a field).
+        """
+        if name not in _STAGE_FIELDS:
+            refuse_unknown_keys({name: value}, list(cls.known_keys()), where or "stage")
+        return _STAGE_FIELDS[name](value, f"{where}.{name}" if where else name)
 
     def ideal(self) -> "StageSettings":
         """The same operating point (and workspace, a limit of the mechanism) with every
@@ -228,3 +237,12 @@ class StageSettings:
         g = self.amplifier.gain
         a_lo, a_hi = self.amplifier.range
         return max(lo, a_lo / g), min(hi, a_hi / g)
+
+
+#: how :meth:`StageSettings.from_dict` converts each field (each from its own value alone)
+_STAGE_FIELDS: dict[str, Any] = {
+    "operating_point": _number, "dac": ConverterSettings.from_dict,
+    "amplifier": AmplifierSettings.from_dict, "hysteresis": HysteresisSettings.from_dict,
+    "creep": CreepSettings.from_dict, "adc": ConverterSettings.from_dict,
+    "sensor_noise_rms": lambda v, w: _number(v, w, 0.0),
+    "workspace": _workspace}

@@ -124,15 +124,16 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
     batches on the engine; each batch a chunk as it finishes."""
     rows: list[dict[str, Any]] = []
     info: dict[str, Any] = {"backend": engine.backend.value, "computed": len(todo),
-                            "skipped": done, "work_s": 0.0, "tasks": 0}
+                            "skipped": done, "work_s": 0.0, "work_cpu_s": 0.0, "tasks": 0}
     t0 = time.perf_counter()
 
-    def finished(batch_rows: list[dict[str, Any]], secs: float) -> None:
+    def finished(batch_rows: list[dict[str, Any]], secs: float, cpu: float) -> None:
         nonlocal done
         if store is not None:
             store.write_chunk(batch_rows)
         rows.extend(batch_rows)
         info["work_s"] += secs
+        info["work_cpu_s"] += cpu
         done += len(batch_rows)
         if progress is not None:
             progress(done, total)
@@ -141,11 +142,11 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
     # less than a point alone: a large sweep times a small batch, not one point
     pilot = todo[:1 + min(PILOT_MAX, max(1, len(todo) // 100))]
     if pilot:
-        first, _ = evaluate_batch(ev, pilot[:1])  # the first call loads what is loaded once
-        finished(first, 0.0)
+        first, _, _ = evaluate_batch(ev, pilot[:1])  # the first call loads what loads once
+        finished(first, 0.0, 0.0)
         if len(pilot) > 1:
-            second, secs = evaluate_batch(ev, pilot[1:])
-            finished(second, secs)
+            second, secs, cpu = evaluate_batch(ev, pilot[1:])
+            finished(second, secs, cpu)
             info["point_s"] = secs / (len(pilot) - 1)
     rest = todo[len(pilot):]
     workers = engine.n_workers() if engine.backend is not Backend.INPROCESS else 1
@@ -155,8 +156,8 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
     def started(facts: dict[str, Any]) -> None:
         info.update(facts)
 
-    for batch_rows, secs in run_batches(ev, rest, size, engine, started):
-        finished(batch_rows, secs)
+    for batch_rows, secs, cpu in run_batches(ev, rest, size, engine, started):
+        finished(batch_rows, secs, cpu)
         info["tasks"] += 1
     info["wall_s"] = time.perf_counter() - t0
     return rows, info

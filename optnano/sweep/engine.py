@@ -83,9 +83,11 @@ def _warm_worker() -> bool:
 
 
 Rows = list[dict[str, Any]]
+#: a finished batch: its rows, its wall time and CPU time where it ran, s
+Batch = tuple[Rows, float, float]
 
 
-def _inprocess(ev: Evaluator, batches: list[list[Point]]) -> Iterator[tuple[Rows, float]]:
+def _inprocess(ev: Evaluator, batches: list[list[Point]]) -> Iterator[Batch]:
     for b in batches:
         yield evaluate_batch(ev, b)
 
@@ -138,7 +140,7 @@ def _client(settings: EngineSettings) -> tuple[Any, Any]:
 
 
 def _distributed(ev: Evaluator, batches: list[list[Point]], settings: EngineSettings,
-                 started: Callable[[dict[str, Any]], None]) -> Iterator[tuple[Rows, float]]:
+                 started: Callable[[dict[str, Any]], None]) -> Iterator[Batch]:
     from distributed import as_completed
 
     t0 = time.perf_counter()
@@ -160,9 +162,9 @@ def _distributed(ev: Evaluator, batches: list[list[Point]], settings: EngineSett
 
 
 def run_batches(ev: Evaluator, points: list[Point], size: int, settings: EngineSettings,
-                started: Callable[[dict[str, Any]], None]) -> Iterator[tuple[Rows, float]]:
+                started: Callable[[dict[str, Any]], None]) -> Iterator[Batch]:
     """Every batch of ``points`` (``size`` a batch) on the backend, as each finishes: (its rows,
-    its time where it ran).  ``started`` is called with the backend's facts once it is up."""
+    its wall and CPU time where it ran).  ``started`` is called with the backend's facts once it is up."""
     batches = list(iter_batches(points, size))
     if not batches:
         return iter(())

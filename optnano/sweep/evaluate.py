@@ -287,8 +287,10 @@ def evaluate_point(ev: Evaluator, point: Point, keep: "re.Pattern[str]") -> dict
     return point_row(point, metrics, status, message, keep)
 
 
-def evaluate_batch(ev: Evaluator, points: list[Point]) -> tuple[list[dict[str, Any]], float]:
-    """Every point of a batch, in order; and the batch's time, s (where it ran).
+def evaluate_batch(ev: Evaluator,
+                   points: list[Point]) -> tuple[list[dict[str, Any]], float, float]:
+    """Every point of a batch, in order; the batch's wall time and CPU time, s (where it ran:
+    the CPU time of the process that ran it, so that a worker's share of a core is known).
 
     A sweep of fixed controllers simulates the batch's points in one compiled call
     (:mod:`optnano.sweep.batched`: the same rows); a co-design tunes point by point.
@@ -296,11 +298,11 @@ def evaluate_batch(ev: Evaluator, points: list[Point]) -> tuple[list[dict[str, A
     from optnano.sweep.batched import batchable, evaluate_batched
     from optnano.threads import one_blas_thread
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     keep = keep_filter(ev.spec.keep)
     with one_blas_thread():
         if batchable(ev):
             rows = evaluate_batched(ev, points, keep)
         else:
             rows = [evaluate_point(ev, p, keep) for p in points]
-    return rows, time.perf_counter() - t0
+    return rows, time.perf_counter() - t0, time.process_time() - c0
