@@ -23,7 +23,7 @@ from typing import Any
 from optnano import schema
 from optnano.errors import InputError, ModelError
 from optnano.plants.base import Plant
-from optnano.problem_plants import build_system, field_where, is_number
+from optnano.problem_plants import build_system, built_for, field_where, is_number
 from optnano.problem_sections import (
     PLANT_SECTIONS,
     ExportSection,
@@ -166,21 +166,7 @@ class Problem:
         """The full true system (a :class:`~optnano.plants.coupled.Coupled2DOF` for coupled2dof)."""
         if self.measured:
             self.plant()  # the measured plant's ModelError
-        return self._build()[0]
-
-    def keep_built(self, built: tuple[Plant, list[Plant]]) -> None:
-        """Keep what :func:`~optnano.problem_plants.build_system` gave for this problem's
-        ``plant_spec`` (a sweep's point builds it to check it): :meth:`system` and
-        :meth:`plants` return it the first time each is asked, then build afresh (a caller
-        may change the plants it is given)."""
-        self.__dict__["_built"] = (self.plant_spec, built, {"system", "plants"})
-
-    def _build(self, use: str = "system") -> tuple[Plant, list[Plant]]:
-        kept = self.__dict__.get("_built")
-        if kept is not None and kept[0] is self.plant_spec and use in kept[2]:
-            kept[2].discard(use)
-            return kept[1]  # type: ignore[no-any-return]
-        return build_system(self.plant_spec, self.path)
+        return built_for(self, "system")[0]
 
     @property
     def measured(self) -> bool:
@@ -192,7 +178,7 @@ class Problem:
         none for a measured plant."""
         if self.measured:
             return []
-        return self._build("plants")[1]
+        return built_for(self, "plants")[1]
 
     def plant_labels(self) -> list[str]:
         """Names of :meth:`plants`, in order (axes, or Y operating points)."""

@@ -128,3 +128,20 @@ def build_system(spec: Mapping[str, Any], path: str) -> tuple[Plant, list[Plant]
     except ModelError as exc:
         msg = str(exc)
         raise ModelError(msg if msg.startswith(path) else f"{path}: plant: {msg}") from None
+
+
+def keep_built(problem: Any, built: tuple[Plant, list[Plant]]) -> None:
+    """Keep what :func:`build_system` gave for ``problem.plant_spec`` (a sweep's point builds
+    it to check it): the problem's first ``system()`` and first ``plants()`` return it, later
+    calls build afresh (a caller may change the plants it is given)."""
+    problem.__dict__["_built"] = (problem.plant_spec, built, {"system", "plants"})
+
+
+def built_for(problem: Any, use: str) -> tuple[Plant, list[Plant]]:
+    """``build_system(problem.plant_spec, problem.path)``, or what :func:`keep_built` kept for
+    this ``use`` (``system`` or ``plants``), once."""
+    kept = problem.__dict__.get("_built")
+    if kept is not None and kept[0] is problem.plant_spec and use in kept[2]:
+        kept[2].discard(use)
+        return kept[1]  # type: ignore[no-any-return]
+    return build_system(problem.plant_spec, problem.path)

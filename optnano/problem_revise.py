@@ -24,7 +24,7 @@ import typing
 from typing import Any, Iterable, Union
 
 from optnano import schema
-from optnano.problem_plants import build_system
+from optnano.problem_plants import build_system, keep_built
 from optnano.schema import Context, Sourcing
 
 __all__ = ["revise_fields", "FIELD_SECTIONS"]
@@ -128,5 +128,5 @@ def revise_fields(problem: Any, doc: dict[str, Any], paths: Iterable[str]) -> An
         units={**problem.units, **ctx.units}, plant_spec=raw["plant"], identify=raw["identify"],
         export=raw["export"], sections=sections, raw_sections=raw)
     if built is not None:  # the plant built for the check serves the point's first use
-        out.keep_built(built)
+        keep_built(out, built)
     return out

@@ -18,7 +18,7 @@ import pyarrow as pa
 
 from optnano.errors import InputError
 from optnano.problem import Problem, bundled_problem_path, load_problem
-from optnano.sweep.engine import Backend, EngineSettings, batch_size, run_batches
+from optnano.sweep.engine import Backend, Engine, EngineSettings, batch_size, run_batches
 from optnano.sweep.evaluate import Design, Evaluator, design_base, evaluate_batch
 from optnano.sweep.points import Point, base_hash, make_points
 from optnano.sweep.spec import SweepSpec, VarySpec, check_sweep_spec, load_sweep_spec, spec_fingerprint
@@ -118,12 +118,12 @@ def _references(s: _Setup) -> list[tuple[str, Any]]:
 
 
 def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
-             engine: EngineSettings, total: int, done: int,
+             engine: Engine, total: int, done: int,
              progress: Progress | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Every point of ``todo``: two in this process first (they time a point), the rest in
     batches on the engine; each batch a chunk as it finishes."""
     rows: list[dict[str, Any]] = []
-    info: dict[str, Any] = {"backend": engine.backend.value, "computed": len(todo),
+    info: dict[str, Any] = {"backend": engine.settings.backend.value, "computed": len(todo),
                             "skipped": done, "work_s": 0.0, "work_cpu_s": 0.0, "tasks": 0}
     t0 = time.perf_counter()
 
@@ -149,7 +149,8 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
             finished(second, secs, cpu)
             info["point_s"] = secs / (len(pilot) - 1)
     rest = todo[len(pilot):]
-    workers = engine.n_workers() if engine.backend is not Backend.INPROCESS else 1
+    inproc = engine.settings.backend is Backend.INPROCESS
+    workers = 1 if inproc else engine.settings.n_workers()
     size = ev.spec.batch or batch_size(info.get("point_s", 0.05), len(rest), workers)
     info["batch"] = size
 
@@ -163,7 +164,7 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
     return rows, info
 
 
-def _one_sweep(s: _Setup, design: Design | None, out: Path | None, engine: EngineSettings,
+def _one_sweep(s: _Setup, design: Design | None, out: Path | None, engine: Engine,
                progress: Progress | None, tag: str = "") -> SweepRun:
     t0 = time.perf_counter()
     ev = Evaluator(s.spec, s.vary, s.base, s.base_doc, design, _references(s), s.where)
@@ -191,6 +192,24 @@ def _one_sweep(s: _Setup, design: Design | None, out: Path | None, engine: Engin
     return SweepRun(table, doc, out)
 
 
+def _sweeps(s: _Setup, folder: Path | None, engine: Engine,
+            progress: Progress | None) -> SweepRun:
+    """The sweep, and the robust re-tune's sweep when the file asks for it."""
+    design = design_base(s.spec, s.base, s.gains)
+    run = _one_sweep(s, design, folder, engine, progress)
+    if s.spec.robust is not None and design is not None:
+        from optnano.sweep.robust import robust_design
+
+        rdesign, chosen = robust_design(s, design, run.table)
+        rout = folder / "robust" if folder is not None else None
+        run.robust = _one_sweep(s, rdesign, rout, engine, progress, tag="-robust")
+        run.summary["robust"] = {"metric": s.spec.robust.metric, "tuned_on": chosen,
+                                 "metrics": run.robust.summary["metrics"],
+                                 "ok": run.robust.summary["ok"],
+                                 "failed": run.robust.summary["failed"]}
+    return run
+
+
 def run_sweep(spec: Any, out: str | os.PathLike[str] | None = None,
               scheduler: str | None = None, workers: int | None = None,
               progress: Progress | None = None, report: bool = True) -> SweepRun:
@@ -213,18 +232,8 @@ def run_sweep(spec: Any, out: str | os.PathLike[str] | None = None,
     folder = Path(out) if out is not None else None
     if folder is not None and folder.exists() and not folder.is_dir():
         raise InputError(f"{folder}: exists and is not a folder; `out` names a folder.")
-    design = design_base(s.spec, s.base, s.gains)
-    run = _one_sweep(s, design, folder, engine, progress)
-    if s.spec.robust is not None and design is not None:
-        from optnano.sweep.robust import robust_design
-
-        rdesign, chosen = robust_design(s, design, run.table)
-        rout = folder / "robust" if folder is not None else None
-        run.robust = _one_sweep(s, rdesign, rout, engine, progress, tag="-robust")
-        run.summary["robust"] = {"metric": s.spec.robust.metric, "tuned_on": chosen,
-                                 "metrics": run.robust.summary["metrics"],
-                                 "ok": run.robust.summary["ok"],
-                                 "failed": run.robust.summary["failed"]}
+    with Engine(engine) as eng:  # the cluster starts now, beside the base's design
+        run = _sweeps(s, folder, eng, progress)
     if folder is not None:
         atomic_write(folder / "summary.json",
                      json.dumps(to_jsonable(run.summary), indent=2, allow_nan=False) + "\n")

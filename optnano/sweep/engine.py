@@ -14,6 +14,7 @@ from __future__ import annotations
 import enum
 import logging
 import os
+import threading
 import time
 import warnings
 from dataclasses import dataclass
@@ -23,7 +24,7 @@ from optnano.errors import InputError
 from optnano.sweep.evaluate import Evaluator, evaluate_batch
 from optnano.sweep.points import Point, iter_batches
 
-__all__ = ["Backend", "EngineSettings", "run_batches", "batch_size", "check_scheduler",
+__all__ = ["Backend", "Engine", "EngineSettings", "run_batches", "batch_size", "check_scheduler",
            "TASK_TARGET_S"]
 
 #: the work a task should carry: the engine costs about 2 ms a task (0.4 % of this), and the
@@ -139,36 +140,96 @@ def _client(settings: EngineSettings) -> tuple[Any, Any]:
     return cluster, Client(cluster)
 
 
-def _distributed(ev: Evaluator, batches: list[list[Point]], settings: EngineSettings,
+class Engine:
+    """The backend of one sweep command, started once: its cluster starts in a background
+    thread as soon as the sweep begins (while this process designs the base controllers and
+    times its pilot points) and serves every sweep of the command (the nominal one and the
+    robust re-tune's).  Use as a context manager; :meth:`connect` waits for it."""
+
+    def __init__(self, settings: EngineSettings) -> None:
+        self.settings = settings
+        self.facts: dict[str, Any] = {"backend": settings.backend.value, "start_s": 0.0,
+                                      "workers": 0}
+        self._thread: threading.Thread | None = None
+        self._made: tuple[Any, Any] | None = None
+        self._error: BaseException | None = None
+        self._t0 = time.perf_counter()
+
+    def __enter__(self) -> "Engine":
+        if self.settings.backend is not Backend.INPROCESS:
+            self._t0 = time.perf_counter()
+            self._thread = threading.Thread(target=self._start, name="optnano-sweep-cluster",
+                                            daemon=True)
+            self._thread.start()
+        return self
+
+    def _start(self) -> None:
+        try:
+            cluster, client = _client(self.settings)
+            self._made = (cluster, client)
+            client.run(_warm_worker)
+            self.facts.update(start_s=time.perf_counter() - self._t0,
+                              workers=len(client.scheduler_info()["workers"]))
+        except BaseException as exc:  # noqa: BLE001 - raised where the client is asked for
+            self._error = exc
+
+    def connect(self) -> Any:
+        """The Dask client, once the cluster is up (the time waited is ``facts["waited_s"]``).
+
+        Raises
+        ------
+        InputError
+            The scheduler cannot be reached.
+        """
+        if self._thread is None:
+            raise RuntimeError("the engine runs in process, or was not entered.")
+        t0 = time.perf_counter()
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        assert self._made is not None
+        if "waited_s" in self.facts:  # a later sweep of the command: the same cluster
+            self.facts.update(start_s=0.0, waited_s=0.0, reused=True)
+        else:
+            self.facts["waited_s"] = time.perf_counter() - t0
+        return self._made[1]
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._thread is not None:
+            self._thread.join()
+        if self._made is not None:
+            cluster, client = self._made
+            client.close()
+            if cluster is not None:
+                cluster.close()
+            self._made = None
+
+
+def _distributed(ev: Evaluator, batches: list[list[Point]], engine: Engine,
                  started: Callable[[dict[str, Any]], None]) -> Iterator[Batch]:
     from distributed import as_completed
 
-    t0 = time.perf_counter()
-    cluster, client = _client(settings)
+    client = engine.connect()
+    started(dict(engine.facts))
+    shared = client.scatter(ev, broadcast=True, hash=False)
+    futures = [client.submit(evaluate_batch, shared, b, pure=False, retries=3) for b in batches]
     try:
-        client.run(_warm_worker)
-        started({"backend": settings.backend.value, "start_s": time.perf_counter() - t0,
-                 "workers": len(client.scheduler_info()["workers"])})
-        shared = client.scatter(ev, broadcast=True, hash=False)
-        futures = [client.submit(evaluate_batch, shared, b, pure=False, retries=3)
-                   for b in batches]
         for fut in as_completed(futures):
             yield fut.result()
             fut.release()
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        client.cancel(futures)
 
 
-def run_batches(ev: Evaluator, points: list[Point], size: int, settings: EngineSettings,
+def run_batches(ev: Evaluator, points: list[Point], size: int, engine: Engine,
                 started: Callable[[dict[str, Any]], None]) -> Iterator[Batch]:
-    """Every batch of ``points`` (``size`` a batch) on the backend, as each finishes: (its rows,
-    its wall and CPU time where it ran).  ``started`` is called with the backend's facts once it is up."""
+    """Every batch of ``points`` (``size`` a batch) on the engine, as each finishes: (its rows,
+    its wall and CPU time where it ran).  ``started`` is called with the backend's facts once
+    it is up."""
     batches = list(iter_batches(points, size))
     if not batches:
         return iter(())
-    if settings.backend is Backend.INPROCESS:
+    if engine.settings.backend is Backend.INPROCESS:
         started({"backend": Backend.INPROCESS.value, "start_s": 0.0, "workers": 0})
         return _inprocess(ev, batches)
-    return _distributed(ev, batches, settings, started)
+    return _distributed(ev, batches, engine, started)
