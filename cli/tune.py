@@ -81,8 +81,10 @@ def register(sub: Any) -> None:
 
 def _problem_options(p: Any) -> None:
     """The plants, the structure, the margins and the loop."""
-    p.add_argument("--plant", action="append", metavar="MODEL", default=[],
-                   help="a model document (model.json, any kind); repeat for several plants")
+    p.add_argument("--plant", action="append", metavar="PLANT", default=[],
+                   help="a model document (model.json, any kind) or measured FRF data (CSV, "
+                        ".mat, or FOLDER:y/u of a MIMO FRF folder); repeat for several plants "
+                        "(every bound holds on every one)")
     p.add_argument("--axis", default=None, metavar="NAME", action=Once,
                    help="the axis to tune of a coupled (multi-axis ss) plant document, e.g. x")
     p.add_argument("--structure", default="lag-lead", metavar="S",
@@ -132,7 +134,8 @@ def _method_options(p: Any) -> None:
                    help="points of the sweep")
     p.add_argument("--check", metavar="GAINS", default=None,
                    help="evaluate the controller of this gains document on the --plant models "
-                   "(margins at every crossing, crossover, Ms, stability) instead of tuning")
+                   "and data (margins at every crossing, crossover, Ms, stability) instead of "
+                   "tuning")
 
 
 def _design_options(p: Any) -> None:
@@ -292,6 +295,8 @@ def _run_check(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(f"optnano tune --check {args.check}:\n")
         _print_check(result)
+    for w in result.warnings:
+        sys.stderr.write(f"  warning: {w}\n")
     if misses:
         raise SolveError(f"{args.check}: " + "; ".join(x.text for x in misses) + ".")
     return 0
@@ -366,11 +371,6 @@ def _structure(args: argparse.Namespace) -> tuple[Any, Any]:
     return make_structure(text, poles_beyond_nyquist=args.poles_beyond_nyquist), None
 
 
-def is_composition_structure(structure: Any) -> bool:
-    """Whether ``--structure`` gave a composition (or a block list)."""
-    return isinstance(structure, Composition)
-
-
 def _check_document(path: str) -> Any:
     """The gains document, or the controller of a block list, to check."""
     from optnano.jsonable import read_json
@@ -384,7 +384,7 @@ def _check_document(path: str) -> Any:
 def _print_design(result: Any) -> None:
     """The verified design figures in words (command noise, |C| at the bounds' frequencies,
     the rejection)."""
-    fig = result.info.get("noise", {}).get("design") or {}
+    fig = result.info.noise.get("design") or {}
     parts = []
     if "command_noise_rms" in fig:
         parts.append(f"command noise {fig['command_noise_rms']:.4g} rms from the sensor noise")
@@ -451,7 +451,7 @@ def run(args: argparse.Namespace) -> int:
     design = _design(args, rejection_hz, objective)
     structure, start = _structure(args)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
-    if args.pareto and is_composition_structure(structure):
+    if args.pareto and isinstance(structure, Composition):  # a composition or a block list
         return run_front(args, plants, names, bands, structure, cons, design)
     if args.pareto:
         return run_pareto(args, plants, names, structure, cons, smc)
@@ -481,15 +481,15 @@ def _print_result(result: Any, out: Path) -> None:
                      f"{result.time_s:.2f} s; wrote {out}\n")
     _print_margins(result.margins)
     _print_design(result)
-    _print_beyond(result.info.get("beyond_band", []))
-    if result.info.get("plant_sign", 1) < 0:
+    _print_beyond(result.info.beyond_band)
+    if result.info.plant_sign < 0:
         sys.stderr.write("  note: the plant's low-frequency gain is negative, so the loop was "
                          "designed on -P and the controller's gain is negative (C P is the "
                          "loop designed; the parameters are those of -C)\n")
-    for text in design_notes(result.design, result.info.get("noise", {}).get("design") or {},
+    for text in design_notes(result.design, result.info.noise.get("design") or {},
                              result.structure.value == Structure.SMC.value):
         sys.stderr.write(f"  note: {text}\n")
-    for text in bound_reasons(result.info.get("at_bounds", []),
-                              result.info.get("noise", {}).get("design"), result.margins,
+    for text in bound_reasons(result.info.at_bounds,
+                              result.info.noise.get("design"), result.margins,
                               result.loop.ts_s, result.blocks is not None):
         sys.stderr.write(f"  note: {text}\n")

@@ -23,7 +23,7 @@ from typing import Any
 from optnano import schema
 from optnano.errors import InputError, ModelError
 from optnano.plants.base import Plant
-from optnano.problem_plants import build_system, field_where, is_number
+from optnano.problem_plants import build_system, built_for, field_where, is_number
 from optnano.problem_sections import (
     PLANT_SECTIONS,
     ExportSection,
@@ -166,7 +166,7 @@ class Problem:
         """The full true system (a :class:`~optnano.plants.coupled.Coupled2DOF` for coupled2dof)."""
         if self.measured:
             self.plant()  # the measured plant's ModelError
-        return build_system(self.plant_spec, self.path)[0]
+        return built_for(self, "system")[0]
 
     @property
     def measured(self) -> bool:
@@ -178,7 +178,7 @@ class Problem:
         none for a measured plant."""
         if self.measured:
             return []
-        return build_system(self.plant_spec, self.path)[1]
+        return built_for(self, "plants")[1]
 
     def plant_labels(self) -> list[str]:
         """Names of :meth:`plants`, in order (axes, or Y operating points)."""

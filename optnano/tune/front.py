@@ -63,7 +63,7 @@ class FrontPoint:
 
 
 def _point(cap: float | None, res: TuneResult, sigma: float) -> FrontPoint:
-    fig = res.info.get("noise", {}).get("design") or {}
+    fig = res.info.noise.get("design") or {}
     ms = res.margins
     return FrontPoint(cap, True, float(min(m.crossover_hz for m in ms)),
                       float(fig["command_noise_per_unit"]) * sigma,
