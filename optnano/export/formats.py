@@ -277,7 +277,8 @@ def export_many(gains_path: str | os.PathLike[str] | Mapping[str, Any],
                 targets: Sequence[tuple[str | os.PathLike[str], ExportFormat | None]],
                 name: str = DEFAULT_NAME,
                 plants: Mapping[str, Any] | None = None,
-                smc_linear: bool = False) -> list[ExportResult]:
+                smc_linear: bool = False,
+                verified: Sequence[Any] | None = None) -> list[ExportResult]:
     """Read a gains document once, re-verify it once, and write every export of it.
 
     Parameters
@@ -290,6 +291,10 @@ def export_many(gains_path: str | os.PathLike[str] | Mapping[str, Any],
         order, each atomically.  Every path is checked writable before anything is written.
     name, plants, smc_linear
         As for :func:`export_gains`.
+    verified : sequence of LoopMargins, optional
+        The margins of the document's controller on ``plants`` as the tuner verified them in
+        this process (``optnano run`` hands on its tune step's): taken as the re-verification
+        (:func:`optnano.export.recheck.check_gains`).
 
     Raises
     ------
@@ -313,7 +318,7 @@ def export_many(gains_path: str | os.PathLike[str] | Mapping[str, Any],
     if smc_linear and gains.structure != "smc":
         raise InputError(f"{src}: smc_linear asks for an smc document's linear equivalent; this "
                          f"document's structure is {gains.structure!r}.")
-    check = check_gains(gains, plants)  # once: every format documents the same re-verification
+    check = check_gains(gains, plants, verified)  # once: every format documents the same re-verification
     texts = [render(gains, fmt, name, check, smc_linear) for _, fmt in outs]
     law = "smc" if gains.structure == "smc" and not smc_linear else "sections"
     results = []

@@ -23,7 +23,7 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -139,12 +139,17 @@ def _compare(recorded: dict[str, float], m: LoopMargins) -> list[str]:
     return out
 
 
-def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None) -> ExportCheck:
+def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None,
+                verified: Sequence[LoopMargins] | None = None) -> ExportCheck:
     """Re-verify the sections and, where the plants can be found, the margins of ``gains``.
 
     ``plants`` (optional) maps the plant names the margins record to the plant models the gains
     were tuned on (what :func:`optnano.run.run_pipeline` passes); other names are looked
-    up as model documents beside the gains document.
+    up as model documents beside the gains document.  ``verified`` (optional): the margins of
+    the document's controller on ``plants``, by plant name, as the tuner's verifier computed
+    them in this process (``optnano run``: the document is the tuner's own, not a file that
+    could have been edited); when it names every plant found, they are the re-verification
+    (the same verifier on the same controller and plants) instead of running it again.
     """
     given = dict(plants or {})
     text, match = _sections_check(gains)
@@ -160,11 +165,15 @@ def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None) -
         found.append(mg)
         models.append(plant)
     margins: list[LoopMargins] = []
-    if models:
+    known = {m.plant: m for m in verified or ()}
+    if models and all(mg.plant in known for mg in found):
+        margins = [known[mg.plant] for mg in found]
+    elif models:
         loop = LoopSpec(gains.discrete.ts_s if gains.discrete is not None else None,
                         gains.compute_delay_samples)
         margins = verify_controller(gains.controller, models, [m.plant for m in found], loop,
                                     discrete=gains.discrete)
+    if models:
         for mg, m in zip(found, margins):
             diffs = _compare(mg.values, m)
             if mg.stable is not None and mg.stable != m.stable:

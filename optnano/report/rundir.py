@@ -100,6 +100,24 @@ class RunFolder:
 
 def read_columns(path: Path, max_rows: int | None = None) -> Table:
     """A numeric CSV with one header row (``#`` lines are comments), or a ``.npy`` table of
+    named columns, as name -> column; a simulation table that this process wrote is not parsed
+    again (what its writer kept: the same numbers, :meth:`optnano.simulate.result.SimResult.
+    to_csv`).
+
+    Raises
+    ------
+    ModelError
+        The file is unreadable, has no header, or a value is not a number.
+    """
+    if max_rows is None:
+        from optnano.simulate.filecache import TABLE_KIND, by_file
+
+        return dict(by_file(TABLE_KIND, path, lambda: _read_columns(path)))
+    return _read_columns(path, max_rows)
+
+
+def _read_columns(path: Path, max_rows: int | None = None) -> Table:
+    """A numeric CSV with one header row (``#`` lines are comments), or a ``.npy`` table of
     named columns (:mod:`optnano.npytable`: large trajectories and simulations), as name ->
     column.
 

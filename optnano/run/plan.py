@@ -51,7 +51,7 @@ def _tune(ctx: RunContext, r: Results) -> tuple[dict[str, Any], StepResult]:
 
 def _export(ctx: RunContext, r: Results) -> StepResult:
     doc, tuned = r["tune"]
-    return export_step(ctx.problem, ctx.staging, tuned.models, gains=doc)
+    return export_step(ctx.problem, ctx.staging, tuned.models, gains=doc, verified=tuned.verified)
 
 
 def _trajectory(ctx: RunContext, r: Results) -> StepResult:

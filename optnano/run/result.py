@@ -21,6 +21,9 @@ class StepResult:
     models: dict[str, Any] = field(default_factory=dict)
     #: (name, plant) pairs the step's figure shows (tune: the loop figure's); not in the summary
     loops: list[tuple[str, Any]] = field(default_factory=list)
+    #: tune: the margins the tuner verified for its controller on ``models`` (LoopMargins),
+    #: which export takes as its re-verification (the document is the tuner's, not edited)
+    verified: list[Any] = field(default_factory=list)
 
 
 @dataclass

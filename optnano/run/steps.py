@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 from optnano.errors import ModelError
 from optnano.jsonable import to_jsonable
@@ -241,7 +241,7 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path,
     models = ({n: p for n, p in zip(margin_names, tuned_on) if not is_measured(p)}
               if len(margin_names) == len(tuned_on) else {})  # export re-checks the models
     return doc, StepResult("tune", summary, ["gains.json", "loop.png"], time.perf_counter() - t0,
-                           models, list(zip(names, plants)))
+                           models, list(zip(names, plants)), list(result.margins))
 
 
 def _check_on_data(doc: Mapping[str, Any], plants: list[Plant],
@@ -275,10 +275,13 @@ def _check_on_data(doc: Mapping[str, Any], plants: list[Plant],
 
 def export_step(problem: Problem, staging: Path,
                 plants: dict[str, Plant] | None = None,
-                gains: Mapping[str, Any] | None = None) -> StepResult:
+                gains: Mapping[str, Any] | None = None,
+                verified: Sequence[Any] | None = None) -> StepResult:
     """Export the gains for a real controller: C header and coefficient files; ``plants``
     (name -> model, the plants the gains were tuned on) lets export re-check the margins;
-    ``gains``: the tune step's document (default: ``staging/gains.json``, read)."""
+    ``gains``: the tune step's document (default: ``staging/gains.json``, read); ``verified``:
+    the margins the tuner verified for that document's controller on ``plants`` in this run,
+    taken as export's re-verification instead of computing them again."""
     from optnano.export import ExportFormat, export_many
 
     t0 = time.perf_counter()
@@ -294,7 +297,8 @@ def export_step(problem: Problem, staging: Path,
     # one read and one re-verification of the gains for every format
     done = export_many(gains if gains is not None else staging / "gains.json",
                        [(staging / out, ExportFormat(fmt)) for out, fmt in
-                        zip(files, spec.get("formats", ["c", "json"]))], name=name, plants=plants)
+                        zip(files, spec.get("formats", ["c", "json"]))], name=name, plants=plants,
+                       verified=verified)
     summary: dict[str, Any] = {"name": name, "formats": list(spec.get("formats", ["c", "json"]))}
     if any(r.format is ExportFormat.C for r in done):
         summary["c_law"] = done[0].law  # sections, or the sliding-mode law itself (smc)

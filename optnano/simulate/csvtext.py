@@ -16,7 +16,7 @@ import numpy as np
 from optnano.errors import InputError
 from optnano.jit import njit
 
-__all__ = ["table_csv", "DIGITS"]
+__all__ = ["table_csv", "parsed_back", "DIGITS"]
 
 #: significant digits of every number written
 DIGITS = 12
@@ -123,3 +123,54 @@ def table_csv(names: list[str], table: np.ndarray) -> str:
     if not np.all(np.isfinite(data)):
         raise InputError("a simulation table holds a non-finite value; nothing was written.")
     return ",".join(names) + "\n" + _format(data, DIGITS).tobytes().decode("ascii")
+
+
+#: the powers of ten that are exact doubles (10**22 is the largest)
+_POW10 = np.array([10.0 ** k for k in range(23)])
+
+
+@njit(cache=True, nogil=True)
+def _parse_back(table: np.ndarray, digits: int, pow10: np.ndarray) -> tuple[np.ndarray, ...]:
+    """What reading :func:`_format`'s text gives for each number, where one exact operation
+    gives it: the written decimal q * 10**s (q its digits without trailing zeros) is
+    q * 10**s or q / 10**-s with q and 10**|s| exact doubles (|s| <= 22), one correctly rounded
+    operation, as a correctly rounded reader's result.  The others are flagged, with their
+    q and s."""
+    n, m = table.shape
+    out = np.zeros((n, m))
+    todo = np.zeros((n, m), dtype=np.bool_)
+    qs = np.zeros((n, m), dtype=np.int64)
+    ss = np.zeros((n, m), dtype=np.int64)
+    for i in range(n):
+        for j in range(m):
+            v = table[i, j]
+            if v == 0.0:
+                continue  # written "0"
+            a = -v if v < 0.0 else v
+            q, e = _decimal(a, digits)
+            s = e - digits + 1
+            while q % 10 == 0:
+                q //= 10
+                s += 1
+            if 0 <= s <= 22:
+                r = float(q) * pow10[s]
+            elif -22 <= s < 0:
+                r = float(q) / pow10[-s]
+            else:
+                todo[i, j] = True
+                qs[i, j], ss[i, j] = q, s
+                continue
+            out[i, j] = -r if v < 0.0 else r
+    return out, todo, qs, ss
+
+
+def parsed_back(table: np.ndarray) -> np.ndarray:
+    """The numbers of :func:`table_csv`'s text of ``table`` (finite) as a reader parses them
+    (``numpy.loadtxt``: correctly rounded), without writing or reading the text: the table a
+    report reading the file back gets."""
+    data = np.ascontiguousarray(table, dtype=float)
+    out, todo, qs, ss = _parse_back(data, DIGITS, _POW10)
+    for i, j in np.argwhere(todo):  # beyond one exact operation: the decimal text parsed
+        sign = "-" if data[i, j] < 0.0 else ""
+        out[i, j] = float(f"{sign}{qs[i, j]}e{ss[i, j]}")
+    return out

@@ -15,10 +15,15 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Callable, TypeVar
 
-__all__ = ["by_file", "clear"]
+__all__ = ["by_file", "put", "clear", "TABLE_KIND"]
+
+#: the kind of a table of named columns as read back from its file (a simulation's CSV:
+#: :meth:`optnano.simulate.result.SimResult.to_csv`, :func:`optnano.report.rundir.read_columns`)
+TABLE_KIND = "columns"
 
 T = TypeVar("T")
-_MAX = 32
+#: entries kept (a run's report reads back its ~30 simulation files: :func:`put`)
+_MAX = 64
 _CACHE: "OrderedDict[tuple[Any, ...], Any]" = OrderedDict()
 #: the cache is shared by the threads of ``optnano run`` (the simulations and the MPC's runs
 #: read the same trajectory files); a file is read outside the lock
@@ -39,6 +44,19 @@ def _key(kind: str, path: str | os.PathLike[str]) -> tuple[Any, ...] | None:
         return (kind, os.path.realpath(p), st.st_mtime_ns, st.st_size)
     except OSError:
         return None
+
+
+def put(kind: str, path: str | os.PathLike[str], value: Any) -> None:
+    """Keep ``value`` as what reading ``path`` (as ``kind``) gives, while the file is unchanged:
+    a writer that knows what its file reads back as (e.g. a simulation's table)."""
+    key = _key(kind, path)
+    if key is None:
+        return
+    with _LOCK:
+        _CACHE[key] = value
+        _CACHE.move_to_end(key)
+        while len(_CACHE) > _MAX:
+            _CACHE.popitem(last=False)
 
 
 def by_file(kind: str, path: str | os.PathLike[str], load: Callable[[], T]) -> T:

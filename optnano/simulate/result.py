@@ -49,8 +49,17 @@ class SimResult:
         return table_csv(names, np.column_stack([self.columns[n] for n in names]))
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write sim.csv atomically."""
-        atomic_write(path, self.csv_text())
+        """Write sim.csv atomically; what reading it back gives is kept while the file is
+        unchanged (:data:`~optnano.simulate.filecache.TABLE_KIND`: a report of the folder
+        reads it without parsing it)."""
+        from optnano.simulate.csvtext import parsed_back, table_csv
+        from optnano.simulate.filecache import TABLE_KIND, put
+
+        names = list(self.columns)
+        table = np.column_stack([self.columns[n] for n in names])
+        written = atomic_write(path, table_csv(names, table))
+        back = parsed_back(table)
+        put(TABLE_KIND, written, {n: back[:, i] for i, n in enumerate(names)})
 
     def write(self, path: str | os.PathLike[str]) -> Path:
         """Write the simulation atomically: a ``.npy`` table (:mod:`optnano.npytable`) when
