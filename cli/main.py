@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
         "from frequency-response data, tune controllers under margin constraints, generate "
         "trajectories and export gains for real-time controllers.",
         epilog="example:\n  optnano run --out result/      # the whole pipeline on the bundled default problem\n"
-        "  optnano COMMAND --help          # the options of one command",
+        "  optnano COMMAND --help         # the options of one command",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"optnano {__version__}")

@@ -22,7 +22,8 @@ EXAMPLE = """examples:
 
 def register(sub: Any) -> None:
     p = sub.add_parser(
-        "report", help="write report.html and report.pdf of a run folder",
+        "report", help="write report.html and report.pdf of a run folder or any folder of optnano "
+        "documents",
         description="Read what optnano run left in DIR (summary.json, model.json, gains.json, "
         "frf.csv, the trajectory and simulation CSVs, the exported files, problem.yaml, "
         "provenance.json), or, in any other folder, every optnano document it holds (model, "

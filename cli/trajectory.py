@@ -266,8 +266,9 @@ def run(args: argparse.Namespace) -> int:
 
 def describe(s: dict[str, Any]) -> str:
     """The text summary printed without --json."""
-    lines = [(f"{s['kind']} trajectory: {s['axes']} axis(es), {s['duration_s']:.6g} s, "
-             f"{s['samples']} samples every {s['ts_s']:g} s")]
+    axes = f"{s['axes']} {'axis' if s['axes'] == 1 else 'axes'}"
+    lines = [(f"{s['kind']} trajectory: {axes}, {s['duration_s']:.6g} s, "
+              f"{s['samples']} samples every {s['ts_s']:g} s")]
     if "move_time_s" in s:
         what = (f"one move to {', '.join(f'{v:g}' for v in s['to_m'])} m" if "to_m" in s
                 else f"{s['cycles']} cycle(s)")

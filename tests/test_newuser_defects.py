@@ -331,3 +331,12 @@ def test_tune_help_says_plant_takes_measured_data_too():
     text = " ".join(sub.choices["tune"].format_help().split())
     assert "measured FRF data (CSV, .mat, or FOLDER:y/u" in text
     assert "on the --plant models and data" in text
+
+
+def test_trajectory_summary_says_axis_or_axes(cli, tmp_path):
+    one = cli("trajectory", "poly", "--order", 7, "--amplitude", 1e-6, "--move-time", 0.01,
+              "--ts", 1e-4, "-o", tmp_path / "p.csv")
+    two = cli("trajectory", "circle", "--radius", 1e-6, "--frequency", 5, "--revolutions", 1,
+              "--ts", 1e-4, "-o", tmp_path / "c.csv")
+    assert one.code == two.code == 0
+    assert "poly trajectory: 1 axis," in one.out and "circle trajectory: 2 axes," in two.out
