@@ -53,7 +53,8 @@ def register(sub: Any) -> None:
     p.add_argument("--solver", default="daqp", choices=["daqp", "gi", "osqp", "osqp-condensed"],
                    help="QP backend: daqp (DAQP's dual active set on the condensed QP), gi "
                    "(optnano's dual active set, the whole step compiled by numba: the algorithm "
-                   "of the exported C, fastest), osqp (ADMM on the sparse QP), osqp-condensed")
+                   "of the exported C, fastest), osqp (ADMM on the sparse QP), osqp-condensed (OSQP "
+                   "on the condensed QP, dense Hessian)")
     p.add_argument("--compute-delay", type=float, default=1.0, metavar="SAMPLES",
                    help="computation delay, samples: u_k is applied from t_k + d ts")
     p.add_argument("--disturbance", default="input", choices=["input", "output"],

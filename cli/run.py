@@ -29,10 +29,14 @@ def register(sub: Any) -> None:
         "run", help="run a problem file end to end (identify, tune, export, trajectories, "
         "simulate, mpc, report)",
         description="Run the pipeline of a problem file: frequency-response data (the "
-        "problem's file, or synthetic data from its plant), identification, controller tuning "
-        "under the problem's margins, export of the gains (C header, coefficient files) and the "
-        "problem's trajectories, with a summary. With no PROBLEM it runs the bundled default "
-        "problem. DIR receives model.json, gains.json, the C header, the trajectory CSVs, "
+        "problem's file, an FRF estimated from its measured time series, or synthetic data from "
+        "its plant), identification, controller tuning under the problem's margins (on the "
+        "model, and on the measured FRF when the problem says so, then checked on the data), "
+        "export of the gains (C header, coefficient files), the problem's trajectories, the "
+        "closed-loop simulations on the stage it describes and (with an mpc section) its "
+        "model-predictive controller, "
+        "with a summary. With no PROBLEM it runs the bundled default problem. DIR receives "
+        "model.json, gains.json, the C header, the trajectory and simulation CSVs, mpc.json, "
         "summary.txt, summary.json and, last, the reports report.html and report.pdf (see "
         "optnano report); nothing is written if any step fails.",
         epilog=EXAMPLE, formatter_class=Formatter)
