@@ -160,3 +160,23 @@ def test_batched_sweep_rows_equal_point_by_point(piezo, tmp_path):
         assert list(g) == list(w)
         for k in w:
             assert g[k] == w[k] or (isinstance(w[k], float) and np.isnan(w[k]) and np.isnan(g[k])), k
+
+
+def test_stacked_pole_check_is_each_loops_own(piezo):
+    """The closed-loop poles of a batch in one eigenvalue call: each radius and frequency is
+    the one the point's own check gives, bit for bit (an unstable loop among them)."""
+    from optnano.simulate.loopcheck import closed_loop_radii, closed_loop_radius
+    from optnano.simulate.resolve import resolve_controllers
+
+    problem, gains, _ = piezo
+    stages = [_stage(problem, {"m": f, "k": 2 - f}) for f in (0.8, 1.0, 1.2)]
+    hot = stages[0]
+    stages.append(replace(hot, system=replace(hot.system, B=hot.system.B * -3.0), memo={}))
+    ctrls = resolve_controllers(gains, stages[0], True, ())
+    W = np.eye(2)
+    for delay in (1.0, 1.5):
+        plants = [s.sampled(1e-4, delay) for s in stages]
+        got = closed_loop_radii(plants, ctrls, W)
+        want = [closed_loop_radius(sp, ctrls, W) for sp in plants]
+        assert got == want
+        assert got[-1][0] > 1.4 and all(r < 1.01 for r, _ in got[:-1])  # the other sign

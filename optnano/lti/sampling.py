@@ -133,6 +133,11 @@ class ZohHold:
         samples (one state per input and sample).
         """
         check_delay_states(self.d * self.ts + self.frac_s, self.ts, "the sampled plant")
+        Ad, Bd, Cd, Dd = self.state_matrices()
+        return System(Ad, Bd, Cd, Dd, self.ts, 0.0, self.axes, dict(self.units), hold=self)
+
+    def state_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C, D) of :meth:`system`, unchecked (the delay's length is not checked)."""
         nx, nu = self.Phi.shape[0], self.G0.shape[1]
         ny, nd = self.C.shape[0], self.d + 1
         n = nx + nd * nu
@@ -158,7 +163,7 @@ class ZohHold:
                 Dd[:] = self.D
             else:
                 Cd[:, blk(lag - 1)] += self.D
-        return System(Ad, Bd, Cd, Dd, self.ts, 0.0, self.axes, dict(self.units), hold=self)
+        return Ad, Bd, Cd, Dd
 
     def modal(self) -> ModalForm | None:
         """The eigenbasis form, or None if Phi's eigenbasis is ill-conditioned (or empty)."""

@@ -286,14 +286,20 @@ def _refuse_unrunnable(stage: Stage, sampled: Any, ctrls: Any, W: np.ndarray, ts
                          "computation delay > 0 samples.")
     if not (check_poles and isinstance(ctrls, list)):
         return
-    key = ("poles", ts, delay, W.tobytes(), tuple(
-        (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
+    key = poles_key(ts, delay, W, ctrls)
     if key not in stage.memo:
         stage.memo[key] = closed_loop_radius(sampled, ctrls, W)
     rho, f_hz = stage.memo[key]
     if rho > 1.0 + 1e-9:
         raise DivergedError(f"the closed loop is unstable: its linear part has a pole at "
                             f"|z| = {rho:.6g} ({f_hz:.4g} Hz); the simulation would diverge.")
+
+
+def poles_key(ts: float, delay: float, W: np.ndarray, ctrls: list[AxisController]) -> tuple[Any, ...]:
+    """Where a stage's memo keeps the closed-loop pole check of these timing, decoupling and
+    controllers (:func:`~optnano.simulate.loopcheck.closed_loop_radius`)."""
+    return ("poles", ts, delay, W.tobytes(), tuple(
+        (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
 
 
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:

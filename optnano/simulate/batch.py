@@ -26,6 +26,7 @@ from optnano.simulate import api as A
 from optnano.simulate import kernel as K
 from optnano.simulate import kernel_batch as KB
 from optnano.simulate.controllers import pack_controllers
+from optnano.simulate.loopcheck import closed_loop_radii
 from optnano.simulate.plausible import check_references, loop_warnings
 from optnano.simulate.resolve import resolve_controllers
 from optnano.simulate.result import sim_result
@@ -123,6 +124,8 @@ def simulate_batch(stages: Sequence[Any], controller: Any, trajectory: Any, *,
             sample_stages([pts[i].stage for i in members], ts, delay)
         except OptnanoError:
             pass  # each point's own sampling below says it, as simulate() would
+    if check_poles:
+        _stacked_poles(list(pts.values()))
     for i in list(pts):
         try:
             _prepare(sh, pts[i])
@@ -148,6 +151,29 @@ def _by_timing(pts: dict[int, _Point]) -> dict[tuple[float, float], list[int]]:
     for i, p in pts.items():
         groups.setdefault((p.ts, p.delay), []).append(i)
     return groups
+
+
+def _stacked_poles(points: list[_Point]) -> None:
+    """The closed-loop pole check of every point, one eigenvalue call per group of the same
+    controllers, timing and plant shape, kept in each stage's memo where
+    :func:`optnano.simulate.api._refuse_unrunnable` finds it (a group that cannot be stacked
+    is left to each point's own check, which then says why)."""
+    groups: dict[tuple[Any, ...], list[tuple[Any, _Point]]] = {}
+    for p in points:
+        key = A.poles_key(p.ts, p.delay, A._coupling_matrix(p.stage, False), p.ctrls)
+        sp = p.stage.memo.get(("sampled", float(p.ts), float(p.delay)))
+        if sp is not None and key not in p.stage.memo:
+            groups.setdefault((key, sp.Phi.shape, sp.G0.shape, sp.C.shape, sp.d),
+                              []).append((key, p))
+    for members in groups.values():
+        first = members[0][1]
+        plants = [p.stage.memo[("sampled", float(p.ts), float(p.delay))] for _, p in members]
+        try:
+            radii = closed_loop_radii(plants, first.ctrls, A._coupling_matrix(first.stage, False))
+        except (OptnanoError, np.linalg.LinAlgError, ValueError):
+            continue
+        for (key, p), rho in zip(members, radii):
+            p.stage.memo[key] = rho
 
 
 def _prepare(sh: _Shared, p: _Point) -> None:

@@ -13,10 +13,11 @@ import numpy as np
 from scipy.linalg import block_diag
 
 from optnano.lti import ZohHold
+from optnano.lti.delay import check_delay_states
 from optnano.linsys.sos import sos_state_space
 from optnano.simulate.controllers import AxisController, ControllerKind
 
-__all__ = ["closed_loop_radius"]
+__all__ = ["closed_loop_radius", "closed_loop_radii"]
 
 
 def closed_loop_radius(sampled: ZohHold, ctrls: Sequence[AxisController],
@@ -26,12 +27,47 @@ def closed_loop_radius(sampled: ZohHold, ctrls: Sequence[AxisController],
     if not any(feedback):
         return 0.0, 0.0
     plant = sampled.system()
-    Ac, Bc, Cc, Dc = _controller_blocks(ctrls, feedback)
-    Ad, Bd, Cd = plant.A, plant.B @ W, plant.C
-    Acl = np.block([[Ad - Bd @ Dc @ Cd, Bd @ Cc], [-Bc @ Cd, Ac]])
-    lam = np.linalg.eigvals(Acl)
+    blocks = _controller_blocks(ctrls, feedback)
+    lam = np.linalg.eigvals(_closed_loop(plant.A, plant.B, plant.C, W, blocks))
+    return _largest(lam, sampled.ts)
+
+
+def closed_loop_radii(sampled: Sequence[ZohHold], ctrls: Sequence[AxisController],
+                      W: np.ndarray) -> list[tuple[float, float]]:
+    """:func:`closed_loop_radius` of each sampled plant (of one shape; the same controllers
+    and ``W``), the closed-loop matrices stacked into one eigenvalue call (each matrix is the
+    one :func:`closed_loop_radius` builds; LAPACK solves each alone).
+
+    Raises
+    ------
+    InputError
+        A plant's delay is too long to hold as states (as :meth:`ZohHold.system`).
+    """
+    feedback = [c.kind in (ControllerKind.SOS, ControllerKind.SMC) and c.sos is not None for c in ctrls]
+    if not any(feedback):
+        return [(0.0, 0.0)] * len(sampled)
+    blocks = _controller_blocks(ctrls, feedback)
+    mats = []
+    for sp in sampled:
+        check_delay_states(sp.d * sp.ts + sp.frac_s, sp.ts, "the sampled plant")
+        Ad, Bd, Cd, _ = sp.state_matrices()
+        mats.append(_closed_loop(Ad, Bd, Cd, W, blocks))
+    lams = np.linalg.eigvals(np.stack(mats))
+    return [_largest(lam, sp.ts) for lam, sp in zip(lams, sampled)]
+
+
+def _closed_loop(Ad: np.ndarray, B: np.ndarray, Cd: np.ndarray, W: np.ndarray,
+                 blocks: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The closed loop's state matrix: the sampled plant (A, B W, C) and the controllers."""
+    Ac, Bc, Cc, Dc = blocks
+    Bd = B @ W
+    return np.block([[Ad - Bd @ Dc @ Cd, Bd @ Cc], [-Bc @ Cd, Ac]])
+
+
+def _largest(lam: np.ndarray, ts: float) -> tuple[float, float]:
+    """(the largest |z| of ``lam``, its frequency in Hz)."""
     i = int(np.argmax(np.abs(lam)))
-    return float(np.abs(lam[i])), float(abs(np.angle(lam[i])) / (2 * np.pi * sampled.ts))
+    return float(np.abs(lam[i])), float(abs(np.angle(lam[i])) / (2 * np.pi * ts))
 
 
 _BLOCKS: dict[tuple[Any, ...], tuple[np.ndarray, ...]] = {}
