@@ -158,3 +158,21 @@ def test_seed_table_quotes_the_simulate_steps_comparison():
     # without a comparison row the table still says something, from the simulations
     bare = seed_section(RunFolder(Path("."), {}, sims=sims), "000", {})
     assert {r[0]: r[4] for r in bare.blocks[0].rows}["seed 000 Fig. 8"] == "X max error (Y free) 30.83 nm"
+
+
+def test_a_legend_over_noisy_steps_has_a_white_ground():
+    """Fig. 10's panels (the XY seed's steps): the traces run under the legends (``optnano run
+    xy_stage``'s report, page 9), so each legend sits on a white ground, not on the data."""
+    from optnano.report.fig_seeds import plot_steps
+
+    t = np.arange(0.0, 0.05, 2e-4)
+    run = {"t": t.tolist(), "r": np.full(t.size, 2e-8).tolist(),
+           "ym": (2e-8 + 1e-8 * np.sin(900 * t)).tolist(), "e": (1e-8 * np.sin(900 * t)).tolist(),
+           "settle_s": 0.01}
+    fig = plot_steps({"bound_m": 4e-9, "ts_s": 2e-4, "steps": [
+        {"size_m": 2e-8, "label": "20 nm", "runs": {"optnano": run, "paper": run}}]})
+    legends = [a.get_legend() for a in fig.axes if a.get_legend() is not None]
+    assert len(legends) == 2
+    for lg in legends:
+        assert lg.get_frame_on() and lg.get_frame().get_facecolor()[:3] == (1.0, 1.0, 1.0)
+        assert lg.get_frame().get_alpha() >= 0.8

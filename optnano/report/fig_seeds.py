@@ -26,6 +26,8 @@ __all__ = ["FIGURES_FILE", "load_seed_figures", "seed_figure_blocks"]
 FIGURES_FILE = "seed_figures.json"
 _SCHEMA = "optnano.seed-figures/1"
 _PAPER = dict(color="#b22222", lw=0.9, ls="--")
+#: a legend over noisy traces: on a white ground, readable where the data run under it
+_OVER_DATA = dict(frameon=True, framealpha=0.85, facecolor="white", edgecolor="none")
 
 
 def load_seed_figures(folder: Path) -> dict[str, Any] | None:
@@ -143,8 +145,8 @@ def plot_steps(st: Mapping[str, Any], fig: Any = None) -> Any:
         ax[k, 1].set_title(f"at steady state (dashed: paper < {bound * 1e9:g} nm RMS)", fontsize=7.5)
         ax[k, 0].set_xlabel("time [s]")
         ax[k, 1].set_xlabel("time [s]")
-        ax[k, 0].legend(fontsize=6.2, frameon=False, loc="lower right")
-        ax[k, 1].legend(fontsize=6.2, frameon=False, loc="upper right")
+        ax[k, 0].legend(fontsize=6.2, loc="lower right", **_OVER_DATA)
+        ax[k, 1].legend(fontsize=6.2, loc="upper right", **_OVER_DATA)
         for a in ax[k]:
             style_axes(a)
     return fig
@@ -189,7 +191,7 @@ def plot_circle(c: Mapping[str, Any], fig: Any = None) -> Any:
     ax[0, 1].set_ylabel("radial difference [µm]")
     for a in ax.flat:
         a.set_xlabel("angle about the centre [deg]")
-        a.legend(fontsize=6.2, frameon=False, loc="lower right")
+        a.legend(fontsize=6.2, loc="lower right", **_OVER_DATA)
         style_axes(a)
     return fig
 
@@ -220,7 +222,7 @@ def plot_errors(e: Mapping[str, Any], fig: Any = None) -> Any:
             f"{bd * sc:g}" for bd in bounds) + f" {unit})", fontsize=7.0)
         a.set_xlabel("time [s]")
         a.set_ylabel(f"error [{unit}]")
-        a.legend(fontsize=6.0, frameon=False, loc="lower right")
+        a.legend(fontsize=6.0, loc="lower right", **_OVER_DATA)
         style_axes(a)
     for a in ax.flat[len(panels):]:
         a.set_visible(False)
