@@ -176,3 +176,30 @@ def test_a_legend_over_noisy_steps_has_a_white_ground():
     for lg in legends:
         assert lg.get_frame_on() and lg.get_frame().get_facecolor()[:3] == (1.0, 1.0, 1.0)
         assert lg.get_frame().get_alpha() >= 0.8
+
+
+def test_a_long_error_panel_title_stays_inside_the_figure():
+    """The piezo seed's Fig. 7 panel title ("open-loop Y coupling, with and without eq. (10)
+    (paper: 225, 65 nm)") ran off the page's right edge; a title longer than a half-width
+    panel holds breaks before the paper's figure, and every title lies inside the figure."""
+    import matplotlib
+
+    matplotlib.use("agg")
+    from optnano.report.fig_seeds import plot_errors
+
+    t = np.linspace(0, 1, 200)
+    tr = {"t": t.tolist(), "e": (1e-7 * np.sin(9 * t)).tolist()}
+    panels = [{"title": "Fig. 8: closed loop, Y free, X error", "bound_m": 50e-9,
+               "runs": {"smc": tr}},
+              {"title": "Fig. 7: open-loop Y coupling, with and without eq. (10)",  # right
+               "bound_m": [225e-9, 65e-9], "runs": {"without": tr, "with eq. (10)": tr}}]
+    fig = plot_errors({"panels": panels})
+    fig.canvas.draw()
+    width = fig.bbox.width
+    titles = [a.title for a in fig.axes if a.title.get_text()]
+    for ttl in titles:
+        box = ttl.get_window_extent()
+        assert 0 <= box.x0 and box.x1 <= width, (ttl.get_text(), box.x1, width)
+    texts = sorted(ttl.get_text() for ttl in titles)
+    assert texts == ["Fig. 7: open-loop Y coupling, with and without eq. (10)\n(paper: 225, 65 nm)",
+                     "Fig. 8: closed loop, Y free, X error (paper: 50 nm)"]

@@ -26,6 +26,8 @@ __all__ = ["FIGURES_FILE", "load_seed_figures", "seed_figure_blocks"]
 FIGURES_FILE = "seed_figures.json"
 _SCHEMA = "optnano.seed-figures/1"
 _PAPER = dict(color="#b22222", lw=0.9, ls="--")
+#: characters of a 7 pt title over a half-width panel
+_TITLE_CHARS = 60
 #: a legend over noisy traces: on a white ground, readable where the data run under it
 _OVER_DATA = dict(frameon=True, framealpha=0.85, facecolor="white", edgecolor="none")
 
@@ -201,8 +203,8 @@ def plot_errors(e: Mapping[str, Any], fig: Any = None) -> Any:
     paper's figure dashed (one panel per experiment)."""
     panels = list(e.get("panels") or [])
     rows = -(-max(len(panels), 1) // 2)
-    fig = new_figure(fig, 2.0 * rows + 0.3)
-    ax = axes_grid(fig, rows, 2, left_in=0.75, wspace_in=0.75, hspace_in=0.6, top_in=0.3)
+    fig = new_figure(fig, 2.1 * rows + 0.42)
+    ax = axes_grid(fig, rows, 2, left_in=0.75, wspace_in=0.75, hspace_in=0.72, top_in=0.42)
     for k, p in enumerate(panels):
         a = ax.flat[k]
         for i, (name, tr) in enumerate((p.get("runs") or {}).items()):
@@ -218,8 +220,12 @@ def plot_errors(e: Mapping[str, Any], fig: Any = None) -> Any:
                 a.axhline(sg * sc, **{**_PAPER, "ls": ("--", ":")[k2 % 2]})
         a.relim()
         a.autoscale_view()
-        a.set_title(p.get("title", "") + " (paper: " + ", ".join(
-            f"{bd * sc:g}" for bd in bounds) + f" {unit})", fontsize=7.0)
+        paper = "(paper: " + ", ".join(f"{bd * sc:g}" for bd in bounds) + f" {unit})"
+        title = str(p.get("title", ""))
+        # a half-width panel holds about 60 characters at 7 pt: a longer title breaks before
+        # the paper's figure instead of running off the page
+        a.set_title(title + ("\n" if len(title) + len(paper) > _TITLE_CHARS else " ") + paper,
+                    fontsize=7.0)
         a.set_xlabel("time [s]")
         a.set_ylabel(f"error [{unit}]")
         a.legend(fontsize=6.0, loc="lower right", **_OVER_DATA)
