@@ -21,9 +21,13 @@ Rows (one table of medians and ratios):
 5. ``sweep, 10,000 points, 2 workers``: the issue's target, < 15 s including the start.
 6. ``engine overhead per task``: 200 empty tasks on a started 2-worker LocalCluster; and the
    sweep's own overhead, (wall x workers - work) / tasks, of row 5.
-7. ``tune points``: ``run: [tune]`` (the smc tuned at every point): ``--tune`` points on 2
-   workers, extrapolated to ``--tune-total`` (1,000; a tune is about 0.5 s of CPU, so the
-   1,000 themselves would take 4 minutes of the bench; ``--tune 1000`` runs them all).
+7. ``tune points``: ``run: [tune]`` (the smc tuned at every point): ``--tune-points`` points
+   on 2 workers, extrapolated to ``--tune-total`` (1,000) unless that many were run (a tune
+   point is 1 to 3 s of CPU, so ``--tune-only --tune-points 1000`` runs about 25 minutes on 2
+   idle cores: the issue's 1,000, run rather than extrapolated).
+8. ``scaling``: per worker count, the CPU a point where it ran (the workers' own
+   ``time.process_time``), the wall a point there (the rest is waiting for a core), and this
+   process's CPU (the scheduler, the results, the chunks).
 
 Every row has its wall time and its CPU time (this process and its finished children: the
 LocalCluster's workers, user + system).  The machine's load (``os.getloadavg``) is printed
