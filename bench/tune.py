@@ -229,48 +229,64 @@ def notch_table(repeat: int, split: str) -> list[dict[str, Any]]:
 DATA_COMPOSE = DATA.with_name("tune_reference_compose.json")
 
 
-def compose_table(repeat: int) -> list[dict[str, Any]]:
+def compose_table(repeat: int, defaults: bool = False) -> list[dict[str, Any]]:
     """Compositions against ``tests/data/tune_reference_compose.json``
     (bench/tune_reference_compose.py: differential evolution over the whole composition, no
     optnano code): crossover, ratio, CPU seconds per plant (``time.process_time``, the median of
     ``repeat`` runs in one process; the first run of the process also pays its imports, shown
     apart), and the speed target: a single plant under 1 s of CPU for compositions of up to 8
     parameters.  The machine's load is printed beside them (wall time on a shared machine is
-    contention, CPU time is the tuner's own cost)."""
+    contention, CPU time is the tuner's own cost).  ``defaults``: each case tuned with the
+    command line's default engineer's bounds too (the integral corner and |S| at f_c / 20,
+    docs/default-objective.md; the design-bound path: no local NLP), its crossover against
+    the margin-only reference (the bounds' cost) and its CPU time."""
     import os
+
+    from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds
+
+    eng = DesignBounds(min_integral_corner=ENGINEER_DEFAULTS.integral_corner,
+                       max_lf_sensitivity_db=ENGINEER_DEFAULTS.lf_sensitivity_db)
 
     data = json.loads(DATA_COMPOSE.read_text())
     print(f"compositions: {data['method']}")
     print(f"{'case':>18s} {'composition':>30s} {'params':>6s} {'ref Hz':>8s} {'optnano':>8s} "
           f"{'ratio':>6s} {'cpu s':>6s} {'1st cpu':>7s} {'wall s':>6s} {'indep. check':>28s}")
     rows = []
-    for c in data["cases"]:
-        for comp, rec in c["reference"].items():
-            times, cpu, r = [], [], None
-            for _ in range(repeat):
-                t, p0 = time.perf_counter(), time.process_time()
-                r = tune([plant_from_dict(c["model"])], comp, Constraints(c["gm_db"], c["pm_deg"]),
-                         ts_s=c["ts_s"])
-                times.append(time.perf_counter() - t)
-                cpu.append(time.process_time() - p0)
-            assert r is not None and r.discrete is not None
-            ratio = r.objective_value / rec["crossover_hz"]
-            chk = independent_check(c, r.discrete.sos)
-            note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
-                    + ("" if chk["ok"] else " FAIL"))
-            rows.append({"ratio": ratio, "cpu_s": statistics.median(cpu), "ok": chk["ok"]})
-            print(f"{c['name']:>18s} {comp:>30s} {len(make_structure(comp).names):6d} "
-                  f"{rec['crossover_hz']:8.2f} {r.objective_value:8.2f} {ratio:6.3f} "
-                  f"{statistics.median(cpu):6.2f} {cpu[0]:7.2f} {statistics.median(times):6.2f} {note:>28s}")
-    vals = [x["ratio"] for x in rows]
-    cpus = [x["cpu_s"] for x in rows]
+    for c, comp, rec, design in ((c, comp, rec, d) for c in data["cases"]
+                                 for comp, rec in c["reference"].items()
+                                 for d in ([None, eng] if defaults else [None])):
+        times, cpu, r = [], [], None
+        for _ in range(repeat):
+            t, p0 = time.perf_counter(), time.process_time()
+            r = tune([plant_from_dict(c["model"])], comp, Constraints(c["gm_db"], c["pm_deg"]),
+                     ts_s=c["ts_s"], design=design)
+            times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - p0)
+        assert r is not None and r.discrete is not None
+        ratio = r.objective_value / rec["crossover_hz"]
+        chk = independent_check(c, r.discrete.sos)
+        note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
+                + ("" if chk["ok"] else " FAIL"))
+        label = comp + (" [defaults]" if design is not None else "")
+        rows.append({"ratio": ratio, "cpu_s": statistics.median(cpu), "ok": chk["ok"],
+                     "case": f"{c['name']} {label}", "defaults": design is not None})
+        print(f"{c['name']:>18s} {label:>30s} {len(make_structure(comp).names):6d} "
+              f"{rec['crossover_hz']:8.2f} {r.objective_value:8.2f} {ratio:6.3f} "
+              f"{statistics.median(cpu):6.2f} {cpu[0]:7.2f} {statistics.median(times):6.2f} {note:>28s}")
+    plain = [x for x in rows if not x["defaults"]]
+    vals = [x["ratio"] for x in plain]
     print(f"  compositions: crossover / reference worst {min(vals):.3f} median "
           f"{statistics.median(vals):.3f} ({sum(v >= 0.97 for v in vals)} of {len(vals)} >= 0.97; "
           f"{sum(x['ok'] for x in rows)} of {len(rows)} pass the independent check)")
-    print(f"  single plant, CPU per plant (median of {repeat} runs): median over plants "
-          f"{statistics.median(cpus):.2f} s, worst {max(cpus):.2f} s, "
-          f"{sum(v < 1.0 for v in cpus)} of {len(cpus)} under 1 s; "
-          f"load average {', '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} cores")
+    for what, sel in (("margins only", plain), ("the default bounds", [x for x in rows if x["defaults"]])):
+        if not sel:
+            continue
+        cpus = [x["cpu_s"] for x in sel]
+        worst = max(sel, key=lambda x: x["cpu_s"])
+        print(f"  single plant, {what}, CPU per plant (process_time, median of {repeat} runs): "
+              f"median over plants {statistics.median(cpus):.2f} s, worst {worst['cpu_s']:.2f} s "
+              f"({worst['case']}), {sum(v < 1.0 for v in cpus)} of {len(cpus)} under 1 s")
+    print(f"  load average {', '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} cores")
     return rows
 
 
@@ -288,9 +304,11 @@ def main() -> int:
                     help="skip the XY seed's rows (y = 0 alone, y = 0 with y = 5 mm)")
     ap.add_argument("--compose", action="store_true",
                     help="only the compositions' table (against tests/data/tune_reference_compose.json)")
+    ap.add_argument("--with-defaults", action="store_true",
+                    help="with --compose: each case also tuned with the default engineer's bounds")
     args = ap.parse_args()
     if args.compose:
-        compose_table(args.repeat)
+        compose_table(args.repeat, args.with_defaults)
         return 0
     single = lag_lead_table(args.repeat, args.split) if args.lag_lead else []
     pid = pid_table(args.repeat, args.split) if args.pid else []
