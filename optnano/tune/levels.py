@@ -165,22 +165,42 @@ def _compact(S: int, row: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[n
     return out_lo, out_hi
 
 
+@dataclass
+class SortedIntervals:
+    """Per row, the open intervals (lo, hi) sorted by their left ends and the running maximum
+    of their right ends: what :func:`free_levels` needs that does not depend on ``t_min``
+    (sorted once per chunk, read by every round of the level search)."""
+
+    lo: np.ndarray
+    run_max: np.ndarray
+
+    @classmethod
+    def of(cls, lo: np.ndarray, hi: np.ndarray) -> "SortedIntervals":
+        order = np.argsort(lo, axis=1)
+        hi_s = np.take_along_axis(hi, order, axis=1)
+        return cls(np.take_along_axis(lo, order, axis=1), np.maximum.accumulate(hi_s, axis=1))
+
+
 def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np.ndarray:
     """Per row, the left ends (ascending, >= t_min) of the first ``n`` components of the set
     covered by no open interval (lo, hi) of that row; (S, n), inf where there are fewer."""
-    S = lo.shape[0]
-    order = np.argsort(lo, axis=1)
-    lo_s = np.take_along_axis(lo, order, axis=1)
-    hi_s = np.take_along_axis(hi, order, axis=1)
+    return free_levels_sorted(SortedIntervals.of(lo, hi), t_min, n)
+
+
+def free_levels_sorted(si: SortedIntervals, t_min: np.ndarray, n: int) -> np.ndarray:
+    """:func:`free_levels` of intervals sorted once (:class:`SortedIntervals`)."""
+    S, K = si.lo.shape
     # the frontier of contiguous coverage from t_min: an interval starting beyond it leaves a
     # free component [frontier, its start)
-    front = np.maximum(np.maximum.accumulate(hi_s, axis=1), t_min[:, None])
+    front = np.maximum(si.run_max, t_min[:, None])
     prev = np.concatenate([t_min[:, None], front[:, :-1]], axis=1)
-    gap = lo_s > prev
-    first = np.argsort(~gap, axis=1, kind="stable")[:, :n]
-    rows = np.arange(S)[:, None]
-    ends = np.where(gap[rows, first], prev[rows, first], np.inf)
-    ends = np.concatenate([ends, front[:, -1:]], axis=1)  # free above the last interval
+    gap = si.lo > prev
+    m = min(n, K)
+    count = np.cumsum(gap, axis=1)  # the first m gaps of each row, in order
+    r, k = np.nonzero(gap & (count <= m))
+    ends = np.full((S, m + 1), np.inf)
+    ends[r, count[r, k] - 1] = prev[r, k]
+    ends[:, m] = front[:, -1]  # free above the last interval
     return np.sort(ends, axis=1)[:, :n]
 
 
@@ -255,23 +275,37 @@ def _design_limits(problem: TuneProblem, st_cols: list[np.ndarray], lm: np.ndarr
     return t_lo, t_hi
 
 
-def _noise_excess(problem: TuneProblem, w: np.ndarray, lm: np.ndarray, a: np.ndarray,
-                  phase: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """log(worst RMS command / its bound) of each shape at level t (trapezoid on the grid; the
-    verifier integrates exactly), 0 where no bound is asked."""
-    d = problem.design
-    if d.max_command_noise is None or d.noise_rms is None:
-        return np.zeros(lm.shape[0])
-    top = np.pi / problem.loop.ts_s if problem.loop.ts_s else float(w[-1])
-    dw = np.zeros_like(w)
-    dw[1:] += 0.5 * np.diff(w)
-    dw[:-1] += 0.5 * np.diff(w)
-    tt = np.where(np.isfinite(t), t, 0.0)[:, None, None]
-    m = np.exp(a - tt)
-    s2 = np.maximum(1.0 - 2.0 * m * np.cos(phase) + m * m, 1e-300)
-    cs2 = np.exp(2.0 * (lm[:, None, :] - tt)) / s2
-    rms = d.noise_rms * np.sqrt(np.max(cs2 @ dw, axis=1) / top)
-    return np.log(np.maximum(rms, 1e-300) / d.max_command_noise)
+class _NoiseBound:
+    """The coarse command noise of S shapes as a function of their level t (trapezoid on the
+    grid; the verifier integrates exactly): what does not depend on t (|L0|, cos arg L0,
+    |C0|^2 and the trapezoid weights) is computed once per chunk, each round of
+    :func:`_evaluate_chunk` then costs products and one sum."""
+
+    def __init__(self, problem: TuneProblem, w: np.ndarray, lm: np.ndarray, a: np.ndarray,
+                 phase: np.ndarray) -> None:
+        d = problem.design
+        self.on = d.max_command_noise is not None and d.noise_rms is not None
+        if not self.on:
+            return
+        top = np.pi / problem.loop.ts_s if problem.loop.ts_s else float(w[-1])
+        dw = np.zeros_like(w)
+        dw[1:] += 0.5 * np.diff(w)
+        dw[:-1] += 0.5 * np.diff(w)
+        self.ea = np.exp(a)
+        self.ea2 = self.ea * self.ea
+        self.c2 = 2.0 * np.cos(phase)
+        self.wc2 = (np.exp(2.0 * lm) * (dw / top))[:, None, :]
+        self.sigma, self.cap = float(d.noise_rms or 0.0), float(d.max_command_noise or 1.0)
+
+    def excess(self, t: np.ndarray) -> np.ndarray:
+        """log(worst RMS command / its bound) of each shape at level t; 0 without a bound."""
+        if not self.on:
+            return np.zeros(t.shape[0])
+        k = np.exp(-np.where(np.isfinite(t), t, 0.0))[:, None, None]
+        s2 = np.maximum(1.0 - self.c2 * self.ea * k + self.ea2 * (k * k), 1e-300)
+        ms = np.max(np.sum(self.wc2 / s2, axis=2), axis=1) * (k[:, 0, 0] ** 2)
+        rms = self.sigma * np.sqrt(ms)
+        return np.log(np.maximum(rms, 1e-300) / self.cap)
 
 
 #: rounds of raising a shape's level until its coarse command noise meets the bound
@@ -291,6 +325,7 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     seg = _Segments.of(a, phase)
     lo, hi = forbidden_levels(a, phase, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital,
                               seg)
+    intervals = SortedIntervals.of(lo, hi)
     t_lo_d, t_hi_d = _design_limits(problem, cols, lm, w)
     # a crossover inside the grid on every plant: t above each plant's lowest log |L0|
     t_min = np.maximum(np.max(np.min(a, axis=2), axis=1), t_lo_d)
@@ -305,7 +340,7 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     t_max = np.minimum(np.minimum(np.min(a[:, :, 0], axis=1), t_cap), t_hi_d)
 
     def chosen(t_from: np.ndarray) -> np.ndarray:
-        cand = free_levels(lo, hi, t_from, _COMPONENTS) + INSIDE
+        cand = free_levels_sorted(intervals, t_from, _COMPONENTS) + INSIDE
         ok = np.isfinite(cand) & (cand < t_max[:, None])
         ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
                                     + np.array(problem.n_int_plant), np.array(problem.n_unstable),
@@ -314,14 +349,16 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
         return np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
 
     t = chosen(t_min)
-    for _ in range(_NOISE_ROUNDS):
-        over = _noise_excess(problem, w, lm, a, phase, t)
+    noise = _NoiseBound(problem, w, lm, a, phase)
+    for _ in range(_NOISE_ROUNDS if noise.on else 0):
+        over = noise.excess(t)
         bad = np.isfinite(t) & (over > 0)
         if not bad.any():
             break
         t = np.where(bad, chosen(np.where(bad, t + over + 1e-3, t_min)), t)
     else:
-        t = np.where(_noise_excess(problem, w, lm, a, phase, t) > 1e-3, np.inf, t)
+        if noise.on:
+            t = np.where(noise.excess(t) > 1e-3, np.inf, t)
     if problem.design.min_integral_corner is not None and problem.n_int_ctrl > 0:
         t = integral_rounds(problem, cols, w, lm, a, t, chosen)
     if problem.design.max_lf_sensitivity_db is not None:
