@@ -64,7 +64,7 @@ def test_default_tune_is_a_design_an_engineer_accepts(cli, tmp_path, name) -> No
             "-o", tmp_path / "g.json")
     assert r.code == 0, r
     doc = json.loads((tmp_path / "g.json").read_text())
-    loop = iml.ModelLoop(model, ts)
+    loop = iml.ModelLoop(model, ts, n=20000)
     sos = np.array(doc["discrete"]["sos"])
     got = loop.figures(sos, 50.0)
     assert got["stable"] and got["gm_db"] >= 6 - 0.05 and got["pm_deg"] >= 45 - 0.1

@@ -19,7 +19,7 @@ TS = 1e-4
 
 def test_front_points_meet_their_noise_bounds_and_margins_independently() -> None:
     model = load_problem("piezo_2dof").plants()[0]
-    loop = iml.ModelLoop(model.to_dict(), TS)
+    loop = iml.ModelLoop(model.to_dict(), TS, n=20000)
 
     def solve(d: DesignBounds):  # type: ignore[no-untyped-def]
         return tune([model], "integrator+lead+lowpass", Constraints(6.0, 45.0), ts_s=TS, design=d)
