@@ -226,3 +226,24 @@ def test_the_seeds_circle_bounds_are_drawn_on_their_circles_panels(tmp_path):
     # the envelope is the larger axis error: 3 nm here, computed without optnano
     (curve,) = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) > 2]
     assert np.allclose(curve.get_ydata(), 3e-9)
+
+
+def test_a_measured_problems_run_says_why_it_has_no_motion_as_a_note():
+    """A measured problem's run has no trajectories and simulations by design (no model of
+    the stage): the two sections say why, as notes, not as warnings of something missing (they
+    read "No trajectory files in the folder." in red)."""
+    from optnano.report.content import Para
+    from optnano.report.rundir import RunFolder
+    from optnano.report.sections_motion import simulation_section, trajectory_section
+
+    run = RunFolder(Path("."), {"steps": {
+        "trajectory": {"trajectories": [], "files": []},
+        "simulate": {"runs": [], "skipped": "the plant is measured data: no stage model to "
+                                            "simulate"}}})
+    for sec in (trajectory_section(run), simulation_section(run, True)):
+        (para,) = sec.blocks
+        assert isinstance(para, Para) and para.kind == "note"
+        assert "the plant is measured data" in para.text
+    plain = RunFolder(Path("."), {"steps": {}})  # a run that should have had them
+    assert trajectory_section(plain).blocks[0].kind == "warn"
+    assert simulation_section(plain, True).blocks[0].kind == "warn"

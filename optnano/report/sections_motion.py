@@ -21,7 +21,9 @@ def trajectory_section(run: RunFolder) -> Section:
     sec = Section("trajectories", "The trajectories")
     rows_by_file = {r.get("file"): r for r in run.step("trajectory").get("trajectories", [])}
     if not run.trajectories:
-        sec.blocks.append(Para("No trajectory files in the folder.", "warn"))
+        why = _no_motion(run)
+        sec.blocks.append(Para(f"No trajectories: {why}." if why else
+                               "No trajectory files in the folder.", "note" if why else "warn"))
         return sec
     rows = []
     for name, cols in run.trajectories.items():
@@ -44,6 +46,13 @@ def trajectory_section(run: RunFolder) -> Section:
         "divided by its own peak (the peaks are in the table); x solid, y dashed.",
         partial(plot_trajectories, dict(run.trajectories)), 7.0, TRAJECTORIES_HEIGHT_IN))
     return sec
+
+
+def _no_motion(run: RunFolder) -> str:
+    """Why a run has no trajectories and simulations by design (empty when it should have
+    them): its simulate step says it was skipped (a measured plant: no model of the stage)."""
+    skipped = run.step("simulate").get("skipped")
+    return str(skipped) if run.origin == "run" and skipped else ""
 
 
 def sim_rows(runs: list[SimRun]) -> list[list[str]]:
@@ -73,6 +82,9 @@ def simulation_section(run: RunFolder, sims_available: bool) -> Section:
 
     sec = Section("simulations", "The simulations")
     runs = run.sims
+    if not runs and _no_motion(run):
+        sec.blocks.append(Para(f"No simulations: {_no_motion(run)}.", "note"))
+        return sec
     if not runs:
         sec.blocks.append(Para("This run has no simulations (summary.json has no "
                                "steps.simulate.runs)" + ("." if sims_available else
