@@ -247,3 +247,21 @@ def test_a_measured_problems_run_says_why_it_has_no_motion_as_a_note():
     plain = RunFolder(Path("."), {"steps": {}})  # a run that should have had them
     assert trajectory_section(plain).blocks[0].kind == "warn"
     assert simulation_section(plain, True).blocks[0].kind == "warn"
+
+
+def test_the_check_on_data_and_its_warnings_open_the_report():
+    """A run with measured data: the results say whether the loop meets its bounds on the
+    data, and each warning of the check (the declared poles at s = 0 against the model and
+    the data) is in the report, not only on the terminal."""
+    from optnano.report.rundir import RunFolder
+    from optnano.report.sections_results import results_section
+
+    w = ("measured: the data's lowest lines (0.2-0.6 Hz) fall at -3 dB/decade, as 0 pole(s) "
+         "at s = 0 would, but the model falls at -29 dB/decade there")
+    run = RunFolder(Path("."), {"steps": {"tune": {"check_on_data": {
+        "meets": True, "misses": [], "bounds": ["GM >= 6 dB", "PM >= 45 deg"],
+        "stability": "stable (Nyquist count on the data)", "warnings": [w]}}}})
+    texts = [(b.kind, b.text) for b in results_section(run).blocks]
+    assert ("", "Checked on the measured data (stable (Nyquist count on the data)): meets "
+            "GM >= 6 dB, PM >= 45 deg.") in texts
+    assert ("warn", f"Warning: {w}.") in texts

@@ -118,6 +118,13 @@ def results_section(run: RunFolder) -> Section:
                 ["plant", "margins (worst crossing of each kind, in words)", "bounds"], rows,
                 f"The {run.gains.get('structure')} loop on every plant against its bounds.",
                 flags, "misses a bound", key="results-loop"))
+    chk = run.step("tune").get("check_on_data")
+    if isinstance(chk, Mapping):  # the loop checked on the measured FRF, as tune --check does
+        sec.blocks.append(Para(f"Checked on the measured data ({chk.get('stability', '')}): "
+                               + ("meets " + ", ".join(chk.get("bounds") or []) if chk.get("meets")
+                                  else "MISSES: " + "; ".join(chk.get("misses") or [])) + "."))
+        for w in chk.get("warnings") or []:
+            sec.blocks.append(Para(f"Warning: {w}.", "warn"))
     plain = [r for r in run.sims if not r.variant]
     order = list(dict.fromkeys(r.trajectory for r in plain))
     plain.sort(key=lambda r: order.index(r.trajectory))  # stable: controllers keep their order
