@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from optnano.errors import InputError
+from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
+                                       integral_rounds, lf_sensitivity_filter)
 from optnano.tune.setup import TuneProblem
 from optnano.tune.spec import Constraints, Objective
 
@@ -30,9 +32,8 @@ __all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free
 
 #: shapes evaluated together (bounds the memory: chunk x plants x points x 3 intervals)
 _CHUNK_ELEMENTS = 4_000_000
-#: how far inside the free set the chosen level lies (nats: 0.2 % of gain), and the free
-#: components per shape whose stability is counted (the first stable one is taken)
-_INSIDE, _COMPONENTS = 2e-3, 4
+#: the free components per shape whose stability is counted (the first stable one is taken)
+_COMPONENTS = 4
 
 
 @dataclass
@@ -234,23 +235,6 @@ def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int
     return np.all(ok, axis=2)
 
 
-def _crossover(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Worst-case (over plants) lowest crossover, rad/s, of each shape at level t; (S,)."""
-    below = a < t[:, None, None]
-    idx = np.argmax(below, axis=2)  # (S, P)
-    none = ~below.any(axis=2)
-    i = np.clip(idx, 1, w.size - 1)
-    S, P = idx.shape
-    ss, pp = np.meshgrid(np.arange(S), np.arange(P), indexing="ij")
-    a_prev, a_here = a[ss, pp, i - 1], a[ss, pp, i]
-    tt = t[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.clip((a_prev - tt) / (a_prev - a_here), 0.0, 1.0)
-    wc = np.exp(np.log(w[i - 1]) + f * np.log(w[i] / w[i - 1]))
-    wc = np.where(none, w[-1], np.where(idx == 0, w[0], wc))
-    return np.min(wc, axis=1)
-
-
 def _design_limits(problem: TuneProblem, st_cols: list[np.ndarray], lm: np.ndarray,
                    w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lowest, highest) gain level of each shape from the design's |C| bounds: peak |C| above
@@ -292,8 +276,6 @@ def _noise_excess(problem: TuneProblem, w: np.ndarray, lm: np.ndarray, a: np.nda
 
 #: rounds of raising a shape's level until its coarse command noise meets the bound
 _NOISE_ROUNDS = 4
-
-
 def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
                     aP: np.ndarray, phP: np.ndarray, cons: Constraints,
                     t_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,13 +298,14 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     for j in range(a.shape[1]):  # measured data stopping below Nyquist: |L| < 1 above their top
         i = problem.top_index(j, w)
         if i is not None:
-            t_min = np.maximum(t_min, np.max(a[:, j, i:], axis=1) + _INSIDE)
+            t_min = np.maximum(t_min, np.max(a[:, j, i:], axis=1) + INSIDE)
             closed[j] = True
+    t_min = np.maximum(t_min, beyond_band_floor(problem, w, a, G))
     # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
     t_max = np.minimum(np.minimum(np.min(a[:, :, 0], axis=1), t_cap), t_hi_d)
 
     def chosen(t_from: np.ndarray) -> np.ndarray:
-        cand = free_levels(lo, hi, t_from, _COMPONENTS) + _INSIDE
+        cand = free_levels(lo, hi, t_from, _COMPONENTS) + INSIDE
         ok = np.isfinite(cand) & (cand < t_max[:, None])
         ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
                                     + np.array(problem.n_int_plant), np.array(problem.n_unstable),
@@ -339,7 +322,11 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
         t = np.where(bad, chosen(np.where(bad, t + over + 1e-3, t_min)), t)
     else:
         t = np.where(_noise_excess(problem, w, lm, a, phase, t) > 1e-3, np.inf, t)
-    wc = np.where(np.isfinite(t), _crossover(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
+    if problem.design.min_integral_corner is not None and problem.n_int_ctrl > 0:
+        t = integral_rounds(problem, cols, w, lm, a, t, chosen)
+    if problem.design.max_lf_sensitivity_db is not None:
+        t = lf_sensitivity_filter(problem, w, a, phase, t)
+    wc = np.where(np.isfinite(t), crossover_rad_s(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
     return t, wc
 
 
