@@ -21,7 +21,7 @@ from typing import Any, Callable, Sequence, TypeVar
 
 import numpy as np
 
-from optnano.errors import InfeasibleError, InputError
+from optnano.errors import InputError
 from optnano.linsys.discretise import DiscreteMethod
 from optnano.linsys.loop import LoopSpec
 from optnano.plants.base import Plant
@@ -35,7 +35,7 @@ from optnano.tune.evaluate import as_given, eased_gain, evaluate
 from optnano.tune.info import TuneInfo
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.measured import is_measured
-from optnano.tune.recover import back_off, low_gain_fallback
+from optnano.tune.recover import back_off, infeasible_error, low_gain_fallback
 from optnano.tune.result import TuneResult
 from optnano.tune.scan import starting_points
 from optnano.tune.setup import DESIGN_PER_DECADE, TuneProblem, build_problem
@@ -176,6 +176,9 @@ class Tuner:
             # are met by the global stage's exact levels, and every start is verified
             cands += clock.run("verify", lambda: self._all_eased(local, tried))
             rounds = 0
+            if not any(c.feasible for c in cands):  # e.g. a model's fitted band the global
+                # stage's levels do not know: the loop above it must be gain-stabilised
+                cands += clock.run("fallback", lambda: self._low_gain(local, cands, tried))
         else:
             cands += self._nlp_stages(clock, local, tried, starts, cands)
             more, rounds = clock.run("back-off", lambda: back_off(local, cands, self.max_backoff))
@@ -186,7 +189,7 @@ class Tuner:
                         len(seeds) + len(starts), rounds, dict(clock.times), dict(clock.cpu))
         chosen = local.best(cands)
         if chosen is None:
-            raise _infeasible(self.structure, cons, cands)
+            raise infeasible_error(self.structure, cons, cands)
         check_bounded(local, chosen)
         info.at_bounds = at_bounds(local, chosen)
         return chosen, info
@@ -318,6 +321,19 @@ class Tuner:
             return []
         return local.solve_from(best.x, wc)
 
+    def _low_gain(self, local: LocalSearch, cands: list[Candidate],
+                  starts: list[Start]) -> list[Candidate]:
+        """The global-only path's recovery: a low-gain version of the best near miss (or
+        start), verified with every design bound (no NLP climb: it knows the margins only)."""
+        def verified(x: np.ndarray, prewarp: float) -> Candidate | None:
+            return evaluate(self.problem, x, as_given("low-gain fallback (verified as given)"),
+                            local.cons, local.objective, prewarp)
+
+        near = sorted((c for c in cands if c.violation < UNSTABLE_VIOLATION), key=lambda c: c.violation)
+        bases = [(c.x, c.prewarp or starts[0][1]) for c in near[:2]] + starts[:3]
+        found = low_gain_fallback(self.problem, bases, verified)
+        return [] if found is None else [found]
+
     def _fallback(self, local: LocalSearch, cands: list[Candidate],
                   starts: list[Start]) -> list[Candidate]:
         """A low-gain version of the best near miss (or start), then climbed from."""
@@ -331,26 +347,6 @@ class Tuner:
         if found is None:
             return []
         return [found] + local.climb(found.x, found.prewarp, found)
-
-
-def _infeasible(structure: ControllerStructure, cons: Constraints,
-                cands: list[Candidate]) -> InfeasibleError:
-    """The error for no verified candidate, with the best margins reached."""
-    best_m = min(cands, key=lambda c: c.violation).margins if cands else []
-    reached_by_plant = {m.plant: {"gm_db": m.gm_db, "pm_deg": m.pm_deg, "ms_db": m.ms_db,
-                                  "stable": m.stable} for m in best_m}
-    best_c = min(cands, key=lambda c: c.violation) if cands else None
-    beyond = [r for r in (best_c.beyond if best_c is not None else []) if not r.ok]
-    if best_m:
-        reached = "; ".join(f"{m.plant}: GM {m.gm_db:.2f} dB, PM {m.pm_deg:.2f} deg, "
-                            f"{m.ms_text()}, {'stable' if m.stable else 'UNSTABLE'}" for m in best_m)
-    else:
-        reached = "no start converged"
-    return InfeasibleError(
-        f"no {structure.structure.value} controller meets GM >= {cons.gm_db} dB, "
-        f"PM >= {cons.pm_deg} deg" + (f", Ms <= {cons.ms_db} dB" if cons.ms_db else "")
-        + f" on every plant; best reached: {reached}."
-        + "".join(f" Above its fitted band: {r.message()}." for r in beyond), best=reached_by_plant)
 
 
 def tune(plants: Sequence[Plant],
