@@ -308,3 +308,20 @@ def test_robust_retune_holds_the_margins_on_the_worst_points(tmp_path, smc_gains
     for pid in chosen:
         assert robust[pid] >= 6.0 - 1e-6, (nominal[pid], robust[pid])
     assert (tmp_path / "o" / "robust" / "results.parquet").is_file()
+
+
+def test_a_sweep_that_tunes_every_point_has_no_pilot(tmp_path, smc_gains):
+    """``run: [tune]``: every point goes to the engine, one a task (a tune is about a second
+    of work), none to the client's timing pilot; each row has its tuned margins."""
+    from optnano.sweep.api import run_sweep
+
+    spec = _spec(tmp_path, smc_gains, count=2, run=["tune"], controllers=["smc"])
+    spec_doc = yaml.safe_load(spec.read_text())
+    del spec_doc["gains"]
+    spec.write_text(yaml.safe_dump(spec_doc))
+    run = run_sweep(spec, None, workers=0, report=False)
+    eng = run.summary["engine"]
+    assert eng["batch"] == 1 and eng["tasks"] == 2 and "point_s" not in eng
+    assert run.summary["ok"] == 2
+    gm = run.table.column("tune.smc.gm_db").to_pylist()
+    assert all(g >= 6.0 - 1e-6 for g in gm)  # the seed's 6 dB, verified at each point

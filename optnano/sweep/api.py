@@ -21,7 +21,7 @@ from optnano.problem import Problem, bundled_problem_path, load_problem
 from optnano.sweep.engine import Backend, Engine, EngineSettings, batch_size, run_batches
 from optnano.sweep.evaluate import Design, Evaluator, design_base, evaluate_batch
 from optnano.sweep.points import Point, base_hash, make_points
-from optnano.sweep.spec import SweepSpec, VarySpec, check_sweep_spec, load_sweep_spec, spec_fingerprint
+from optnano.sweep.spec import RunStep, SweepSpec, VarySpec, check_sweep_spec, load_sweep_spec, spec_fingerprint
 from optnano.sweep.store import ResultStore, rows_table
 from optnano.sweep.summary import summary_document
 
@@ -29,6 +29,9 @@ __all__ = ["sweep", "run_sweep", "SweepRun", "Progress"]
 
 #: the most points of the client's timed pilot batch (a sweep of N points times N // 100)
 PILOT_MAX = 8
+
+#: the work of one tuned point assumed for its batch size, s (no pilot times it)
+TUNE_POINT_S = 1.0
 
 #: called with (points done, points in the sweep) as batches finish
 Progress = Callable[[int, int], None]
@@ -117,6 +120,27 @@ def _references(s: _Setup) -> list[tuple[str, Any]]:
     return out
 
 
+def _pilot(ev: Evaluator, todo: list[Point], finished: Callable[..., None],
+           info: dict[str, Any]) -> list[Point]:
+    """The points computed in this process first, to time a point (``info["point_s"]``); the
+    rest.  A batch's points are simulated together (sweep/batched.py), so a point of a batch
+    costs less than a point alone: a large sweep times a small batch, not one point.  A sweep
+    that tunes every point has no pilot: a tune is about a second of work (its global stage
+    alone half of that), so a task is one point either way, and the pilot's points would run
+    here one after the other while the workers wait."""
+    if RunStep.TUNE in ev.spec.run:
+        return todo
+    pilot = todo[:1 + min(PILOT_MAX, max(1, len(todo) // 100))]
+    if pilot:
+        first, _, _ = evaluate_batch(ev, pilot[:1])  # the first call loads what loads once
+        finished(first, 0.0, 0.0)
+        if len(pilot) > 1:
+            second, secs, cpu = evaluate_batch(ev, pilot[1:])
+            finished(second, secs, cpu)
+            info["point_s"] = secs / (len(pilot) - 1)
+    return todo[len(pilot):]
+
+
 def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
              engine: Engine, total: int, done: int,
              progress: Progress | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:
@@ -138,20 +162,11 @@ def _compute(ev: Evaluator, todo: list[Point], store: ResultStore | None,
         if progress is not None:
             progress(done, total)
 
-    # a batch's points are simulated together (sweep/batched.py), so a point of a batch costs
-    # less than a point alone: a large sweep times a small batch, not one point
-    pilot = todo[:1 + min(PILOT_MAX, max(1, len(todo) // 100))]
-    if pilot:
-        first, _, _ = evaluate_batch(ev, pilot[:1])  # the first call loads what loads once
-        finished(first, 0.0, 0.0)
-        if len(pilot) > 1:
-            second, secs, cpu = evaluate_batch(ev, pilot[1:])
-            finished(second, secs, cpu)
-            info["point_s"] = secs / (len(pilot) - 1)
-    rest = todo[len(pilot):]
+    rest = _pilot(ev, todo, finished, info)
     inproc = engine.settings.backend is Backend.INPROCESS
     workers = 1 if inproc else engine.settings.n_workers()
-    size = ev.spec.batch or batch_size(info.get("point_s", 0.05), len(rest), workers)
+    point_s = info.get("point_s", TUNE_POINT_S if RunStep.TUNE in ev.spec.run else 0.05)
+    size = ev.spec.batch or batch_size(point_s, len(rest), workers)
     info["batch"] = size
 
     def started(facts: dict[str, Any]) -> None:
