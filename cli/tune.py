@@ -12,19 +12,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from optnano.atomic import atomic_write, check_writable
+from optnano.atomic import check_writable
 from optnano.errors import InputError, SolveError
 from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcSpec, Structure,
-                          SolverStatus, Tuner, load_gains, save_gains, tune)
+                          SolverStatus, load_gains, save_gains, tune)
 from optnano.linsys.margin_text import margins_text
-from optnano.tune.pareto import pareto, pareto_csv
 from optnano.tune.blocks_io import block_list_controller, is_block_list, load_block_list
-from optnano.tune.bound_text import bound_reasons
-from optnano.tune.design import DesignBounds
+from optnano.tune.bound_text import bound_reasons, design_notes
+from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds, with_engineer_defaults
 from optnano.tune.check import CheckSettings, check_loop
 from optnano.tune.plant_args import load_plant_arg
 from optnano.tune.spec import DEFAULT_GM_DB, DEFAULT_PM_DEG
 from optnano.tune.structures import make_structure
+from optnano.tune.structures.composition import Composition
+from optnano_cli.tune_front import run_front, run_pareto
 from optnano_cli.common import (
     Formatter,
     Once,
@@ -125,7 +126,10 @@ def _method_options(p: Any) -> None:
                    help="multi-start: starting points")
     p.add_argument("--pareto", metavar="CSV", default=None,
                    help="sweep bandwidth against amplifier noise (min-noise) and write the "
-                   "trade-off curve to this CSV file instead of a gains file")
+                   "trade-off curve to this CSV file instead of a gains file; for a composition, "
+                   "the crossover against the command noise (max-crossover under a sweep of "
+                   "--max-command-noise bounds; per unit sensor noise unless --sensor-noise or "
+                   "--quantisation is given)")
     p.add_argument("--pareto-points", type=positive_int, default=8, metavar="N",
                    help="points of the sweep")
     p.add_argument("--check", metavar="GAINS", default=None,
@@ -149,6 +153,19 @@ def _design_options(p: Any) -> None:
                    "error left after a move shrinks with it), e.g. 60@0.1")
     d.add_argument("--max-c", default=None, metavar="DB@HZ",
                    help="upper bound on |C| at every frequency above HZ, dB@Hz, e.g. 40@500")
+    d.add_argument("--integral-corner", default=None, metavar="R|off",
+                   help="lowest integral corner f_i = K_i/|C(j w_c)| as a fraction of the "
+                   f"crossover (default {ENGINEER_DEFAULTS.integral_corner:g}, i.e. f_c/20, for "
+                   "every structure with an integrator but smc; 'off' lifts it)")
+    d.add_argument("--lf-sensitivity", default=None, metavar="DB|off",
+                   help="highest |S| at f_c/20, dB (default "
+                   f"{ENGINEER_DEFAULTS.lf_sensitivity_db:g}: loop gain >= 10 a factor 20 below "
+                   "the crossover; 'off' lifts it)")
+    d.add_argument("--actuator-range", type=positive_float, default=None, metavar="U",
+                   help="the actuator's range, command units (largest |command|): with "
+                   "--sensor-noise or --quantisation the command noise is bounded by "
+                   f"{100 * ENGINEER_DEFAULTS.noise_share:g} %% of it unless "
+                   "--max-command-noise is given")
     d.add_argument("--poles-beyond-nyquist", action="store_true",
                    help="let a composition's pole frequencies go above the Nyquist frequency "
                    "(by default Nyquist bounds them)")
@@ -300,8 +317,11 @@ def _db_at(text: str | None, option: str) -> tuple[float | None, float | None]:
     return vdb, vhz
 
 
-def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBounds:
-    """The design bounds of the options (InputError naming the option)."""
+def _design(args: argparse.Namespace, rejection_hz: float | None,
+            objective: Objective = Objective.MAX_CROSSOVER) -> DesignBounds:
+    """The design bounds of the options (InputError naming the option); the engineer's bounds
+    by default with the default objective, max-crossover (the other objectives are a choice
+    the user made: only what is asked)."""
     lf_db, lf_hz = _db_at(args.min_lf_gain, "--min-lf-gain")
     c_db, c_hz = _db_at(args.max_c, "--max-c")
     if args.max_command_noise is not None and args.sensor_noise is None and args.quantisation is None:
@@ -309,9 +329,32 @@ def _design(args: argparse.Namespace, rejection_hz: float | None) -> DesignBound
                          "--quantisation M (the sensor's step).")
     if args.sensor_noise is not None and args.quantisation is not None:
         raise InputError("give --sensor-noise or --quantisation, not both.")
-    return DesignBounds(max_command_noise=args.max_command_noise, sensor_noise=args.sensor_noise,
-                        quantisation=args.quantisation, min_lf_gain_db=lf_db, min_lf_gain_hz=lf_hz,
-                        max_c_db=c_db, max_c_above_hz=c_hz, rejection_hz=rejection_hz)
+    smc = args.structure == Structure.SMC.value or objective is not Objective.MAX_CROSSOVER
+    corner = _off_or_float(args.integral_corner, "--integral-corner",
+                           None if smc else ENGINEER_DEFAULTS.integral_corner)
+    lf_s = _off_or_float(args.lf_sensitivity, "--lf-sensitivity",
+                         None if smc else ENGINEER_DEFAULTS.lf_sensitivity_db)
+    bounds = DesignBounds(max_command_noise=args.max_command_noise, sensor_noise=args.sensor_noise,
+                          quantisation=args.quantisation, min_lf_gain_db=lf_db,
+                          min_lf_gain_hz=lf_hz, max_c_db=c_db, max_c_above_hz=c_hz,
+                          rejection_hz=rejection_hz, min_integral_corner=corner,
+                          max_lf_sensitivity_db=lf_s)
+    return with_engineer_defaults(bounds, None if smc else args.actuator_range, integral=False)
+
+
+def _off_or_float(text: str | None, option: str, default: float | None) -> float | None:
+    """An option that is a number or ``off`` (None); ``default`` when not given."""
+    if text is None:
+        return default
+    if str(text).strip().lower() == "off":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not math.isfinite(v):
+        raise InputError(f"{option} {text!r}: expected a number or off.")
+    return v
 
 
 def _structure(args: argparse.Namespace) -> tuple[Any, Any]:
@@ -354,6 +397,11 @@ def _print_design(result: Any) -> None:
         parts.append(f"peak |C| {fig['max_c_db']:.2f} dB above {result.design.max_c_above_hz:g} Hz")
     if "rejection_db" in fig:
         parts.append(f"|S| {fig['rejection_db']:.2f} dB at {result.design.rejection_hz:g} Hz")
+    if fig.get("integral_corner_hz") is not None:
+        parts.append(f"integral corner {fig['integral_corner_hz']:.4g} Hz "
+                     f"({fig['integral_corner_ratio']:.3g} x the crossover)")
+    if "lf_sensitivity_db" in fig:
+        parts.append(f"|S| {fig['lf_sensitivity_db']:.2f} dB at the crossover / 20")
     if parts:
         sys.stdout.write("  " + "; ".join(parts) + "\n")
 
@@ -400,11 +448,13 @@ def run(args: argparse.Namespace) -> int:
         args.compute_delay = 1.0
     cons = _constraints(args)
     objective, rejection_hz = Objective.parse_with_frequency(args.objective)
-    design = _design(args, rejection_hz)
+    design = _design(args, rejection_hz, objective)
     structure, start = _structure(args)
     smc = _smc_spec(args, plants[0]) if args.structure == Structure.SMC.value else None
+    if args.pareto and isinstance(structure, Composition):  # a composition or a block list
+        return run_front(args, plants, names, bands, structure, cons, design)
     if args.pareto:
-        return _run_pareto(args, plants, names, structure, cons, smc)
+        return run_pareto(args, plants, names, structure, cons, smc)
     if not args.out:
         raise InputError("give -o/--out PATH for the gains document (or --check / --pareto).")
     out = Path(args.out)
@@ -424,26 +474,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], structure: Any,
-                cons: Any, smc: Any) -> int:
-    """``--pareto CSV``: the bandwidth-noise trade-off, written as CSV."""
-    check_writable(args.pareto)
-    if smc is not None:
-        raise InputError("--pareto works with lag-lead, pid and lag-lead+notch; not smc.")
-    st = make_structure(structure, n_notches=args.notches)
-    tuner = Tuner(plants, st, LoopSpec(args.ts, args.compute_delay), names,
-                  DiscreteMethod.parse(args.discretise), n_starts=args.starts)
-    progress("optnano tune: sweeping bandwidth against noise ...")
-    points = pareto(tuner, cons, n_points=args.pareto_points)
-    atomic_write(args.pareto, pareto_csv(points))
-    if args.json:
-        emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
-    else:
-        sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
-                         f"trade-off points feasible, written to {args.pareto}\n")
-    return 0
-
-
 def _print_result(result: Any, out: Path) -> None:
     """The tuned result in words: objective and status on stdout, margins, design and notes."""
     sys.stdout.write(f"optnano tune: {result.objective.value} = {result.objective_value:.6g} "
@@ -456,6 +486,9 @@ def _print_result(result: Any, out: Path) -> None:
         sys.stderr.write("  note: the plant's low-frequency gain is negative, so the loop was "
                          "designed on -P and the controller's gain is negative (C P is the "
                          "loop designed; the parameters are those of -C)\n")
+    for text in design_notes(result.design, result.info.noise.get("design") or {},
+                             result.structure.value == Structure.SMC.value):
+        sys.stderr.write(f"  note: {text}\n")
     for text in bound_reasons(result.info.at_bounds,
                               result.info.noise.get("design"), result.margins,
                               result.loop.ts_s, result.blocks is not None):
