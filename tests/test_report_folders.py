@@ -226,3 +226,42 @@ def test_the_seeds_circle_bounds_are_drawn_on_their_circles_panels(tmp_path):
     # the envelope is the larger axis error: 3 nm here, computed without optnano
     (curve,) = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) > 2]
     assert np.allclose(curve.get_ydata(), 3e-9)
+
+
+def test_a_measured_problems_run_says_why_it_has_no_motion_as_a_note():
+    """A measured problem's run has no trajectories and simulations by design (no model of
+    the stage): the two sections say why, as notes, not as warnings of something missing (they
+    read "No trajectory files in the folder." in red)."""
+    from optnano.report.content import Para
+    from optnano.report.rundir import RunFolder
+    from optnano.report.sections_motion import simulation_section, trajectory_section
+
+    run = RunFolder(Path("."), {"steps": {
+        "trajectory": {"trajectories": [], "files": []},
+        "simulate": {"runs": [], "skipped": "the plant is measured data: no stage model to "
+                                            "simulate"}}})
+    for sec in (trajectory_section(run), simulation_section(run, True)):
+        (para,) = sec.blocks
+        assert isinstance(para, Para) and para.kind == "note"
+        assert "the plant is measured data" in para.text
+    plain = RunFolder(Path("."), {"steps": {}})  # a run that should have had them
+    assert trajectory_section(plain).blocks[0].kind == "warn"
+    assert simulation_section(plain, True).blocks[0].kind == "warn"
+
+
+def test_the_check_on_data_and_its_warnings_open_the_report():
+    """A run with measured data: the results say whether the loop meets its bounds on the
+    data, and each warning of the check (the declared poles at s = 0 against the model and
+    the data) is in the report, not only on the terminal."""
+    from optnano.report.rundir import RunFolder
+    from optnano.report.sections_results import results_section
+
+    w = ("measured: the data's lowest lines (0.2-0.6 Hz) fall at -3 dB/decade, as 0 pole(s) "
+         "at s = 0 would, but the model falls at -29 dB/decade there")
+    run = RunFolder(Path("."), {"steps": {"tune": {"check_on_data": {
+        "meets": True, "misses": [], "bounds": ["GM >= 6 dB", "PM >= 45 deg"],
+        "stability": "stable (Nyquist count on the data)", "warnings": [w]}}}})
+    texts = [(b.kind, b.text) for b in results_section(run).blocks]
+    assert ("", "Checked on the measured data (stable (Nyquist count on the data)): meets "
+            "GM >= 6 dB, PM >= 45 deg.") in texts
+    assert ("warn", f"Warning: {w}.") in texts
