@@ -97,8 +97,10 @@ def lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
     i0 = np.minimum(x.astype(int), w.size - 2)
     f = (x - i0)[:, None]
     rows = np.arange(a.shape[0])
-    L0 = -np.exp(a + 1j * phase)  # (S, P, N): L at unit gain, psi = arg L0 + pi
-    L = ((1 - f) * L0[rows, :, i0] + f * L0[rows, :, i0 + 1]) * np.exp(-tt)[:, None]
+    def L0(i: np.ndarray) -> np.ndarray:  # (S, P): L at unit gain at grid index i of each row
+        return -np.exp(a[rows, :, i] + 1j * phase[rows, :, i])  # psi = arg L0 + pi
+
+    L = ((1 - f) * L0(i0) + f * L0(i0 + 1)) * np.exp(-tt)[:, None]
     s_db = np.max(-20 * np.log10(np.abs(1.0 + L[:, judged])), axis=1)
     return np.where(ok_t & (s_db <= lim), t, np.inf)
 
