@@ -123,3 +123,29 @@ def test_off_lifts_the_bounds_and_a_bad_value_names_its_option(cli, tmp_path) ->
     r = cli("tune", "--plant", tmp_path / "m.json", "--ts", "1e-4", "--lf-sensitivity", "x",
             "-o", tmp_path / "g.json")
     assert r.code == 2 and "--lf-sensitivity" in r.err
+
+
+def test_the_default_bounds_on_many_plants() -> None:
+    """With four plants or more the coarse search screens its shapes on the first plant alone;
+    the default bounds read that one-plant grid (it raised an IndexError: the robust re-tune of
+    a sweep, any tune on a model with its uncertainty corners). Every corner is judged by
+    python-control / scipy: margins, and |S| at f_c / 20."""
+    from optnano.plants import MBK
+    from optnano.tune.design import DesignBounds, with_engineer_defaults
+    from optnano.tune.tuner import tune
+
+    base = {"m": 0.0242, "b": 5.35, "k": 117858.0}
+    plants = [MBK(**base)] + [MBK(**{**base, "m": base["m"] * fm, "b": base["b"] * fb})
+                              for fm in (0.8, 1.2) for fb in (0.5, 1.5)]
+    ts = 1e-4
+    r = tune(plants, structure="lag-lead", ts_s=ts, design=with_engineer_defaults(DesignBounds()))
+    doc = r.to_dict()
+    sos = np.array(doc["discrete"]["sos"])
+    fc = min(m["crossover_hz"] for m in doc["margins"])
+    for p in plants:
+        loop = iml.ModelLoop(p.to_dict(), ts, n=20000)
+        got = loop.figures(sos, 50.0)
+        assert got["stable"] and got["gm_db"] >= 6 - 0.05 and got["pm_deg"] >= 45 - 0.1, got
+        judged = _judge(sos, loop, fc)
+        assert judged["fi_ratio"] >= 0.05 * 0.99, judged
+        assert judged["s_db"] <= -20 + 0.05, judged

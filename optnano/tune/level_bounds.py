@@ -65,7 +65,7 @@ def beyond_band_floor(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
         return floor
     data = [p.data.band_hz for p in problem.plants
             if isinstance(p, MeasuredPlant) and p.model_band is None]
-    for j, band in enumerate(problem.bands):
+    for j, band in enumerate(problem.bands[:a.shape[1]]):  # the grid's plants (screened: one)
         if band is None:
             continue
         top = float(band[1])
@@ -86,7 +86,9 @@ def lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
     from optnano.tune.design import LF_SENSITIVITY_AT
 
     lim = float(problem.design.max_lf_sensitivity_db or 0.0)
-    judged = np.array(lf_judged(problem.plants))
+    # the grid's plants are the problem's first a.shape[1] (the coarse search screens its
+    # shapes on the first plant alone when there are many)
+    judged = np.array(lf_judged(problem.plants))[:a.shape[1]]
     if not judged.any():
         return t
     ok_t = np.isfinite(t)
