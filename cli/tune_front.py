@@ -38,13 +38,7 @@ def run_front(args: argparse.Namespace, plants: list[Any], names: list[str], ban
 
     progress("optnano tune: sweeping the crossover against the command noise ...")
     points = noise_front(solve, design, n_points=args.pareto_points)
-    atomic_write(args.pareto, front_csv(points))
-    if args.json:
-        emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
-    else:
-        sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
-                         f"crossover-noise points feasible, written to {args.pareto}\n")
-    return 0
+    return _written(args, points, front_csv(points), "crossover-noise")
 
 
 def run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], structure: Any,
@@ -58,10 +52,15 @@ def run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], st
                   DiscreteMethod.parse(args.discretise), n_starts=args.starts)
     progress("optnano tune: sweeping bandwidth against noise ...")
     points = pareto(tuner, cons, n_points=args.pareto_points)
-    atomic_write(args.pareto, pareto_csv(points))
+    return _written(args, points, pareto_csv(points), "trade-off")
+
+
+def _written(args: argparse.Namespace, points: list[Any], csv_text: str, what: str) -> int:
+    """Write a front's CSV to ``--pareto`` atomically and say so (``--json``: the points)."""
+    atomic_write(args.pareto, csv_text)
     if args.json:
         emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
     else:
         sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
-                         f"trade-off points feasible, written to {args.pareto}\n")
+                         f"{what} points feasible, written to {args.pareto}\n")
     return 0

@@ -321,29 +321,29 @@ class Tuner:
             return []
         return local.solve_from(best.x, wc)
 
-    def _low_gain(self, local: LocalSearch, cands: list[Candidate],
-                  starts: list[Start]) -> list[Candidate]:
-        """The global-only path's recovery: a low-gain version of the best near miss (or
-        start), verified with every design bound (no NLP climb: it knows the margins only)."""
+    def _low_gain_from(self, local: LocalSearch, cands: list[Candidate], starts: list[Start],
+                       n_near: int, n_starts: int) -> Candidate | None:
+        """A low-gain version of the best ``n_near`` near misses or the first ``n_starts``
+        starts, verified as given with every design bound."""
         def verified(x: np.ndarray, prewarp: float) -> Candidate | None:
             return evaluate(self.problem, x, as_given("low-gain fallback (verified as given)"),
                             local.cons, local.objective, prewarp)
 
         near = sorted((c for c in cands if c.violation < UNSTABLE_VIOLATION), key=lambda c: c.violation)
-        bases = [(c.x, c.prewarp or starts[0][1]) for c in near[:2]] + starts[:3]
-        found = low_gain_fallback(self.problem, bases, verified)
+        bases = [(c.x, c.prewarp or starts[0][1]) for c in near[:n_near]] + starts[:n_starts]
+        return low_gain_fallback(self.problem, bases, verified)
+
+    def _low_gain(self, local: LocalSearch, cands: list[Candidate],
+                  starts: list[Start]) -> list[Candidate]:
+        """The global-only path's recovery: a low-gain version of the best near miss (or
+        start), verified with every design bound (no NLP climb: it knows the margins only)."""
+        found = self._low_gain_from(local, cands, starts, 2, 3)
         return [] if found is None else [found]
 
     def _fallback(self, local: LocalSearch, cands: list[Candidate],
                   starts: list[Start]) -> list[Candidate]:
         """A low-gain version of the best near miss (or start), then climbed from."""
-        def verified(x: np.ndarray, prewarp: float) -> Candidate | None:
-            return evaluate(self.problem, x, as_given("low-gain fallback (verified as given)"),
-                            local.cons, local.objective, prewarp)
-
-        near = sorted((c for c in cands if c.violation < UNSTABLE_VIOLATION), key=lambda c: c.violation)
-        bases = [(c.x, c.prewarp or starts[0][1]) for c in near[:1]] + starts[:2]
-        found = low_gain_fallback(self.problem, bases, verified)
+        found = self._low_gain_from(local, cands, starts, 1, 2)
         if found is None:
             return []
         return [found] + local.climb(found.x, found.prewarp, found)
