@@ -22,7 +22,7 @@ import numpy as np
 from optnano.errors import InputError, SolveError
 from optnano.jit import njit
 
-__all__ = ["bouc_wen_step", "bouc_wen_path", "secant_slope", "loop_width_fraction",
+__all__ = ["bouc_wen_step", "bouc_wen_path", "settled_h", "secant_slope", "loop_width_fraction",
            "calibrate_alpha", "LoopFit", "identify_bouc_wen"]
 
 
@@ -100,6 +100,55 @@ def bouc_wen_path(u_v: np.ndarray, alpha: float, beta_per_v: float, gamma_per_v:
     if u.size == 0 or not np.all(np.isfinite(u)):
         raise InputError("the Bouc-Wen input must be a non-empty array of finite values.")
     return _path(u, float(h0_v), float(alpha), float(beta_per_v), float(gamma_per_v))
+
+
+@njit(cache=True)
+def _linspace_into(out: np.ndarray, pos: int, start: float, stop: float, num: int) -> int:
+    """``np.linspace(start, stop, num)`` written into ``out[pos:pos + num]``, value for value
+    (numpy's own formula: ``k * step + start``, the last value ``stop``); returns ``pos + num``."""
+    div = num - 1
+    delta = stop - start
+    step = delta / div
+    for k in range(num):
+        if step == 0.0:  # numpy's branch for a denormal step
+            out[pos + k] = k / div * delta + start
+        else:
+            out[pos + k] = k * step + start
+    out[pos + num - 1] = stop
+    return pos + num
+
+
+@njit(cache=True)
+def _settled(start: float, a: float, b: float, alpha: float, beta: float, gamma: float) -> float:
+    """h (V) at the end of the settling path start -> b -> a -> b -> a -> start (200, 400, 400,
+    400, 200 samples, from h = 0): :meth:`Stage.effects`'s two cycles over the run's range."""
+    u = np.empty(1600)
+    pos = _linspace_into(u, 0, start, b, 200)
+    pos = _linspace_into(u, pos, b, a, 400)
+    pos = _linspace_into(u, pos, a, b, 400)
+    pos = _linspace_into(u, pos, b, a, 400)
+    _linspace_into(u, pos, a, start, 200)
+    return _path(u, 0.0, alpha, beta, gamma)[-1]
+
+
+def settled_h(start_v: float, a_v: float, b_v: float, alpha: float, beta_per_v: float,
+              gamma_per_v: float) -> float:
+    """h (V) after the actuator is cycled twice between ``a_v`` and ``b_v`` from ``start_v``
+    and back (the path of 200 + 400 + 400 + 400 + 200 samples, each leg ``np.linspace``; from
+    h = 0): equal, bit for bit, to :func:`bouc_wen_path` of that concatenated path, last value,
+    without building it in numpy (a sweep settles every point's stage).
+
+    Parameters
+    ----------
+    start_v, a_v, b_v : float
+        Start (and end) of the path, its two turning points, V.
+    alpha, beta_per_v, gamma_per_v : float
+        Bouc-Wen parameters: dimensionless, 1/V, 1/V.
+    """
+    ends = (float(start_v), float(a_v), float(b_v))
+    if not all(math.isfinite(v) for v in ends):
+        raise InputError("the Bouc-Wen input must be a non-empty array of finite values.")
+    return float(_settled(*ends, float(alpha), float(beta_per_v), float(gamma_per_v)))
 
 
 def _major_loop(alpha: float, beta: float, gamma: float, lo: float, hi: float,

@@ -21,7 +21,7 @@ from optnano.linsys.mimo import siso_plant
 from optnano.lti import System, ZohHold, zoh_many
 from optnano.simulate import kernel as K
 from optnano.simulate.creep import fit_creep_bank
-from optnano.simulate.hysteresis import bouc_wen_path, secant_slope
+from optnano.simulate.hysteresis import secant_slope, settled_h
 from optnano.simulate.settings import StageSettings
 
 __all__ = ["Stage", "stage_from_problem", "stage_from_system", "decoupling_matrix",
@@ -151,11 +151,9 @@ class Stage:
             eff[:, K.E_SCALE] = 1.0 / (1.0 - kappa)
             for i in range(eff.shape[0]):
                 a, b = (lo - op, hi - op) if rng is None or rng[i, 1] - rng[i, 0] < 1e-3 else rng[i]
-                start = op + u0[i]
-                path = np.concatenate([np.linspace(start, op + b, 200), np.linspace(op + b, op + a, 400),
-                                       np.linspace(op + a, op + b, 400), np.linspace(op + b, op + a, 400),
-                                       np.linspace(op + a, start, 200)])
-                eff[i, K.E_H_OP] = bouc_wen_path(path, hy.alpha, hy.beta_per_v, hy.gamma_per_v)[-1]
+                # cycled twice over the range: start -> b -> a -> b -> a -> start (settled_h)
+                eff[i, K.E_H_OP] = settled_h(op + u0[i], op + a, op + b, hy.alpha,
+                                             hy.beta_per_v, hy.gamma_per_v)
         self.memo[key] = eff
         return eff
 

@@ -21,7 +21,7 @@ from typing import Any
 from optnano.errors import OptnanoError
 from optnano.problem import Problem, revise_problem
 from optnano.problem_revise import revise_fields
-from optnano.sweep.points import Point, apply_point
+from optnano.sweep.points import Point, apply_point, converted_base
 from optnano.sweep.spec import RunStep, SweepSpec, VarySpec
 
 __all__ = ["Design", "Evaluator", "design_base", "evaluate_point", "evaluate_batch",
@@ -174,12 +174,16 @@ class Evaluator:
     references: list[tuple[str, Any]]
     where: str
     resolved: dict[Any, Any] = field(default_factory=dict, repr=False)
+    converted: dict[tuple[str, ...], dict[str, Any]] = field(default_factory=dict, repr=False)
 
     def problem_at(self, point: Point) -> Problem:
         """The base problem with the point's values, checked as at load: field by field
         (:func:`~optnano.problem_revise.revise_fields`), or by whole sections where that
         does not apply or refuses the point (then its message is the one loading gives)."""
-        doc, changed = apply_point(self.base_doc, point.params, self.vary, self.where)
+        paths = tuple(point.params)
+        if paths not in self.converted:  # resonance-written axes as m, b, k: once, not per point
+            self.converted[paths] = converted_base(self.base_doc, list(paths), self.where)
+        doc, changed = apply_point(self.converted[paths], point.params, self.vary, self.where)
         fast = revise_fields(self.base, doc, point.params)
         return fast if fast is not None else revise_problem(self.base, doc, changed)
 

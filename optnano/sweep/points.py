@@ -22,7 +22,7 @@ from optnano.errors import InputError, ModelError
 from optnano.schema import is_leaf
 from optnano.sweep.spec import Distribution, VarySpec
 
-__all__ = ["Point", "make_points", "point_id", "apply_point", "base_hash", "SOURCE"]
+__all__ = ["Point", "make_points", "point_id", "apply_point", "converted_base", "base_hash", "SOURCE"]
 
 #: the ``source`` of every value a sweep writes into a problem
 SOURCE = "optnano sweep: the point's value"
@@ -260,6 +260,27 @@ def _copy_path(doc: dict[str, Any], parts: list[str]) -> None:
             return
         node[key] = child
         node = child["value"] if is_leaf(child) and isinstance(child.get("value"), list) else child
+
+
+def converted_base(doc: dict[str, Any], paths: list[str], where: str) -> dict[str, Any]:
+    """The base mapping with every resonance-written axis that a varied ``m``, ``b`` or ``k``
+    passes through rewritten as m, b, k (:func:`_as_mbk`), once for the whole sweep: what
+    :func:`apply_point` would rewrite the same way at every point (the others stay shared).
+    ``doc`` itself where a path does not resolve or the rewriting refuses (each point then
+    says why, as before)."""
+    split = [p.split(".") for p in paths]
+    axes = {tuple(q[:-1]) for q in split if q[-1] in _MBK}
+    if any(tuple(q[:-1]) in axes and q[-1] not in _MBK for q in split):
+        return doc  # a resonance value varied beside m, b or k: rewritten per point, in order
+    out = dict(doc)
+    try:
+        for p in paths:
+            parts = p.split(".")
+            _copy_path(out, parts)
+            _parent(out, parts, where, p)
+    except (ModelError, KeyError, IndexError, TypeError, ValueError):
+        return doc
+    return out
 
 
 def apply_point(doc: dict[str, Any], params: dict[str, float], vary: dict[str, VarySpec],
