@@ -257,6 +257,12 @@ def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
 
+@functools.lru_cache(maxsize=None)
+def _fields(cls: type) -> dict[str, dataclasses.Field[Any]]:
+    """A section class's fields by name (read once per class; do not change the result)."""
+    return {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+
+
 def build(cls: type[T], node: Any, path: str, ctx: Context) -> T:
     """An instance of the dataclass ``cls`` from the YAML mapping ``node`` at ``path``.
 
@@ -268,7 +274,7 @@ def build(cls: type[T], node: Any, path: str, ctx: Context) -> T:
     """
     if not isinstance(node, dict):
         raise ModelError(f"{ctx.where(path)} must be a mapping (received {type(node).__name__}).")
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    fields = _fields(cls)  # type: ignore[arg-type]  # a dataclass type: hashable
     unknown = sorted(str(k) for k in set(node) - set(fields))
     if unknown:
         raise ModelError(f"{ctx.where(path) if path else ctx.file}: unknown key(s) "

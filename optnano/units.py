@@ -12,6 +12,7 @@ and ``µ``/``μ`` may be written ``u``.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from typing import Any, Callable
@@ -67,6 +68,7 @@ _SUFFIXES: tuple[tuple[str, str], ...] = (
 _NAMED = {"vmax": "m/s", "amax": "m/s^2", "jmax": "m/s^3"}
 
 
+@functools.lru_cache(maxsize=4096)
 def si_unit_of_name(name: str) -> str | None:
     """The SI unit a field named ``name`` holds, from its ending (``x_max_m`` -> ``"m"``).
 
@@ -81,6 +83,7 @@ def si_unit_of_name(name: str) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=4096)
 def normalise_unit(unit: str) -> str:
     """One spelling of ``unit``: micro as ``u``, no spaces, powers as ``^`` (``m/s2`` -> ``m/s^2``)."""
     u = unit.strip().replace("µ", "u").replace("μ", "u").replace("**", "^").replace(" ", "")

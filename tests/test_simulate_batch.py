@@ -180,3 +180,24 @@ def test_stacked_pole_check_is_each_loops_own(piezo):
         want = [closed_loop_radius(sp, ctrls, W) for sp in plants]
         assert got == want
         assert got[-1][0] > 1.4 and all(r < 1.01 for r, _ in got[:-1])  # the other sign
+
+
+def test_without_columns_the_metrics_are_the_same(piezo):
+    """columns=False (a sweep's batches) keeps t and the errors and gives every metric, the
+    warnings and the info of the full result, equal."""
+    from optnano.simulate.batch import simulate_batch
+
+    problem, gains, traj = piezo
+    pts = [({"m": 1.1, "b": 0.7, "k": 0.95}, 1.2), ({"m": 0.85, "b": 1.3, "k": 1.05}, 0.8)]
+    full = simulate_batch([_stage(problem, sc, a) for sc, a in pts], gains, traj, hold_s=0.05,
+                          seed=1)
+    lean = simulate_batch([_stage(problem, sc, a) for sc, a in pts], gains, traj, hold_s=0.05,
+                          seed=1, columns=False)
+    for g, w in zip(lean, full):
+        assert list(g.columns) == ["t", "e_x", "e_y"]
+        for name in g.columns:
+            assert np.array_equal(g.columns[name], w.columns[name]), name
+        assert "ellipse" in w.metrics and "outside_workspace_samples" in w.metrics["axes"]["x"]
+        fg, fw = _flat(g.metrics), _flat(w.metrics)
+        assert fg.keys() == fw.keys() and all(fg[k] == fw[k] for k in fw)
+        assert g.metrics["warnings"] == w.metrics["warnings"] and g.info == w.info

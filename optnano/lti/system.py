@@ -52,6 +52,17 @@ DEFAULT_AXES = ("x", "y", "z")
 _WHOLE_RTOL = 1e-9
 
 
+def _agreeing(A: Any, B: Any, C: Any, D: Any) -> bool:
+    """True when (A, B, C, D) are 2-D float64 arrays of agreeing shapes with states: what
+    :func:`check_matrices` would return them as, unchanged."""
+    if not all(type(M) is np.ndarray and M.dtype == np.float64 and M.ndim == 2
+               for M in (A, B, C, D)):
+        return False
+    n = A.shape[0]
+    return (n > 0 and A.shape[1] == n and B.shape[0] == n and C.shape[1] == n
+            and D.shape == (C.shape[0], B.shape[1]))
+
+
 def check_matrices(A: Any, B: Any, C: Any, D: Any) -> tuple[np.ndarray, ...]:
     """(A, B, C, D) as 2-D float arrays of agreeing shapes, every entry finite.
 
@@ -62,6 +73,11 @@ def check_matrices(A: Any, B: Any, C: Any, D: Any) -> tuple[np.ndarray, ...]:
     ModelError
         Not numbers, shapes that do not agree, or a non-finite entry (the matrix named).
     """
+    if _agreeing(A, B, C, D):  # float matrices already (every realisation built in code)
+        for name, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+            if not np.isfinite(M).all():
+                raise ModelError(f"ss matrix {name} holds a non-finite value.")
+        return A, B, C, D
     try:
         A, B, C, D = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (A, B, C, D))
     except (TypeError, ValueError) as exc:

@@ -63,6 +63,7 @@ class _Shared:
     noises: list[tuple[np.ndarray, np.ndarray]]
     noise_keys: dict[tuple[Any, ...], int]
     ref_memo: dict[str, Any]
+    columns: bool = True
 
     def refs(self, axes: tuple[str, ...]) -> tuple[np.ndarray, ...]:
         """(r, rv, ra, r0, r + r0) for a stage of these axes."""
@@ -84,7 +85,7 @@ class _Shared:
 
 def simulate_batch(stages: Sequence[Any], controller: Any, trajectory: Any, *,
                    hold_s: float = 0.0, seed: int | None = 0, settle_s: float = 0.02,
-                   check_poles: bool = True) -> list[Any]:
+                   check_poles: bool = True, columns: bool = True) -> list[Any]:
     """Simulate ``controller`` on every stage along one trajectory.
 
     Parameters
@@ -95,6 +96,9 @@ def simulate_batch(stages: Sequence[Any], controller: Any, trajectory: Any, *,
         As :func:`optnano.simulate` (the same for every stage).
     hold_s, seed, settle_s, check_poles
         As :func:`optnano.simulate`.
+    columns : bool
+        False: each result's ``columns`` hold ``t`` and the errors ``e_*`` only (its metrics
+        are the same; a sweep reads nothing else).
 
     Returns
     -------
@@ -106,7 +110,8 @@ def simulate_batch(stages: Sequence[Any], controller: Any, trajectory: Any, *,
     """
     ref = A._reference(trajectory)
     stage_list = [A._stage_for(s, False, ref.axes) for s in stages]
-    sh = _Shared(ref.extended(hold_s), hold_s, seed, settle_s, check_poles, {}, [], {}, {})
+    sh = _Shared(ref.extended(hold_s), hold_s, seed, settle_s, check_poles, {}, [], {}, {},
+                 columns)
     out: list[Any] = [None] * len(stage_list)
     pts: dict[int, _Point] = {}
     for i, stage in enumerate(stage_list):
@@ -257,7 +262,7 @@ def _finish(sh: _Shared, p: _Point, outs: tuple[np.ndarray, ...], ticks: np.ndar
                                t_s=float(t[done]))
     secs = ticks[:-(-done // K.TICK_EVERY)] / tps
     res = sim_result(stage, ref, (r, rv, ra, r0), (y, ym, u, p.u0), sat, secs, sh.settle_s,
-                     sh.ref_memo)
+                     sh.ref_memo, sh.columns)
     res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace)
     res.metrics["time_s"] = p.prep_s + loop_s + time.perf_counter() - t0
     res.info = {"ts_s": p.ts, "compute_delay_samples": p.delay, "stage": stage.name,

@@ -94,12 +94,15 @@ class SimResult:
 
 def sim_result(stage: Stage, ref: Reference, refs: tuple[np.ndarray, ...],
             outs: tuple[np.ndarray, ...], sat: np.ndarray, secs: np.ndarray,
-            settle_s: float, ref_memo: dict[str, Any] | None = None) -> SimResult:
+            settle_s: float, ref_memo: dict[str, Any] | None = None,
+            columns: bool = True) -> SimResult:
     """Columns (absolute: the deviations the loop ran in plus the start point) and metrics.
 
     ``refs`` = (r, rv, ra, r0), ``outs`` = (y, ym, u, u0): deviations and start values.
     ``ref_memo``: what depends on the references alone (the steady and moving masks, the
-    circle's window), kept across the points of a batch that share them.
+    circle's window), kept across the points of a batch that share them.  ``columns=False``:
+    only ``t`` and the errors ``e_*`` are kept (a sweep reads the metrics alone; they are the
+    same numbers either way).
     """
     memo: dict[str, Any] = {} if ref_memo is None else ref_memo
     r, rv, ra, r0 = refs
@@ -112,13 +115,15 @@ def sim_result(stage: Stage, ref: Reference, refs: tuple[np.ndarray, ...],
         memo["masks"] = reference_masks(rv, ra, ref.ts_s, settle_s)
     steady, moving = memo["masks"]
     for j, a in enumerate(stage.axes):
-        e = r[:, j] - y[:, j]
-        cols[f"r_{a}"], cols[f"y_{a}"] = r[:, j] + r0[j], y[:, j] + r0[j]
-        cols[f"u_{a}"], cols[f"e_{a}"] = u[:, j] + u0[j], e
-        if noisy:
+        e, ua = r[:, j] - y[:, j], u[:, j] + u0[j]
+        ya = y[:, j] + r0[j] if columns or a in st.workspace else None
+        if ya is not None and columns:
+            cols[f"r_{a}"], cols[f"y_{a}"], cols[f"u_{a}"] = r[:, j] + r0[j], ya, ua
+        cols[f"e_{a}"] = e
+        if columns and noisy:
             cols[f"ym_{a}"] = ym[:, j] + r0[j]
-        axes_m[a] = axis_metrics(e, cols[f"u_{a}"], int(sat[j]), steady, moving)
-        off = outside_workspace(stage, a, cols[f"y_{a}"])
+        axes_m[a] = axis_metrics(e, ua, int(sat[j]), steady, moving)
+        off = None if ya is None else outside_workspace(stage, a, ya)
         if off is not None:
             axes_m[a]["outside_workspace_samples"] = off
     metrics: dict[str, Any] = {"schema": SCHEMA, "axes": axes_m}
@@ -127,7 +132,7 @@ def sim_result(stage: Stage, ref: Reference, refs: tuple[np.ndarray, ...],
         metrics["contour"] = contour_metrics(cols[f"e_{ax}"], cols[f"e_{ay}"])
         ix, iy = stage.axes.index(ax), stage.axes.index(ay)
         if "circle" not in memo:
-            memo["circle"] = _circle(cols[f"r_{ax}"], cols[f"r_{ay}"], rv[:, ix], rv[:, iy])
+            memo["circle"] = _circle(r[:, ix] + r0[ix], r[:, iy] + r0[iy], rv[:, ix], rv[:, iy])
         circle = memo["circle"]
         if circle is not None:
             keep, center, radius = circle

@@ -91,7 +91,7 @@ def _simulate_all(ev: Evaluator, states: list[_State], label: str, ref: Any) -> 
             for i in range(0, len(members), SUB_BATCH):
                 part = members[i:i + SUB_BATCH]
                 outs = simulate_batch([s.stage for s in part], ctrl, ref, hold_s=HOLD_S,
-                                      seed=ev.spec.sim_seed)
+                                      seed=ev.spec.sim_seed, columns=False)
                 for s, o in zip(part, outs):
                     _record(s, f"simulate.{label}.{name}", o)
 
