@@ -166,9 +166,14 @@ def run(args: argparse.Namespace) -> int:
         check_writable(args.out)
     if args.plot:
         check_writable(args.plot)
+    from optnano.identify import load_data
+
+    # read (and check) the data before saying that the fit starts: a missing or malformed
+    # file is reported alone, with no progress line before it
+    data = load_data(args.data, args.quantity)
     progress(f"identify: fitting {args.model} to {args.data} ...")
     try:
-        res = identify(args.data, model=args.model, quantity=args.quantity, fmin_hz=args.fmin,
+        res = identify(data, model=args.model, quantity=args.quantity, fmin_hz=args.fmin,
                        fmax_hz=args.fmax, method=args.method, zeta=args.zeta, seed=args.seed,
                        n_starts=args.starts, use_coherence=not args.no_coherence,
                        allow_unstable=args.allow_unstable, accept_poor_fit=args.accept_poor_fit)
@@ -179,10 +184,9 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write(f"optnano identify: WARNING: {warning}\n")
     doc = res.to_dict()
     if args.plot:
-        from optnano.identify import load_data
         from optnano.report import plot_fit
 
-        plot_fit(load_data(args.data, args.quantity).band(args.fmin, args.fmax), res.plant,
+        plot_fit(data.band(args.fmin, args.fmax), res.plant,
                  args.plot, f"{args.data}: {res.spec}")
     if args.out:
         atomic_write(args.out, json.dumps(doc, indent=2) + "\n")

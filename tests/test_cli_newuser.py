@@ -176,3 +176,15 @@ def test_export_rechecks_margins_on_the_plants_given(files, tmp_path):
     assert given.check is not None and not given.check.missing and len(given.check.margins) == 1
     assert "Margins re-verified at export" in (tmp_path / "b.h").read_text()
     assert "NOT re-checked" in (tmp_path / "a.h").read_text()
+
+
+@pytest.mark.parametrize("name", ["missing.csv", "folder"])
+def test_identify_reports_unreadable_data_alone(cli, tmp_path, name):
+    """A file that cannot be read is reported with no "fitting ..." line before it (the progress
+    line said the fit had started when the data had not even been read)."""
+    (tmp_path / "folder").mkdir()
+    r = cli("identify", tmp_path / name, "--model", "mbk", "-o", tmp_path / "m.json")
+    assert r.code == 2
+    assert r.err.splitlines() == [line for line in r.err.splitlines() if "fitting" not in line]
+    assert "expected a CSV or .mat file" in r.err
+    assert not (tmp_path / "m.json").exists()
