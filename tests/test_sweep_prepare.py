@@ -89,3 +89,32 @@ def test_a_resonance_varied_beside_m_is_not_converted_first():
     doc, where = _piezo_doc()
     assert converted_base(doc, ["plant.x.first_resonance_hz", "plant.x.m"], where) is doc
     assert converted_base(doc, ["plant.q.m"], where) is doc  # no such axis: each point says so
+
+
+def _secant_by_major_loop(alpha, beta, gamma, lo, hi):
+    """The secant slope as it was computed: the whole cycle of _major_loop, then its ascent."""
+    from optnano.simulate.hysteresis import _major_loop
+
+    _, asc, _ = _major_loop(alpha, beta, gamma, lo, hi)
+    return float((asc[-1] - asc[0]) / (hi - lo))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.01, 0.6), st.floats(0.0, 0.3), st.floats(-0.1, 0.1), _V,
+       st.floats(0.01, 20.0))
+def test_secant_slope_is_the_major_loop_s_bit_for_bit(alpha, beta, gamma, lo, span):
+    from optnano.simulate.hysteresis import secant_slope
+
+    fast = secant_slope(alpha, beta, gamma, lo, lo + span)
+    slow = _secant_by_major_loop(alpha, beta, gamma, lo, lo + span)
+    assert fast == slow or (np.isnan(fast) and np.isnan(slow))
+
+
+def test_secant_slope_of_the_piezo_seed_and_a_bad_range():
+    from optnano.simulate.hysteresis import secant_slope
+
+    args = (0.36211337, 0.1, 0.05, 0.0, 9.9)
+    assert secant_slope(*args) == _secant_by_major_loop(*args)
+    assert 0.0 < secant_slope(*args) < 1.0
+    with pytest.raises(InputError, match="finite"):
+        secant_slope(0.3, 0.1, 0.05, 0.0, float("inf"))

@@ -162,12 +162,39 @@ def _major_loop(alpha: float, beta: float, gamma: float, lo: float, hi: float,
     return up, last[:points], last[points - 1:][::-1]
 
 
+@njit(cache=True)
+def _last_ascent(up: np.ndarray, alpha: float, beta: float, gamma: float) -> tuple[float, float]:
+    """(h at the start, h at the end) of the fourth ascent of :func:`_major_loop`'s cycle
+    (``up``, then ``up`` reversed without its end, four times), the same steps from h = 0;
+    the descent after it, which the secant slope does not read, is not stepped."""
+    n = up.size
+    h = 0.0
+    prev = up[0]
+    start = 0.0
+    for c in range(4):
+        for k in range(2 * n - 1):
+            if c == 0 and k == 0:
+                continue
+            u = up[k] if k < n else up[2 * n - 2 - k]
+            h = bouc_wen_step(h, u - prev, alpha, beta, gamma)
+            prev = u
+            if c == 3 and k == 0:
+                start = h
+            if c == 3 and k == n - 1:
+                return start, h
+    return start, h
+
+
 def secant_slope(alpha: float, beta_per_v: float, gamma_per_v: float, lo_v: float, hi_v: float) -> float:
-    """kappa = (h(hi) - h(lo)) / (hi - lo) on the periodic major loop (dimensionless)."""
+    """kappa = (h(hi) - h(lo)) / (hi - lo) on the periodic major loop (dimensionless): the
+    last ascent of :func:`_major_loop`, bit for bit, stepped without building the cycle."""
     if alpha == 0.0:
         return 0.0
-    _, asc, _ = _major_loop(alpha, beta_per_v, gamma_per_v, lo_v, hi_v)
-    return float((asc[-1] - asc[0]) / (hi_v - lo_v))
+    up = np.linspace(lo_v, hi_v, 2001) if math.isfinite(lo_v) and math.isfinite(hi_v) else None
+    if up is None or not np.all(np.isfinite(up)):
+        raise InputError("the Bouc-Wen input must be a non-empty array of finite values.")
+    lo_h, hi_h = _last_ascent(up, float(alpha), float(beta_per_v), float(gamma_per_v))
+    return float((hi_h - lo_h) / (hi_v - lo_v))
 
 
 def loop_width_fraction(alpha: float, beta_per_v: float, gamma_per_v: float, lo_v: float,
