@@ -28,7 +28,7 @@ from optnano.mpc.shortcut import MARGIN, build_shortcut
 from optnano.mpc.solvers import INF, QpBackend, QpStatus, make_backend
 from optnano.mpc.sparse import build_sparse
 
-__all__ = ["MpcController", "MpcStats", "StepMatrices", "build_form", "step_matrices"]
+__all__ = ["MpcController", "MpcStats", "ShortcutView", "StepMatrices", "build_form", "step_matrices"]
 
 _SOLVED = QpStatus.SOLVED
 _MAX = np.maximum.reduce
@@ -123,6 +123,24 @@ def step_matrices(design: MpcDesign, form: QpForm) -> StepMatrices:
     return StepMatrices(W, Nu, form.Fq.shape[0], form.Fs.shape[0], slices)
 
 
+@dataclass(frozen=True)
+class ShortcutView:
+    """What a compiled loop needs to take a controller's shortcut steps itself: the product
+    ``G`` (:class:`~optnano.mpc.shortcut.Shortcut`), the controller's ``[z; 1]`` (written in
+    place), where the outputs, the preview and the last command sit in it, the size of the
+    state the product updates, the check rows and their margin."""
+
+    G: np.ndarray
+    z: np.ndarray
+    y_at: int
+    r_at: int
+    u_at: int
+    n_state: int
+    check_start: int
+    check_stop: int
+    margin: float
+
+
 class MpcController:
     """The MPC of a design, ready to run.
 
@@ -197,6 +215,34 @@ class MpcController:
         self._cold = False  # the last step took the shortcut: no active set to warm-start from
         self._try_fast = fast is not None  # False after a solve with an active bound: then the
         # next step goes to the solver first (its QP most likely has one too)
+
+    @property
+    def takes_shortcut(self) -> bool:
+        """True when the next step tries the shortcut first (:meth:`shortcut_view`)."""
+        return self._try_fast
+
+    def shortcut_view(self) -> ShortcutView | None:
+        """The shortcut's product and the controller's ``[z; 1]`` (the array itself, written
+        in place), for a compiled loop that takes the shortcut steps itself
+        (:mod:`optnano.simulate.kernel_slot`); None without a shortcut.  Such a loop records
+        the steps it took with :meth:`record_shortcut`."""
+        fast = self._fast
+        if fast is None:
+            return None
+        sl = self._sl
+        return ShortcutView(fast.G, self._z, sl["y"].start, sl["r"].start, sl["u"].start,
+                            fast.n_state, fast.check.start, fast.check.stop, MARGIN)
+
+    def record_shortcut(self, steps: int) -> None:
+        """``steps`` shortcut steps taken outside :meth:`step` (by a compiled loop on
+        :meth:`shortcut_view`'s arrays), counted as :meth:`step` counts its own."""
+        if steps <= 0:
+            return
+        st = self.stats
+        st.steps += steps
+        st.unconstrained += steps
+        self.last_status = _SOLVED
+        self._cold = True
 
     @property
     def ts_s(self) -> float:

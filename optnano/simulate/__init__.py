@@ -60,9 +60,14 @@ def _warm_up() -> None:
     y2 = np.zeros((2, 1))
     ring = np.zeros((3, 1))
     hyst = np.zeros((1, 2))
-    kernel.stage_step(0, np.zeros(1), np.eye(1), z2, eff, hyst, np.zeros(1), np.zeros(1), z2.copy(),
-                      zi.copy(), np.zeros(3), np.zeros(3), step_m, out_c, 1, 1, ring, z2,
-                      y2, sens, y2.copy(), y2.copy(), 1.0)
+    stage = (np.eye(1), z2, eff, hyst, np.zeros(1), np.zeros(1), z2.copy(), zi.copy(),
+             np.zeros(3), np.zeros(3), step_m, out_c, 1, 1, ring, z2, y2, sens, y2.copy(),
+             y2.copy(), 1.0)
+    kernel.stage_step(0, np.zeros(1), *stage)
+    from optnano.simulate import kernel_slot
+
+    kernel_slot.shortcut_stretch(0, np.zeros((3, 4)), np.zeros(4), 0, 1, 2, 0, 1, 3, 1e-9,
+                                 np.zeros((3, 1)), 1, 1e-9, np.zeros(2), np.zeros(1), *stage)
 
 
 def warm_up_in_background() -> Any:

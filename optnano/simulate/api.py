@@ -354,7 +354,8 @@ def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController
                 noise_y: np.ndarray, r: np.ndarray, rv: np.ndarray, ra: np.ndarray,
                 bound: float) -> tuple[Any, ...]:
     """The loop with a Python controller: the controller's step in Python, the stage one
-    compiled call per sample (:func:`~optnano.simulate.kernel.stage_step`)."""
+    compiled call per sample (:func:`~optnano.simulate.kernel.stage_step`); an MPC's shortcut
+    steps, with the stage, in compiled stretches (:mod:`optnano.simulate.kernel_slot`)."""
     n, nu, ny, nx = r.shape[0], sp.G0.shape[1], sp.C.shape[0], sp.Phi.shape[0]
     horizon = int(getattr(ctrl, "horizon", 1) or 1)
     y, ym, u = np.zeros((n, ny)), np.zeros((n, ny)), np.zeros((n, nu))
@@ -369,21 +370,58 @@ def _run_python(sp: Any, eff: np.ndarray, sens: np.ndarray, ctrl: StepController
     D, d, lag = np.ascontiguousarray(sp.D), sp.d, sp.feedthrough_lag
     step, clock, stage_step = ctrl.step, time.perf_counter, K.stage_step
     ctrl.reset()
+    stage = (W, noise_u, eff, hyst, w, cmd, u, sat, z, zn, step_m, out_c, d, lag, ring, D,
+             noise_y, sens, y, ym, bound)
+    stretch = _stretch(ctrl, padded, horizon, secs, nu, stage)
     if not K.stage_observe(0, z, out_c, D, ring, lag, noise_y, sens, y, ym, bound):
         return y, ym, u, sat, secs[:0], 0
-    for k in range(n):
+    k = 0
+    while k < n:
+        if stretch is not None and ctrl.takes_shortcut:  # type: ignore[attr-defined]
+            k, code = stretch(k)
+            if code == 2:
+                return y, ym, u, sat, secs[:k], k
+            if k >= n:
+                break
         t0 = clock()
         out = step(ym[k].copy(), padded[k + 1:k + 1 + horizon].copy())
         secs[k] = clock() - t0
         raw = out if type(out) is np.ndarray and out.dtype == np.float64 else np.asarray(out, dtype=float)
-        code = stage_step(k, raw, W, noise_u, eff, hyst, w, cmd, u, sat, z, zn, step_m, out_c, d,
-                          lag, ring, D, noise_y, sens, y, ym, bound) if raw.shape == (nu,) else 1
+        code = stage_step(k, raw, *stage) if raw.shape == (nu,) else 1
         if code == 1:
             raise SolveError(f"the controller returned {out!r} at sample {k}; expected {nu} finite "
                              "commands.")
         if code == 2:
             return y, ym, u, sat, secs[:k + 1], k + 1
+        k += 1
     return y, ym, u, sat, secs, n
+
+
+def _stretch(ctrl: Any, padded: np.ndarray, horizon: int, secs: np.ndarray, nu: int,
+             stage: tuple[Any, ...]) -> Callable[[int], tuple[int, int]] | None:
+    """``stretch(k) -> (k_next, code)``: the controller's shortcut steps from sample k with the
+    stage (:func:`~optnano.simulate.kernel_slot.shortcut_stretch`), counted in its stats; None
+    when the controller has no shortcut (``shortcut_view``).  ``code`` as ``stage_step``'s
+    (1, a command not finite, is raised here)."""
+    view_of = getattr(ctrl, "shortcut_view", None)
+    view = view_of() if callable(view_of) else None
+    if view is None:
+        return None
+    from optnano.simulate.kernel_slot import shortcut_stretch
+
+    raw, tick_s = np.zeros(nu), 1.0 / K.ticks_per_second()
+    head = (view.G, view.z, view.y_at, view.r_at, view.u_at, view.n_state, view.check_start,
+            view.check_stop, view.margin, padded, horizon, tick_s, secs, raw)
+
+    def stretch(k: int) -> tuple[int, int]:
+        k_next, steps, code = shortcut_stretch(k, *head, *stage)
+        ctrl.record_shortcut(steps)
+        if code == 1:
+            raise SolveError(f"the controller returned {raw!r} at sample {k_next - 1}; expected "
+                             f"{nu} finite commands.")
+        return k_next, code
+
+    return stretch
 
 
 _PACKED: dict[int, tuple[Any, Any, Any]] = {}
