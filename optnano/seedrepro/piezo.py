@@ -61,6 +61,8 @@ class PiezoSetup:
     settings: Any
     eq8_error: str = ""
     cache: dict[Any, Run] = field(default_factory=dict)
+    refs: dict[Any, Any] = field(default_factory=dict)
+    """The sampled references by trajectory spec: built once, run under every controller."""
 
     def sim(self, ctrl: str, pattern: str = SYM, free: bool = False, **over: Any) -> Run:
         """The poly trajectory (``pattern``; ``over`` replaces its fields) under ``ctrl``:
@@ -88,8 +90,20 @@ class PiezoSetup:
                                                       np.zeros((1, 1)), self.ts_s, ("x",)),
                                       self.eq8_error)
             else:
-                self.cache[key] = run(self.stage, controller, spec, self.ts_s, **kw)
+                self.cache[key] = run(self.stage, controller, self._reference(key[1], spec),
+                                      self.ts_s, **kw)
         return self.cache[key]
+
+    def _reference(self, key: Any, spec: dict[str, Any]) -> Any:
+        """The references of ``spec`` sampled at ``ts_s`` (as :func:`~optnano.seedrepro.common.
+        run` samples a spec), kept by ``key``: the same trajectory under other controllers."""
+        if key not in self.refs:
+            from optnano.trajectory import trajectory_from_spec
+            from optnano.trajectory.reference import reference_from_trajectory
+
+            self.refs[key] = reference_from_trajectory(trajectory_from_spec(dict(spec),
+                                                                            ts_s=self.ts_s))
+        return self.refs[key]
 
 
 def _eq8(problem: Any, tuned: dict[str, Any], ratio: float) -> tuple[dict[str, Any] | None, str]:
