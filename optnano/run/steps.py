@@ -330,6 +330,7 @@ def export_step(problem: Problem, staging: Path,
 def trajectory_step(problem: Problem, ts_s: float, staging: Path,
                     max_samples: int | None = None) -> StepResult:
     """Sample the problem's trajectories at the controller's period; one CSV each."""
+    from optnano.run.readback import keep_trajectory
     from optnano.trajectory import trajectory_from_spec
 
     t0 = time.perf_counter()
@@ -340,7 +341,9 @@ def trajectory_step(problem: Problem, ts_s: float, staging: Path,
         label = str(spec.get("kind"))
         if label == "poly":
             label += str(spec.get("order"))
-        out = traj.write(staging / f"trajectory_{i + 1:02d}_{label}.csv").name  # .npy if large
+        written = traj.write(staging / f"trajectory_{i + 1:02d}_{label}.csv")  # .npy if large
+        keep_trajectory(written, traj)  # its readers in this run take it without parsing it
+        out = written.name
         files.append(out)
         rows.append({"file": out, **traj.summary()})
     return StepResult("trajectory", {"ts_s": ts_s, "trajectories": rows}, files,
