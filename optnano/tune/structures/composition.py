@@ -18,11 +18,13 @@ import numpy as np
 
 from optnano.errors import InputError
 from optnano.linsys.controller import Controller
+from optnano.plants import symbolic as sym
 from optnano.tune.structures.base import (ControllerStructure, ParamVector, Structure,
                                           StructureContext, corner_values, freq_bounds)
 from optnano.tune.structures.blocks import (BLOCK_PARAMS, DAMPING_BOUNDS, ORDER, BlockType,
                                             ParamKind, block_logpolar, block_zpk)
 from optnano.tune.structures.compose_spec import BlockSpec, ParamState, parse_composition
+from optnano.tune.structures.grouped import grouped_logpolar
 
 __all__ = ["Composition", "GRID_BUDGET", "PEAK_SHAPES", "TWO_PI"]
 
@@ -134,6 +136,8 @@ class Composition(ControllerStructure):
         return out
 
     def logpolar(self, w: Any, x: ParamVector, lx: ParamVector) -> tuple[Any, Any]:
+        if not sym.is_symbolic(w, *x):  # NumPy: the factors multiplied in groups
+            return grouped_logpolar([b.type for b in self.blocks], self._values(x, lx), w)
         lm: Any = 0.0
         ph: Any = 0.0
         for b, (v, lv) in zip(self.blocks, self._values(x, lx)):
