@@ -45,6 +45,10 @@ def test_grouped_response_equals_the_factor_sum(text: str) -> None:
     lm0, ph0 = _factor_sum([b.type for b in st.blocks], st._values(cols, lcols), w)
     assert np.max(np.abs(lm - lm0)) < TOL
     assert np.max(np.abs(ph - ph0)) < TOL
+    # the direction alone (the global stage's levels): one complex product
+    lm2, cr, ci = st.polar(w, cols, lcols)
+    assert np.max(np.abs(lm2 - lm0)) < TOL
+    assert np.max(np.abs(cr - np.cos(ph0))) < TOL and np.max(np.abs(ci - np.sin(ph0))) < TOL
     # one shape as a vector (how the scan and freqresp call it)
     lm1, ph1 = st.logpolar(w[0], list(x[0]), list(np.log(x[0])))
     assert np.max(np.abs(lm1 - lm0[0])) < TOL and np.max(np.abs(ph1 - ph0[0])) < TOL
@@ -67,3 +71,49 @@ def test_notch_with_its_own_pole_frequency() -> None:
     lm0, ph0 = _factor_sum(blocks, values, w)
     assert np.max(np.abs(lm - lm0)) < TOL
     assert np.max(np.abs(ph - ph0)) < TOL
+
+
+@pytest.mark.parametrize("design", [False, True])
+def test_levels_from_the_direction_equal_the_unwrapped_phase(monkeypatch: pytest.MonkeyPatch,
+                                                             design: bool) -> None:
+    """The global stage's exact levels and coarse crossovers of 1500 random shapes, from the
+    composition's direction (psi wrapped, one atan2 of -C0 P) and from its unwrapped phase
+    (the structure's logpolar, as every other structure): equal to rounding, the same
+    shapes refused; margins only and with the engineer's default bounds."""
+    from optnano.linsys.loop import LoopSpec
+    from optnano.plants import plant_from_dict
+    from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds
+    from optnano.tune.grid_climb import in_family
+    from optnano.tune.levels import grid_of, levels
+    from optnano.tune.setup import build_problem
+    from optnano.tune.spec import Constraints
+    from optnano.tune.structures import Composition
+
+    import json
+    from pathlib import Path
+
+    data = json.loads((Path(__file__).parent / "data" / "tune_reference_compose.json").read_text())
+    case = next(c for c in data["cases"] if c["name"] == "3modes-11")  # three modes, 10 kHz
+    model = case["model"]
+    bounds = (DesignBounds(min_integral_corner=ENGINEER_DEFAULTS.integral_corner,
+                           max_lf_sensitivity_db=ENGINEER_DEFAULTS.lf_sensitivity_db)
+              if design else None)
+    st = make_structure("integrator+lead+notch+lowpass")
+    pb = build_problem([plant_from_dict(model)], st, LoopSpec(case["ts_s"], 1.0), ["p"],
+                       design=bounds)
+    cons = Constraints(case["gm_db"], case["pm_deg"])
+    grid = grid_of(pb, pb.w, np.array(pb.p_loop))
+    lo, hi = st.log_bounds(pb.ctx, np.ones(len(st.names)))
+    free = np.array([i for i in range(len(st.names)) if i not in st.gain_params])
+    rng = np.random.default_rng(11)
+    shapes = np.ones((1500, len(st.names)))
+    shapes[:, free] = np.exp(lo[free] + (hi[free] - lo[free]) * rng.random((1500, free.size)))
+    shapes = in_family(pb, shapes, free, lo[free], hi[free])
+    t1, w1 = levels(pb, shapes, grid, cons)
+    monkeypatch.delattr(Composition, "polar")
+    t0, w0 = levels(pb, shapes, grid, cons)
+    assert np.array_equal(np.isfinite(t0), np.isfinite(t1))
+    ok = np.isfinite(t0)
+    assert ok.sum() > 200  # enough shapes with a free level to judge
+    assert np.max(np.abs(t1[ok] - t0[ok])) < 1e-9
+    assert np.max(np.abs(np.log(w1[ok] / w0[ok]))) < 1e-9

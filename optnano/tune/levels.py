@@ -18,6 +18,7 @@ grid points is linearly interpolated, in log magnitude and phase.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -72,15 +73,21 @@ class _Segments:
     dp: np.ndarray
 
     @classmethod
-    def of(cls, a: np.ndarray, phase: np.ndarray) -> "_Segments":
-        """From log |L0| and psi = arg L0 + pi (any branch), both (S, P, N)."""
-        c = np.cos(phase)
-        near = (c[..., :-1] > 0.0) | (c[..., 1:] > 0.0)  # |psi| < 90 deg at an end
-        srow, splant, sidx = np.nonzero(near)
-        p0 = _wrap(phase[srow, splant, sidx])
-        dp = _wrap(phase[srow, splant, sidx + 1] - phase[srow, splant, sidx])
-        a0 = a[srow, splant, sidx]
-        return cls(srow, splant, a0, a[srow, splant, sidx + 1] - a0, p0, dp)
+    def of(cls, a: np.ndarray, phase: np.ndarray, wrapped: bool = False) -> "_Segments":
+        """From log |L0| and psi = arg L0 + pi (any branch; ``wrapped``: in (-pi, pi]), both
+        (S, P, N)."""
+        S, P, N = phase.shape
+        near_pt = np.abs(phase) < 0.5 * np.pi if wrapped else np.cos(phase) > 0.0
+        near = near_pt[..., :-1] | near_pt[..., 1:]  # |psi| < 90 deg at an end
+        seg = np.flatnonzero(near)  # segment k of row r, plant p: (r P + p)(N - 1) + k
+        at = seg + seg // (N - 1)  # its first point in the flat (S, P, N) arrays
+        srow, splant = seg // (P * (N - 1)), (seg // (N - 1)) % P
+        ph, af = phase.reshape(-1), a.reshape(-1)
+        ph0, ph1 = ph[at], ph[at + 1]
+        p0 = ph0 if wrapped else _wrap(ph0)
+        dp = _wrap(ph1 - ph0)
+        a0 = af[at]
+        return cls(srow, splant, a0, af[at + 1] - a0, p0, dp)
 
     def phase_crossings(self) -> tuple[np.ndarray, np.ndarray]:
         """(mask of segments where psi changes sign, their interpolated log |L0|)."""
@@ -236,9 +243,10 @@ def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int
     cross, apc = seg.phase_crossings()
     r, p, ac = seg.row[cross], seg.plant[cross], apc[cross]
     sgn = np.sign(seg.dp[cross])  # +1: L crosses the negative real axis counter-clockwise
-    n_ccw = np.zeros((S, K, P))
-    for k in range(K):
-        np.add.at(n_ccw[:, k, :], (r, p), sgn * (ac > t[r, k]))
+    # counted per (row, level, plant) by one bincount (sums of +-1: exact)
+    where = (r[:, None] * K + np.arange(K)[None, :]) * P + p[:, None]
+    n_ccw = np.bincount(where.ravel(), weights=(sgn[:, None] * (ac[:, None] > t[r])).ravel(),
+                        minlength=S * K * P).reshape(S, K, P)
 
     def principal(i: int) -> np.ndarray:
         m = np.exp(a[:, None, :, i] - t[:, :, None])
@@ -308,6 +316,25 @@ class _NoiseBound:
         return np.log(np.maximum(rms, 1e-300) / self.cap)
 
 
+def _loop_polar(st: Any, w_ctrl: np.ndarray, cols: list[np.ndarray], phP: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(log |C0| (S, N), psi = arg L0 + pi (S, P, N), whether psi is wrapped to (-pi, pi]).
+
+    A structure with :meth:`polar` (a composition: its response's direction as one complex
+    product, :func:`~optnano.tune.structures.grouped.grouped_polar`) gives psi as one atan2 of
+    -C0 P per point; the others their unwrapped phase from :meth:`logpolar`."""
+    logs = [np.log(c) for c in cols]
+    polar = getattr(st, "polar", None)
+    if polar is None:
+        lm, ph = st.logpolar(w_ctrl[None, :], cols, logs)
+        return lm, np.asarray(ph, float)[:, None, :] + phP[None] + np.pi, False
+    lm, cr, ci = polar(w_ctrl[None, :], cols, logs)
+    S, N = cols[0].shape[0], w_ctrl.size
+    cp, sp = np.cos(phP)[None], np.sin(phP)[None]
+    cr, ci = np.broadcast_to(cr, (S, N))[:, None, :], np.broadcast_to(ci, (S, N))[:, None, :]
+    return lm, np.arctan2(-(cr * sp + ci * cp), -(cr * cp - ci * sp)), True
+
+
 #: rounds of raising a shape's level until its coarse command noise meets the bound
 _NOISE_ROUNDS = 4
 def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
@@ -316,13 +343,12 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     """(level t, coarse crossover rad/s) of each shape; t = inf where no level is free."""
     st = problem.structure
     cols = [shapes[:, j:j + 1] for j in range(shapes.shape[1])]
-    lm, ph = st.logpolar(w_ctrl[None, :], cols, [np.log(c) for c in cols])
+    lm, phase, wrapped = _loop_polar(st, w_ctrl, cols, phP)
     lm = np.broadcast_to(np.asarray(lm, float), (shapes.shape[0], w.size))
     a = lm[:, None, :] + aP[None]
-    phase = ph[:, None, :] + phP[None] + np.pi
     G = cons.gm_db * np.log(10.0) / 20.0
     ms_inv = None if cons.ms_db is None else 10.0 ** (-cons.ms_db / 20.0)
-    seg = _Segments.of(a, phase)
+    seg = _Segments.of(a, phase, wrapped)
     lo, hi = forbidden_levels(a, phase, G, np.radians(cons.pm_deg), ms_inv, problem.loop.digital,
                               seg)
     intervals = SortedIntervals.of(lo, hi)

@@ -24,7 +24,7 @@ from optnano.tune.structures.base import (ControllerStructure, ParamVector, Stru
 from optnano.tune.structures.blocks import (BLOCK_PARAMS, DAMPING_BOUNDS, ORDER, BlockType,
                                             ParamKind, block_logpolar, block_zpk)
 from optnano.tune.structures.compose_spec import BlockSpec, ParamState, parse_composition
-from optnano.tune.structures.grouped import grouped_logpolar
+from optnano.tune.structures.grouped import grouped_logpolar, grouped_polar
 
 __all__ = ["Composition", "GRID_BUDGET", "PEAK_SHAPES", "TWO_PI"]
 
@@ -144,6 +144,10 @@ class Composition(ControllerStructure):
             a, p = block_logpolar(b.type, w, v, lv)
             lm, ph = lm + a, ph + p
         return lm, ph
+
+    def polar(self, w: np.ndarray, x: ParamVector, lx: ParamVector
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return grouped_polar([b.type for b in self.blocks], self._values(x, lx), w)
 
     def controller(self, x: ParamVector) -> Controller:
         xs = [float(v) for v in x]

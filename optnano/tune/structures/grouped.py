@@ -24,11 +24,14 @@ import numpy as np
 
 from optnano.tune.structures.blocks import BlockType
 
-__all__ = ["grouped_logpolar", "MAX_GROUP_WIDTH"]
+__all__ = ["grouped_logpolar", "grouped_polar", "MAX_GROUP_WIDTH"]
 
 #: the widest phase range (rad) of one group of factors
 MAX_GROUP_WIDTH = 1.5 * np.pi
 _HALF_PI = 0.5 * np.pi
+#: factors multiplied between two rescalings of the direction's product (each factor's
+#: magnitude is below ~1e12 for frequencies below 1e6 rad/s: four stay far from overflow)
+_RESCALE_EVERY = 4
 
 # a factor: (kind, parameters, phase range lo, hi); kinds: "z1"/"p1" first-order zero/pole
 # (a), "z2"/"p2" second-order zero/pole (wn, zeta), "pair" a notch's or peak's zero over
@@ -108,6 +111,46 @@ def _group_polar(group: list[_Factor], w: np.ndarray, w2: np.ndarray) -> tuple[A
     return ratio, c + np.arctan2(rot_im, rot_re)
 
 
+def _offsets(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any], list[Any]]],
+             w: np.ndarray) -> tuple[list[_Factor], Any, float]:
+    """Every block's factors, and the log-magnitude (with each integrator's -log w) and phase
+    offsets (rad) of the blocks."""
+    factors: list[_Factor] = []
+    lm: Any = 0.0 * w
+    ph = 0.0
+    for kind, (v, lv) in zip(blocks, values):
+        fs, lm_off, ph_off, integ = _factors(kind, v, lv)
+        factors += fs
+        lm = lm + lm_off
+        ph += ph_off
+        if integ:
+            lm = lm - np.log(w)
+    return factors, lm, ph
+
+
+def grouped_polar(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any], list[Any]]],
+                  w: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(log |C(j w)|, cos arg C, sin arg C) of a composition, NumPy only: every factor
+    multiplied into one complex number (rescaled after each factor), whose direction is the
+    response's without its phase branch; one log, one square root and no arctangent.
+    Arguments as :func:`grouped_logpolar`."""
+    w = np.asarray(w, float)
+    factors, lm, ph = _offsets(blocks, values, w)
+    w2 = w * w
+    ratio: Any = 1.0
+    re: Any = np.cos(ph) + 0.0 * w
+    im: Any = np.sin(ph) + 0.0 * w
+    for i, f in enumerate(factors):
+        fr, fi, m2 = _factor_value(f, w, w2)
+        ratio = ratio * m2 if f[0] in ("z1", "z2", "pair") else ratio / m2
+        re, im = re * fr - im * fi, re * fi + im * fr
+        if i % _RESCALE_EVERY == _RESCALE_EVERY - 1:  # the product kept near 1: no overflow
+            scale = 1.0 / (np.abs(re) + np.abs(im))
+            re, im = re * scale, im * scale
+    norm = 1.0 / np.sqrt(re * re + im * im)
+    return lm + 0.5 * np.log(ratio), re * norm, im * norm
+
+
 def grouped_logpolar(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any], list[Any]]],
                      w: Any) -> tuple[Any, Any]:
     """(log |C(j w)|, arg C(j w)) of a composition at unit gain parameters, NumPy only.
@@ -129,16 +172,8 @@ def grouped_logpolar(blocks: Sequence[BlockType], values: Sequence[tuple[list[An
         :func:`~optnano.tune.structures.blocks.block_logpolar` over the blocks to rounding.
     """
     w = np.asarray(w, float)
-    factors: list[_Factor] = []
-    lm: Any = 0.0 * w
-    ph: Any = 0.0 * w
-    for kind, (v, lv) in zip(blocks, values):
-        fs, lm_off, ph_off, integ = _factors(kind, v, lv)
-        factors += fs
-        lm = lm + lm_off
-        ph = ph + ph_off
-        if integ:
-            lm = lm - np.log(w)
+    factors, lm, ph0 = _offsets(blocks, values, w)
+    ph: Any = ph0 + 0.0 * w
     w2 = w * w
     ratio: Any = 1.0
     for group in _groups(factors):
