@@ -28,7 +28,7 @@ from optnano.problem import load_problem  # noqa: E402
 from optnano.run.sensor import stage_sensor  # noqa: E402
 from optnano.tune import Constraints, tune  # noqa: E402
 from optnano.tune.design import DesignBounds, with_engineer_defaults, ENGINEER_DEFAULTS  # noqa: E402
-from optnano.tune.front import front_csv, noise_front  # noqa: E402
+from optnano.tune.front import front_csv, front_gaps, gaps_text, noise_front  # noqa: E402
 
 TS = {"xy_stage": 2e-4, "piezo_2dof": 1e-4}
 
@@ -93,7 +93,23 @@ def main() -> None:
 
         r = np.array(rows)
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
-        ax.semilogx(r[:, 0], r[:, 1], "o-", label="optnano tune --pareto (verified)")
+        # the front drawn solid between its gaps, each gap dashed: no verified design there
+        gaps = {id(b) for _, b in front_gaps(points)}
+        ok = [p for p in points if p.feasible and p.result is not None
+              and p.result.discrete is not None]
+        pieces: list[list[int]] = [[]]
+        for i, p in enumerate(ok):
+            if id(p) in gaps:
+                pieces.append([])
+            pieces[-1].append(i)
+        for k, idx in enumerate(pieces):
+            ax.semilogx(r[idx, 0], r[idx, 1], "o-", color="C0",
+                        label="optnano tune --pareto (verified)" if k == 0 else None)
+        for k, (a, b) in enumerate(front_gaps(points)):
+            ax.semilogx([b.command_noise_rms, a.command_noise_rms], [b.crossover_hz, a.crossover_hz],
+                        ls=":", color="0.45",
+                        label=(f"gap: no verified design between {a.crossover_hz:.3g} and "
+                               f"{b.crossover_hz:.3g} Hz") if k == 0 else None)
         ax.semilogx(r[:, 2], r[:, 3], "x", ms=9, label="independent check (python-control, scipy)")
         if sensor.command_range:
             ax.axvline(0.01 * sensor.command_range, color="0.5", ls="--",
@@ -108,7 +124,11 @@ def main() -> None:
         fig.tight_layout()
         fig.savefig(args.png, dpi=110)
         print(f"wrote {args.png}")
-    print(json.dumps({"points": len(points), "feasible": sum(p.feasible for p in points)}))
+    gaps = gaps_text(points)
+    if gaps:
+        print(gaps)
+    print(json.dumps({"points": len(points), "feasible": sum(p.feasible for p in points),
+                      "gaps": len(front_gaps(points))}))
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ def run_front(args: argparse.Namespace, plants: list[Any], names: list[str], ban
                structure: Any, cons: Any, design: DesignBounds) -> int:
     """``--pareto CSV`` of a composition: the crossover against the command noise (max-crossover
     designs under a sweep of --max-command-noise bounds), written as CSV."""
-    from optnano.tune.front import front_csv, noise_front
+    from optnano.tune.front import front_csv, gaps_text, noise_front
 
     check_writable(args.pareto)
 
@@ -38,7 +38,7 @@ def run_front(args: argparse.Namespace, plants: list[Any], names: list[str], ban
 
     progress("optnano tune: sweeping the crossover against the command noise ...")
     points = noise_front(solve, design, n_points=args.pareto_points)
-    return _written(args, points, front_csv(points), "crossover-noise")
+    return _written(args, points, front_csv(points), "crossover-noise", gaps_text(points))
 
 
 def run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], structure: Any,
@@ -55,12 +55,16 @@ def run_pareto(args: argparse.Namespace, plants: list[Any], names: list[str], st
     return _written(args, points, pareto_csv(points), "trade-off")
 
 
-def _written(args: argparse.Namespace, points: list[Any], csv_text: str, what: str) -> int:
-    """Write a front's CSV to ``--pareto`` atomically and say so (``--json``: the points)."""
+def _written(args: argparse.Namespace, points: list[Any], csv_text: str, what: str,
+             gaps: str = "") -> int:
+    """Write a front's CSV to ``--pareto`` atomically and say so (``--json``: the points),
+    with the front's ``gaps`` in words."""
     atomic_write(args.pareto, csv_text)
     if args.json:
         emit_json({"pareto": args.pareto, "points": [p.to_dict() for p in points]})
     else:
         sys.stdout.write(f"optnano tune: {sum(p.feasible for p in points)} of {len(points)} "
                          f"{what} points feasible, written to {args.pareto}\n")
+        if gaps:
+            sys.stdout.write(f"optnano tune: {gaps}\n")
     return 0

@@ -52,3 +52,22 @@ def test_pareto_of_a_composition_writes_the_front_csv(cli, tmp_path) -> None:
                        "gm_db", "pm_deg", "ms_db"]
     assert len(rows) == 4 and rows[1][0] == "" and all(row[1] == "1" for row in rows[1:])
     assert len(json.loads(r.out)["points"]) == 3
+
+
+def test_front_gaps_found_and_said() -> None:
+    """The XY stage's front (docs/default-objective.md): the crossover falls from 117 Hz to
+    4.19 Hz between two neighbouring bounds; that is its one gap, and it is said in words.
+    Infeasible points are skipped, and a continuous front has none."""
+    from optnano.tune.front import FrontPoint, front_gaps, gaps_text
+
+    def pt(cap, fc, noise):  # type: ignore[no-untyped-def]
+        return FrontPoint(cap, True, fc, noise)
+
+    xy = [pt(None, 219.70, 1.21e-3), pt(1.21e-3, 219.50, 1.209e-3), pt(6.12e-4, 181.42, 6.11e-4),
+          pt(3.10e-4, 147.08, 3.10e-4), pt(1.57e-4, 117.34, 1.57e-4), FrontPoint(1.1e-4, False),
+          pt(7.96e-5, 4.19, 1.25e-7), pt(4.03e-5, 4.19, 1.25e-7)]
+    gaps = front_gaps(xy)
+    assert [(a.crossover_hz, b.crossover_hz) for a, b in gaps] == [(117.34, 4.19)]
+    text = gaps_text(xy)
+    assert "117 Hz to 4.19 Hz" in text and "0.000157 and 7.96e-05" in text
+    assert front_gaps(xy[:5]) == [] and gaps_text(xy[:5]) == ""

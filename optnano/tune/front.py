@@ -20,7 +20,13 @@ from optnano.errors import InfeasibleError, InputError
 from optnano.tune.design import DesignBounds
 from optnano.tune.result import TuneResult
 
-__all__ = ["FrontPoint", "noise_front", "front_csv"]
+__all__ = ["FrontPoint", "noise_front", "front_csv", "front_gaps", "gaps_text", "GAP_RATIO"]
+
+#: between two neighbouring feasible points of the front, a fall of the crossover by more
+#: than this factor is a gap (no verified design between them: the front is not continuous
+#: there); the bounds of neighbouring points differ by span^(1/(n-1)), 1.6-2 by default, and
+#: a continuous front's crossover falls by less than that
+GAP_RATIO = 3.0
 
 
 @dataclass(frozen=True)
@@ -73,7 +79,7 @@ def _point(cap: float | None, res: TuneResult, sigma: float) -> FrontPoint:
 
 def noise_front(solve: Callable[[DesignBounds], TuneResult], design: DesignBounds,
                 n_points: int = 8, span: float = 30.0) -> list[FrontPoint]:
-    """The front of crossover against command noise.
+    """The front of crossover against command noise (its gaps: :func:`front_gaps`).
 
     Parameters
     ----------
@@ -107,6 +113,28 @@ def noise_front(solve: Callable[[DesignBounds], TuneResult], design: DesignBound
             continue
         points.append(_point(float(cap), res, sigma))
     return points
+
+
+def front_gaps(points: Sequence[FrontPoint], ratio: float = GAP_RATIO
+               ) -> list[tuple[FrontPoint, FrontPoint]]:
+    """The gaps of a front: (upper, lower) pairs of neighbouring feasible points (in the
+    front's order, infeasible points skipped) whose crossover falls by more than ``ratio``."""
+    ok = [p for p in points if p.feasible and np.isfinite(p.crossover_hz)]
+    return [(a, b) for a, b in zip(ok, ok[1:]) if a.crossover_hz > ratio * b.crossover_hz]
+
+
+def gaps_text(points: Sequence[FrontPoint]) -> str:
+    """The front's gaps in words (empty when it has none), e.g. "gap: the crossover falls
+    from 117 Hz to 4.19 Hz between the noise bounds 0.000157 and 7.96e-05 (no verified
+    design between them)"."""
+    parts = []
+    for a, b in front_gaps(points):
+        hi = "none" if a.max_command_noise is None else f"{a.max_command_noise:.3g}"
+        lo = "none" if b.max_command_noise is None else f"{b.max_command_noise:.3g}"
+        parts.append(f"gap: the crossover falls from {a.crossover_hz:.3g} Hz to "
+                     f"{b.crossover_hz:.3g} Hz between the noise bounds {hi} and {lo} "
+                     f"(no verified design between them)")
+    return "; ".join(parts)
 
 
 def front_csv(points: Sequence[FrontPoint]) -> str:
