@@ -17,7 +17,7 @@ grid points is linearly interpolated, in log magnitude and phase.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -71,6 +71,7 @@ class _Segments:
     da: np.ndarray
     p0: np.ndarray
     dp: np.ndarray
+    _crossings: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False)
 
     @classmethod
     def of(cls, a: np.ndarray, phase: np.ndarray, wrapped: bool = False) -> "_Segments":
@@ -90,11 +91,15 @@ class _Segments:
         return cls(srow, splant, a0, af[at + 1] - a0, p0, dp)
 
     def phase_crossings(self) -> tuple[np.ndarray, np.ndarray]:
-        """(mask of segments where psi changes sign, their interpolated log |L0|)."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u0 = -self.p0 / self.dp
-        cross = (np.abs(self.dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0) & (np.abs(self.p0) < 0.5 * np.pi)
-        return cross, self.a0 + np.where(cross, u0, 0.0) * self.da
+        """(mask of segments where psi changes sign, their interpolated log |L0|); computed
+        once (the margins and the Nyquist count both read them)."""
+        if self._crossings is None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                u0 = -self.p0 / self.dp
+            cross = ((np.abs(self.dp) > 1e-12) & (u0 >= 0.0) & (u0 < 1.0)
+                     & (np.abs(self.p0) < 0.5 * np.pi))
+            self._crossings = (cross, self.a0 + np.where(cross, u0, 0.0) * self.da)
+        return self._crossings
 
 
 def forbidden_levels(a: np.ndarray, phase: np.ndarray, gm_nat: float, pm_rad: float,
