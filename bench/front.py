@@ -106,11 +106,12 @@ def main() -> None:
             ax.semilogx(r[idx, 0], r[idx, 1], "o-", color="C0",
                         label="optnano tune --pareto (verified)" if k == 0 else None)
         for k, (a, b) in enumerate(front_gaps(points)):
-            ax.semilogx([b.command_noise_rms, a.command_noise_rms], [b.crossover_hz, a.crossover_hz],
-                        ls=":", color="0.45",
+            ax.semilogx([b.command_noise_rms, a.command_noise_rms],
+                        [b.crossover_hz, a.crossover_hz], ls=":", color="0.45",
                         label=(f"gap: no verified design between {a.crossover_hz:.3g} and "
                                f"{b.crossover_hz:.3g} Hz") if k == 0 else None)
-        ax.semilogx(r[:, 2], r[:, 3], "x", ms=9, color="C1", label="independent check (python-control, scipy)")
+        ax.semilogx(r[:, 2], r[:, 3], "x", ms=9, color="C1",
+                    label="independent check (python-control, scipy)")
         if sensor.command_range:
             ax.axvline(0.01 * sensor.command_range, color="0.5", ls="--",
                        label="default bound: 1 % of the actuator's range")
