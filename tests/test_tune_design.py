@@ -70,9 +70,10 @@ def free(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, str]:
 
 def test_pole_on_nyquist_is_said_with_its_cost(free: tuple[Path, dict, str]) -> None:
     tmp, _, _ = free
-    # the low-pass fixed at 2 kHz: the lead's pole then goes to Nyquist (with the low-pass free,
-    # the design-grid search finds a higher crossover with both poles below it, 162 Hz)
-    doc, err = _tune(tmp, "nyq", "--structure", "integrator+lead+notch+lowpass[fp_hz=2000]")
+    # the low-pass fixed at 1.5 kHz: the lead's pole then goes to Nyquist (with the low-pass
+    # free, the design-grid search finds a higher crossover with both poles below it, 162 Hz;
+    # fixed at 2 kHz, 139.6 Hz with the lead's pole at 2.44 kHz, just below Nyquist)
+    doc, err = _tune(tmp, "nyq", "--structure", "integrator+lead+notch+lowpass[fp_hz=1500]")
     assert any(b["parameter"] == "lead1.fp_hz" for b in doc["solver"]["at_bounds"])
     assert "lead1.fp_hz" in err and "Nyquist" in err and "--poles-beyond-nyquist" in err
     assert "command noise" in err and "--max-command-noise" in err
