@@ -18,11 +18,13 @@ import numpy as np
 
 from optnano.errors import InputError
 from optnano.linsys.controller import Controller
+from optnano.plants import symbolic as sym
 from optnano.tune.structures.base import (ControllerStructure, ParamVector, Structure,
                                           StructureContext, corner_values, freq_bounds)
 from optnano.tune.structures.blocks import (BLOCK_PARAMS, DAMPING_BOUNDS, ORDER, BlockType,
                                             ParamKind, block_logpolar, block_zpk)
 from optnano.tune.structures.compose_spec import BlockSpec, ParamState, parse_composition
+from optnano.tune.structures.grouped import grouped_logpolar, grouped_polar
 
 __all__ = ["Composition", "GRID_BUDGET", "PEAK_SHAPES", "TWO_PI"]
 
@@ -134,12 +136,18 @@ class Composition(ControllerStructure):
         return out
 
     def logpolar(self, w: Any, x: ParamVector, lx: ParamVector) -> tuple[Any, Any]:
+        if not sym.is_symbolic(w, *x):  # NumPy: the factors multiplied in groups
+            return grouped_logpolar([b.type for b in self.blocks], self._values(x, lx), w)
         lm: Any = 0.0
         ph: Any = 0.0
         for b, (v, lv) in zip(self.blocks, self._values(x, lx)):
             a, p = block_logpolar(b.type, w, v, lv)
             lm, ph = lm + a, ph + p
         return lm, ph
+
+    def polar(self, w: np.ndarray, x: ParamVector, lx: ParamVector
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return grouped_polar([b.type for b in self.blocks], self._values(x, lx), w)
 
     def controller(self, x: ParamVector) -> Controller:
         xs = [float(v) for v in x]
