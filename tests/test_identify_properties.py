@@ -23,16 +23,26 @@ def _noisy(plant, f, seed, noise=0.01):
 @FAST
 @given(fn=st.floats(100, 5000), zeta=st.floats(0.005, 0.1), k=st.floats(1e4, 1e7),
        seed=st.integers(0, 10_000))
+# found by a random run: b 1.007 % off, 3.5 of its standard errors (the old 1 % bound failed)
+@example(fn=100.0, zeta=0.005859375, k=10000.0, seed=3409)
 def test_mbk_recovered_to_a_few_tenths_of_a_percent(fn, zeta, k, seed):
     wn = 2 * np.pi * fn
     true = MBK(m=k / wn**2, b=2 * zeta * k / wn, k=k)
     f = np.geomspace(fn / 20, fn * 10, 1500)
     res = identify(_noisy(true, f, seed), model="mbk")
     p = res.parameters
-    assert abs(p["m"] / true.m - 1) < 5e-3 and abs(p["k"] / true.k - 1) < 5e-3
-    assert abs(p["b"] / true.b - 1) < 1e-2
-    # and the reported standard errors are of the size of the actual error
-    assert abs(p["k"] - true.k) < 6 * res.stderr["k"]
+    # the method's tolerance is its standard error, not a fixed percentage: with 1 % noise the
+    # damping of a lightly damped mode rests on the few lines in its half-power band (a 1 %
+    # bound on b was 3.5 reported standard errors at zeta 0.0059, and a random run found it).
+    # The standard errors are of the size of the actual error (over 60 draws at zeta 0.005,
+    # 0.02 and 0.1 the errors' spread was 1.21-1.25 of them), so each parameter lies within 6
+    # of its own: a false alarm is a 4.8-sigma draw.
+    for name in ("m", "b", "k"):
+        assert abs(p[name] - getattr(true, name)) < 6 * res.stderr[name], name
+    # and those standard errors are a few hundredths of a percent for m and k, a few tenths of
+    # a percent for b (over those draws at most 1.9e-4 and 3.2e-3 of the value)
+    assert res.stderr["m"] < 5e-4 * true.m and res.stderr["k"] < 5e-4 * true.k
+    assert res.stderr["b"] < 5e-3 * true.b
 
 
 @FAST
