@@ -322,9 +322,41 @@ def ipopt_direction_too_small(monkeypatch):
     _ipopt_reports(monkeypatch, "Search_Direction_Becomes_Too_Small")
 
 
-def test_direction_too_small_on_noisy_data_is_still_not_converged(ipopt_direction_too_small):
-    """The exact-fit acceptance holds only at a residual of machine-precision level: on data
-    with 1 % noise the same status is a failure."""
+def test_direction_too_small_at_the_optimum_of_noisy_data_is_converged(ipopt_direction_too_small):
+    """On data with 1 % noise IPOPT's search direction can become too small at the optimum (the
+    loss cannot decrease in double precision): where a Gauss-Newton step from the point moves
+    no parameter by a thousandth of its standard error, that is convergence, and the
+    parameters are the solved fit's."""
+    f = np.logspace(1, 4, 200)
+    solved = identify(noisy(PIEZO, f), model="mbk")
+    res = identify(noisy(PIEZO, f), model="mbk")
+    assert res.fit["status"] == "converged"
+    assert res.fit["solver_status"] == "Search_Direction_Becomes_Too_Small"
+    for name in ("m", "b", "k"):
+        assert res.parameters[name] == pytest.approx(solved.parameters[name], rel=1e-9)
+
+
+@pytest.fixture
+def ipopt_stalls_at_its_start(monkeypatch):
+    """IPOPT reporting Search_Direction_Becomes_Too_Small at the point it started from."""
+    import dataclasses
+
+    from optnano.ipopt import IpoptSolver, SolverStatus
+
+    real = IpoptSolver.solve
+
+    def solve(self, x0, *args, **kwargs):
+        out = real(self, x0, *args, **kwargs)
+        return dataclasses.replace(out, x=np.asarray(x0, dtype=float),
+                                   status=SolverStatus.FAILED,
+                                   native_status="Search_Direction_Becomes_Too_Small")
+
+    monkeypatch.setattr(IpoptSolver, "solve", solve)
+
+
+def test_direction_too_small_away_from_the_optimum_is_not_converged(ipopt_stalls_at_its_start):
+    """The same status where the loss still decreases (the starting guesses on noisy data,
+    neither an exact fit nor stationary) is a failure, named as IPOPT's status."""
     f = np.logspace(1, 4, 200)
     with pytest.raises(NotConvergedError, match="Search_Direction_Becomes_Too_Small"):
         identify(noisy(PIEZO, f), model="mbk")

@@ -53,6 +53,10 @@ def test_mbk_recovered_to_a_few_tenths_of_a_percent(fn, zeta, k, seed):
 # prominence, and the peak picker took it twice instead of the 50 Hz mode
 @example(f1=50.0, r2=1.6015625, r3=2.125, zetas=(0.015625, 0.03125, 0.046875),
          signs=(-1, -1, -1), seed=2485)
+# found by a random run: every start ended at one loss (to 14 digits) with IPOPT's search
+# direction too small, which was accepted only at a noise-free fit: "did not converge"
+@example(f1=165.5, r2=4.0, r3=2.0, zetas=(0.013671875, 0.005, 0.0234375),
+         signs=(-1, -1, 1), seed=0)
 def test_three_modes_recovered_to_better_than_half_a_percent(f1, r2, r3, zetas, signs, seed):
     fns = [f1, f1 * r2, f1 * r2 * r3]
     true = Modal(modes=[Mode(fn, z, s * 1e-6 * (2 * np.pi * fn) ** 2) for fn, z, s in zip(fns, zetas, signs)])

@@ -131,8 +131,14 @@ class FitSolution:
 #: loss (~r^2) then changes by less than the machine epsilon, so IPOPT's search direction
 #: becomes too small to take without the fit being in doubt (noise-free data)
 EXACT_RESIDUAL = float(np.sqrt(np.finfo(float).eps))
-#: IPOPT's status at such an exact fit, accepted as converged there (and only there)
+#: IPOPT's status at such an exact fit, accepted as converged there, or where the loss is
+#: verified stationary by a Gauss-Newton step of its own (:data:`STATIONARY_STEP`)
 EXACT_FIT_STATUS = "Search_Direction_Becomes_Too_Small"
+#: IPOPT's search direction also becomes too small at the optimum of a noisy fit whose loss
+#: cannot decrease in double precision (four starts ending at one loss to 14 digits): such an
+#: outcome is accepted when the Gauss-Newton step of the robust (IRLS-weighted) residual from
+#: it, on the variables off their bounds, is below this many standard errors of every variable
+STATIONARY_STEP = 1e-3
 
 
 @lru_cache(maxsize=64)
@@ -253,7 +259,7 @@ def _best_start(comp: _Compiled, layout: Layout, P: np.ndarray,
     for p0 in starts:
         out = comp.solver.solve(p0, P, lbx, ubx)
         statuses.append(out.native_status)
-        if _accepted(comp, out, P) and (best is None or out.f < best.f):
+        if _accepted(comp, out, P, lbx, ubx) and (best is None or out.f < best.f):
             best = out
     if best is None:
         raise NotConvergedError(
@@ -263,18 +269,61 @@ def _best_start(comp: _Compiled, layout: Layout, P: np.ndarray,
     return best.f, best.x, best.native_status, best.iterations
 
 
-def _accepted(comp: _Compiled, out: SolveOutcome, P: np.ndarray) -> bool:
+def _accepted(comp: _Compiled, out: SolveOutcome, P: np.ndarray, lbx: list[float],
+              ubx: list[float]) -> bool:
     """Whether an outcome is an optimum: IPOPT solved (or to its acceptable level), or its
-    search direction became too small at an exact fit (weighted log residual RMS below
-    :data:`EXACT_RESIDUAL`: noise-free data, where nothing is left to decrease)."""
+    search direction became too small where the loss is verified stationary: at an exact fit
+    (weighted log residual RMS below :data:`EXACT_RESIDUAL`: noise-free data, where nothing is
+    left to decrease), or where a Gauss-Newton step from it moves no variable by
+    :data:`STATIONARY_STEP` of its standard error (:func:`_gauss_newton_step_se`)."""
     if out.status in (SolverStatus.SOLVED, SolverStatus.ACCEPTABLE):
         return True
     if out.native_status != EXACT_FIT_STATUS or not np.isfinite(out.f):
         return False
-    r = np.array(comp.post(out.x, P)[0]).ravel()
+    r, _, J, _ = comp.post(out.x, P)
+    r = np.array(r).ravel()
     n_pad = comp.n_pad
     n_used = 2 * max(int(np.count_nonzero(P[3 * n_pad:4 * n_pad])), 1)  # padding has weight 0
-    return bool(np.sqrt(float(r @ r) / n_used) <= EXACT_RESIDUAL)
+    if np.sqrt(float(r @ r) / n_used) <= EXACT_RESIDUAL:
+        return True
+    x = np.asarray(out.x, dtype=float).ravel()
+    lo, hi = np.asarray(lbx, dtype=float), np.asarray(ubx, dtype=float)
+    tol = 1e-8 * (1.0 + np.abs(x))
+    free = (x - lo > tol) & (hi - x > tol)
+    step = _gauss_newton_step_se(r, np.array(J)[:, free], float(P[-1]), n_used)
+    return bool(np.isfinite(step) and step < STATIONARY_STEP)
+
+
+def _gauss_newton_step_se(r: np.ndarray, J: np.ndarray, delta: float, n_used: int) -> float:
+    """The largest variable's Gauss-Newton step of the IRLS-weighted residual, in its standard
+    errors (the same weights and covariance as :func:`_statistics`); inf if it cannot be formed.
+
+    Parameters
+    ----------
+    r : numpy.ndarray
+        The weighted log residual (nepers and rad) at the point.
+    J : numpy.ndarray
+        Its Jacobian over the variables considered (the free ones).
+    delta : float
+        The pseudo-Huber transition (log units).
+    n_used : int
+        The number of residuals from data points (padding excluded).
+    """
+    if J.shape[1] == 0:
+        return 0.0
+    irls = 1.0 / np.sqrt(1.0 + (r / delta) ** 2)
+    rw = r * np.sqrt(irls)
+    Jw = J * np.sqrt(irls)[:, None]
+    try:
+        step = -np.linalg.lstsq(Jw, rw, rcond=None)[0]
+        inv = np.linalg.pinv(Jw.T @ Jw)
+    except np.linalg.LinAlgError:
+        return float("inf")
+    sigma2 = float(rw @ rw) / max(n_used - J.shape[1], 1)
+    se = np.sqrt(np.maximum(np.diag(inv), 0.0) * sigma2)
+    if not np.all(se > 0):
+        return float("inf")
+    return float(np.max(np.abs(step) / se))
 
 
 def _statistics(comp: _Compiled, layout: Layout, p_opt: np.ndarray, P: np.ndarray,
