@@ -1,7 +1,6 @@
 """Benchmark: the MPC's five simulations of the default run with the Python slot's compiled
 shortcut stretches (:mod:`optnano.simulate.kernel_slot`) against the controller's Python step
-on every sample (the same controller behind a wrapper without ``shortcut_view``: the slot as it
-was).  CPU seconds (process time) of the five ``simulate`` calls, median of the repeats, the
+on every sample (the same controller with ``compiled_stretches=False``: the slot as it was).  CPU seconds (process time) of the five ``simulate`` calls, median of the repeats, the
 two paths alternated; and whether every column and the QP counts are equal (bit for bit).
 
     python bench/mpc_slot.py [--repeats 3]
@@ -28,19 +27,6 @@ from optnano.run.mpc import mpc_design_step
 from optnano.simulate import simulate
 
 
-class PythonStep:
-    """The controller with its Python step only (no ``shortcut_view``)."""
-
-    def __init__(self, ctrl: MpcController) -> None:
-        self.ctrl, self.horizon, self.ts_s, self.design = ctrl, ctrl.horizon, ctrl.ts_s, ctrl.design
-
-    def reset(self) -> None:
-        self.ctrl.reset()
-
-    def step(self, y, r):
-        return self.ctrl.step(y, r)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -56,10 +42,10 @@ def main() -> None:
         for rep in range(args.repeats + 1):  # the first round unmeasured (numba's cache loaded)
             got = {}
             for name in times:
-                ctrls = [MpcController(built.design) for _ in files]
+                ctrls = [MpcController(built.design, compiled_stretches=name != "python step")
+                         for _ in files]
                 t0 = time.process_time()
-                got[name] = [simulate(problem, c if name != "python step" else PythonStep(c),
-                                      staging / f) for c, f in zip(ctrls, files)]
+                got[name] = [simulate(problem, c, staging / f) for c, f in zip(ctrls, files)]
                 if rep:
                     times[name].append(time.process_time() - t0)
                 got[name + " qp"] = [c.stats.to_dict() for c in ctrls]

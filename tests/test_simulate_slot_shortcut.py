@@ -1,8 +1,8 @@
 """The Python slot's compiled shortcut stretches (:mod:`optnano.simulate.kernel_slot`) give the
 loop of the controller's own Python step: the same positions, commands and QP counts.
 
-The reference is the same controller behind a wrapper without ``shortcut_view`` (so the slot
-calls its Python ``step`` on every sample, the shortcut's product there by NumPy).  The stage
+The reference is the same controller with ``compiled_stretches=False`` (so the slot calls its
+Python ``step`` on every sample, the shortcut's product there by NumPy).  The stage
 is the piezo seed's with every effect on (hysteresis, creep, converters, noise), on a move that
 stays inside every bound and on one whose slew and box bounds bind (so the loop goes back and
 forth between the compiled stretches and the solver's Python path).
@@ -19,19 +19,6 @@ from optnano.simulate import simulate
 from optnano.trajectory.reference import Reference
 
 TS = 1e-4
-
-
-class PythonStep:
-    """The controller with its Python step only (no ``shortcut_view``)."""
-
-    def __init__(self, ctrl: MpcController) -> None:
-        self.ctrl, self.horizon, self.ts_s, self.design = ctrl, ctrl.horizon, ctrl.ts_s, ctrl.design
-
-    def reset(self) -> None:
-        self.ctrl.reset()
-
-    def step(self, y, r):
-        return self.ctrl.step(y, r)
 
 
 def _reference(kind: str, n: int = 3000) -> Reference:
@@ -62,9 +49,10 @@ def setup():
 def test_compiled_stretches_equal_the_python_step(setup, kind):
     problem, design = setup
     ref = _reference(kind)
-    fast, plain = MpcController(design), MpcController(design)
+    fast, plain = MpcController(design), MpcController(design, compiled_stretches=False)
+    assert plain.shortcut_view() is None and fast.shortcut_view() is not None
     a = simulate(problem, fast, ref)
-    b = simulate(problem, PythonStep(plain), ref)
+    b = simulate(problem, plain, ref)
     for name in ("y_x", "y_y", "ym_x", "ym_y"):  # m: to rounding of the stage's own numbers
         scale = np.max(np.abs(b.columns[name]))
         assert np.max(np.abs(a.columns[name] - b.columns[name])) <= 1e-9 * scale, name

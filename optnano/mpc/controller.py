@@ -153,11 +153,17 @@ class MpcController:
         With an exact solver (daqp), apply the QP's unconstrained optimum when it meets every
         bound, without calling the solver (:mod:`optnano.mpc.shortcut`; the same plan to
         rounding).  False: the solver on every step.
+    compiled_stretches : bool, optional
+        Let the simulator's Python slot take the shortcut steps, with the stage, in compiled
+        stretches (:meth:`shortcut_view`; the same commands to the bit).  False: every step
+        through :meth:`step` in Python (the reference the compiled stretches are checked and
+        timed against).
     """
 
     def __init__(self, design: MpcDesign, solver: SolverName | None = None,
-                 shortcut: bool = True) -> None:
+                 shortcut: bool = True, *, compiled_stretches: bool = True) -> None:
         self.design = design
+        self.compiled_stretches = compiled_stretches
         self.solver_name = solver or design.solver
         self.form = build_form(design, self.solver_name)
         self.backend: QpBackend = make_backend(self.solver_name, self.form, design.tolerance,
@@ -225,9 +231,10 @@ class MpcController:
         """The shortcut's product and the controller's ``[z; 1]`` (the array itself, written
         in place), for a compiled loop that takes the shortcut steps itself
         (:mod:`optnano.simulate.kernel_slot`); None without a shortcut.  Such a loop records
-        the steps it took with :meth:`record_shortcut`."""
+        the steps it took with :meth:`record_shortcut`.  None too with
+        ``compiled_stretches=False``."""
         fast = self._fast
-        if fast is None:
+        if fast is None or not self.compiled_stretches:
             return None
         sl = self._sl
         return ShortcutView(fast.G, self._z, sl["y"].start, sl["r"].start, sl["u"].start,
