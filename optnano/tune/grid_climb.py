@@ -15,6 +15,8 @@ in about 50 us, against the seconds of an NLP build and its solves.
 
 from __future__ import annotations
 
+from typing import Generator
+
 import numpy as np
 
 from optnano.tune.levels import LevelGrid, levels, scores
@@ -93,21 +95,29 @@ def _score(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid, cons: Cons
     return scores(problem, shapes, t, wc, cons, objective), t, wc
 
 
-def _climb_one(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective: Objective,
-               x0: np.ndarray, dirs: np.ndarray, first_step: float) -> tuple[list[np.ndarray], int]:
-    """Climb from unit-gain shape ``x0``; every shape scored (rows of (shape, t, wc, score))
-    and how many were."""
+#: what a climb asks to have scored (rows), and what it is given back: (score, t, wc)
+_Scored = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _climb_one(problem: TuneProblem, x0: np.ndarray, dirs: np.ndarray, first_step: float
+               ) -> Generator[np.ndarray, _Scored, tuple[np.ndarray, int]]:
+    """Climb from unit-gain shape ``x0``: a generator that yields each batch of shapes it
+    needs scored and is sent their (score, t, wc); it returns its optimum's row (shape, t,
+    wc, score) and how many shapes it had scored.  :func:`grid_climb` runs the climbs of
+    every base side by side, their batches scored together (one call of
+    :func:`~optnano.tune.levels.levels` per round instead of one per climb: each shape's
+    level does not depend on the others of its batch)."""
     sh = _Shapes(problem, x0)
     x0 = sh.rows(sh.logs(x0), np.zeros((1, sh.free.size)))[0]  # inside the family first
     lx = sh.logs(x0)
-    s0, t0, w0 = _score(problem, x0[None], grid, cons, objective)
+    s0, t0, w0 = yield x0[None]
     best = (float(s0[0]), x0, float(t0[0]), float(w0[0]))
     step, n = first_step, 1
     for _ in range(MAX_ITERATIONS):
         if step < MIN_STEP:
             break
         shapes = sh.rows(lx, dirs * step)
-        sc, t, wc = _score(problem, shapes, grid, cons, objective)
+        sc, t, wc = yield shapes
         n += len(shapes)
         j = int(np.argmax(sc))
         if not sc[j] > best[0] + _MIN_GAIN:
@@ -116,7 +126,7 @@ def _climb_one(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objecti
         cand = (float(sc[j]), shapes[j], float(t[j]), float(wc[j]))
         # the pattern move: further along the improving direction, in one batch
         far = sh.rows(lx, np.array([dirs[j] * step * m for m in _PATTERN_MULTIPLES]))
-        sf, tf, wf = _score(problem, far, grid, cons, objective)
+        sf, tf, wf = yield far
         n += len(far)
         k = int(np.argmax(sf))
         if sf[k] > cand[0] + _MIN_GAIN:
@@ -124,7 +134,7 @@ def _climb_one(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objecti
         best = cand
         lx = sh.logs(best[1])
     s, x, t_, w_ = best
-    return [np.concatenate([x, [t_, w_, s]])], n
+    return np.concatenate([x, [t_, w_, s]]), n
 
 
 def grid_climb(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective: Objective,
@@ -148,10 +158,23 @@ def grid_climb(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objecti
         return np.zeros((0, n_par)), z, z, z, 0
     n_free = n_par - len(problem.structure.gain_params)
     dirs = _directions(n_free)
-    rows, total = [], 0
-    for x in bases:
-        got, n = _climb_one(problem, grid, cons, objective, x, dirs, first_step)
-        rows += got
-        total += n
+    climbs = [_climb_one(problem, x, dirs, first_step) for x in bases]
+    asks: dict[int, np.ndarray] = {i: next(c) for i, c in enumerate(climbs)}
+    rows: list[np.ndarray] = [np.zeros(0)] * len(climbs)
+    total = 0
+    while asks:  # one round: every running climb's batch scored together
+        order = list(asks)
+        sc, t, wc = _score(problem, np.concatenate([asks[i] for i in order]), grid, cons,
+                           objective)
+        at = 0
+        for i in order:
+            m = len(asks[i])
+            try:
+                asks[i] = climbs[i].send((sc[at:at + m], t[at:at + m], wc[at:at + m]))
+            except StopIteration as done:
+                rows[i], n = done.value
+                total += n
+                del asks[i]
+            at += m
     out = np.array(rows)
     return out[:, :n_par], out[:, n_par], out[:, n_par + 1], out[:, n_par + 2], total

@@ -28,16 +28,17 @@ _INTEGRAL_ROUNDS, _KI_BELOW = 4, 1e-5
 
 def crossover_rad_s(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Worst-case (over plants) lowest crossover, rad/s, of each shape at level t; (S,)."""
+    S, P, N = a.shape
     below = a < t[:, None, None]
     idx = np.argmax(below, axis=2)  # (S, P)
-    none = ~below.any(axis=2)
-    i = np.clip(idx, 1, w.size - 1)
-    S, P = idx.shape
-    ss, pp = np.meshgrid(np.arange(S), np.arange(P), indexing="ij")
-    a_prev, a_here = a[ss, pp, i - 1], a[ss, pp, i]
+    base = np.arange(S * P).reshape(S, P) * N  # each (shape, plant) row's first point
+    flat_a, flat_below = a.reshape(-1), below.reshape(-1)
+    none = ~flat_below[base + idx]  # argmax gives 0 where no point is below
+    i = np.minimum(np.maximum(idx, 1), N - 1)
+    a_prev, a_here = flat_a[base + i - 1], flat_a[base + i]
     tt = t[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.clip((a_prev - tt) / (a_prev - a_here), 0.0, 1.0)
+        f = np.minimum(np.maximum((a_prev - tt) / (a_prev - a_here), 0.0), 1.0)
     wc = np.exp(np.log(w[i - 1]) + f * np.log(w[i] / w[i - 1]))
     wc = np.where(none, w[-1], np.where(idx == 0, w[0], wc))
     return np.min(wc, axis=1)
@@ -79,10 +80,12 @@ def beyond_band_floor(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
 
 
 def lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
-                           phase: np.ndarray, t: np.ndarray) -> np.ndarray:
+                           phase: np.ndarray, t: np.ndarray, wc: np.ndarray | None = None
+                           ) -> np.ndarray:
     """The levels of the shapes whose worst |S| at f_c / 20 meets the bound (t = inf for the
     others; the loop at level t read between the grid's points, at the grid's lowest point
-    when f_c / 20 lies below it)."""
+    when f_c / 20 lies below it); ``wc`` the shapes' crossovers (rad/s) at t where it is
+    finite, if known."""
     from optnano.tune.design import LF_SENSITIVITY_AT
 
     lim = float(problem.design.max_lf_sensitivity_db or 0.0)
@@ -93,7 +96,8 @@ def lf_sensitivity_filter(problem: TuneProblem, w: np.ndarray, a: np.ndarray,
         return t
     ok_t = np.isfinite(t)
     tt = np.where(ok_t, t, 0.0)
-    wc = crossover_rad_s(w, a, tt)
+    if wc is None:
+        wc = crossover_rad_s(w, a, tt)
     x = np.clip(np.interp(np.log(LF_SENSITIVITY_AT * wc), np.log(w), np.arange(w.size)),
                 0, w.size - 1)
     i0 = np.minimum(x.astype(int), w.size - 2)
@@ -117,9 +121,11 @@ def lf_judged(plants: Any) -> list[bool]:
 
 
 def integral_rounds(problem: TuneProblem, cols: list[np.ndarray], w: np.ndarray,
-                     lm: np.ndarray, a: np.ndarray, t: np.ndarray, chosen: Any) -> np.ndarray:
+                     lm: np.ndarray, a: np.ndarray, t: np.ndarray, chosen: Any
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """The levels with the integral-corner bound met: f_i = K_i / min |C0| >= r f_c (the
-    lowest |C0| on the grid at or below w_c).
+    lowest |C0| on the grid at or below w_c), and each shape's crossover (rad/s) at its
+    returned level where that is finite.
 
     The bound is gain-free (K_i and |C0| scale alike) but moves with the crossover: a shape
     that misses it at its level gets the first free stable level whose crossover lies at or
@@ -129,27 +135,36 @@ def integral_rounds(problem: TuneProblem, cols: list[np.ndarray], w: np.ndarray,
     r = float(problem.design.min_integral_corner or 0.0)
     S = lm.shape[0]
     lw = np.log(w)
+    log_r = np.log(r)
     low = np.minimum.accumulate(lm, axis=1)  # the lowest log |C0| at or below each w_j
-    g = _log_ki(problem, cols, float(w[0]), S)[:, None] - low - lw[None, :] - np.log(r)
-    lowest = np.minimum.accumulate(np.min(a, axis=1), axis=1)  # level putting w_c <= w_j
+    log_ki = _log_ki(problem, cols, float(w[0]), S)
     rows = np.arange(S)
+
+    def g_at(i: np.ndarray) -> np.ndarray:
+        """log(f_i / (r w_j)) of each shape at its grid index i (the bound holds where >= 0)."""
+        return log_ki - low[rows, i] - lw[i] - log_r
 
     def excess(tt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         wc = crossover_rad_s(w, a, np.where(np.isfinite(tt), tt, 0.0))
         x = np.clip(np.interp(np.log(wc), lw, np.arange(w.size)), 0, w.size - 1)
         i0 = np.minimum(x.astype(int), w.size - 2)
         f = x - i0
-        return -((1 - f) * g[rows, i0] + f * g[rows, i0 + 1]), wc
+        return -((1 - f) * g_at(i0) + f * g_at(i0 + 1)), wc
 
+    g: np.ndarray | None = None  # on the whole grid, once a shape misses the bound
+    lowest: np.ndarray | None = None
     for _ in range(_INTEGRAL_ROUNDS):
         over, wc = excess(t)
         bad = np.isfinite(t) & (over > 0)
         if not bad.any():
-            return t
+            return t, wc
+        if g is None or lowest is None:
+            g = log_ki[:, None] - low - lw[None, :] - log_r
+            lowest = np.minimum.accumulate(np.min(a, axis=1), axis=1)  # level putting w_c <= w_j
         ok = (g >= 0) & (w[None, :] < wc[:, None])
         j = w.size - 1 - np.argmax(ok[:, ::-1], axis=1)
         has = ok.any(axis=1)
         t_from = np.where(has, np.maximum(lowest[rows, j] + INSIDE, t), np.inf)
         t = np.where(bad, np.where(has, chosen(np.where(has, t_from, 0.0)), np.inf), t)
-    over, _ = excess(t)
-    return np.where(np.isfinite(t) & (over > 1e-3), np.inf, t)
+    over, wc = excess(t)
+    return np.where(np.isfinite(t) & (over > 1e-3), np.inf, t), wc

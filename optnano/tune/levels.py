@@ -26,6 +26,7 @@ from optnano.errors import InputError
 from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
                                        integral_rounds, lf_sensitivity_filter)
 from optnano.tune.setup import TuneProblem
+from optnano.tune.structures.base import ControllerStructure
 from optnano.tune.spec import Constraints, Objective
 
 __all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
@@ -390,12 +391,14 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     else:
         if noise.on:
             t = np.where(noise.excess(t) > 1e-3, np.inf, t)
+    wc_t = None  # the crossovers at t where it is finite, once known
     if problem.design.min_integral_corner is not None and problem.n_int_ctrl > 0:
-        t = integral_rounds(problem, cols, w, lm, a, t, chosen)
+        t, wc_t = integral_rounds(problem, cols, w, lm, a, t, chosen)
     if problem.design.max_lf_sensitivity_db is not None:
-        t = lf_sensitivity_filter(problem, w, a, phase, t)
-    wc = np.where(np.isfinite(t), crossover_rad_s(w, a, np.where(np.isfinite(t), t, 0.0)), 0.0)
-    return t, wc
+        t = lf_sensitivity_filter(problem, w, a, phase, t, wc_t)
+    if wc_t is None:
+        wc_t = crossover_rad_s(w, a, np.where(np.isfinite(t), t, 0.0))
+    return t, np.where(np.isfinite(t), wc_t, 0.0)
 
 
 def levels(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid,
@@ -405,8 +408,11 @@ def levels(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid,
     st = problem.structure
     if len(shapes) == 0:
         return np.zeros(0), np.zeros(0)
-    t_cap = np.array([-np.log(f) if f > 0 else np.inf
-                      for f in (st.min_gain_factor(x) for x in shapes)])
+    if getattr(type(st), "min_gain_factor", None) is ControllerStructure.min_gain_factor:
+        t_cap = np.full(len(shapes), np.inf)  # the gain is free: no shape's level is capped
+    else:
+        t_cap = np.array([-np.log(f) if f > 0 else np.inf
+                          for f in (st.min_gain_factor(x) for x in shapes)])
     chunk = max(1, _CHUNK_ELEMENTS // (3 * grid.aP.shape[0] * grid.w.size))
     t_all, wc_all = [], []
     for i in range(0, len(shapes), chunk):

@@ -133,7 +133,8 @@ def grouped_polar(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any],
     """(log |C(j w)|, cos arg C, sin arg C) of a composition, NumPy only: every factor
     multiplied into one complex number (rescaled after each factor), whose direction is the
     response's without its phase branch; one log, one square root and no arctangent.
-    Arguments as :func:`grouped_logpolar`."""
+    Arguments as :func:`grouped_logpolar`.  The running products are updated in place once
+    they have their full shape (the same operations in the same order: equal to the bit)."""
     w = np.asarray(w, float)
     factors, lm, ph = _offsets(blocks, values, w)
     w2 = w * w
@@ -142,11 +143,23 @@ def grouped_polar(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any],
     im: Any = np.sin(ph) + 0.0 * w
     for i, f in enumerate(factors):
         fr, fi, m2 = _factor_value(f, w, w2)
-        ratio = ratio * m2 if f[0] in ("z1", "z2", "pair") else ratio / m2
-        re, im = re * fr - im * fi, re * fi + im * fr
+        zero = f[0] in ("z1", "z2", "pair")
+        if isinstance(ratio, np.ndarray) and np.shape(m2) == ratio.shape:
+            (np.multiply if zero else np.divide)(ratio, m2, out=ratio)
+        else:
+            ratio = ratio * m2 if zero else ratio / m2
+        if re.shape == np.broadcast_shapes(re.shape, np.shape(fr), np.shape(fi)):
+            t = re * fi
+            np.multiply(re, fr, out=re)
+            re -= im * fi  # re fr - im fi
+            np.multiply(im, fr, out=im)
+            im += t  # re fi + im fr (a sum is the same in either order)
+        else:
+            re, im = re * fr - im * fi, re * fi + im * fr
         if i % _RESCALE_EVERY == _RESCALE_EVERY - 1:  # the product kept near 1: no overflow
             scale = 1.0 / (np.abs(re) + np.abs(im))
-            re, im = re * scale, im * scale
+            re *= scale
+            im *= scale
     norm = 1.0 / np.sqrt(re * re + im * im)
     return lm + 0.5 * np.log(ratio), re * norm, im * norm
 
