@@ -337,7 +337,9 @@ def _loop_polar(st: Any, w_ctrl: np.ndarray, cols: list[np.ndarray], phP: np.nda
     lm, cr, ci = polar(w_ctrl[None, :], cols, logs)
     S, N = cols[0].shape[0], w_ctrl.size
     cp, sp = np.cos(phP)[None], np.sin(phP)[None]
-    cr, ci = np.broadcast_to(cr, (S, N))[:, None, :], np.broadcast_to(ci, (S, N))[:, None, :]
+    if np.shape(cr) != (S, N) or np.shape(ci) != (S, N):  # a parameter fixed: one row
+        cr, ci = np.broadcast_to(cr, (S, N)), np.broadcast_to(ci, (S, N))
+    cr, ci = cr[:, None, :], ci[:, None, :]
     return lm, np.arctan2(-(cr * sp + ci * cp), -(cr * cp - ci * sp)), True
 
 

@@ -24,7 +24,7 @@ from optnano.tune.structures.base import (ControllerStructure, ParamVector, Stru
 from optnano.tune.structures.blocks import (BLOCK_PARAMS, DAMPING_BOUNDS, ORDER, BlockType,
                                             ParamKind, block_logpolar, block_zpk)
 from optnano.tune.structures.compose_spec import BlockSpec, ParamState, parse_composition
-from optnano.tune.structures.grouped import grouped_logpolar, grouped_polar
+from optnano.tune.structures.grouped import grouped_logmag, grouped_logpolar, grouped_polar
 
 __all__ = ["Composition", "GRID_BUDGET", "PEAK_SHAPES", "TWO_PI"]
 
@@ -144,6 +144,11 @@ class Composition(ControllerStructure):
             a, p = block_logpolar(b.type, w, v, lv)
             lm, ph = lm + a, ph + p
         return lm, ph
+
+    def logmag(self, w: np.ndarray, x: ParamVector, lx: ParamVector) -> np.ndarray:
+        """log |C(j w)| at unit gain parameters on NumPy arrays, equal to the bit to the
+        magnitude :meth:`logpolar` gives (:func:`~optnano.tune.structures.grouped.grouped_logmag`)."""
+        return grouped_logmag([b.type for b in self.blocks], self._values(x, lx), w)
 
     def polar(self, w: np.ndarray, x: ParamVector, lx: ParamVector
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

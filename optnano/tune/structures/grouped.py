@@ -24,7 +24,7 @@ import numpy as np
 
 from optnano.tune.structures.blocks import BlockType
 
-__all__ = ["grouped_logpolar", "grouped_polar", "MAX_GROUP_WIDTH"]
+__all__ = ["grouped_logpolar", "grouped_logmag", "grouped_polar", "MAX_GROUP_WIDTH"]
 
 #: the widest phase range (rad) of one group of factors
 MAX_GROUP_WIDTH = 1.5 * np.pi
@@ -193,3 +193,22 @@ def grouped_logpolar(blocks: Sequence[BlockType], values: Sequence[tuple[list[An
         r, p = _group_polar(group, w, w2)
         ratio, ph = ratio * r, ph + p
     return lm + 0.5 * np.log(ratio), ph  # one log of every factor's |.|^2 ratio
+
+
+def grouped_logmag(blocks: Sequence[BlockType], values: Sequence[tuple[list[Any], list[Any]]],
+                   w: Any) -> Any:
+    """log |C(j w)| of :func:`grouped_logpolar` alone (no phase: no arctangent), the same
+    operations in the same order, so equal to its magnitude to the bit; for the integral gain
+    read at one frequency far below the grid on every scored shape.  Arguments as
+    :func:`grouped_logpolar`."""
+    w = np.asarray(w, float)
+    factors, lm, _ = _offsets(blocks, values, w)
+    w2 = w * w
+    ratio: Any = 1.0
+    for group in _groups(factors):
+        r: Any = 1.0
+        for f in group:
+            m2 = _factor_value(f, w, w2)[2]
+            r = r * m2 if f[0] in ("z1", "z2", "pair") else r / m2
+        ratio = ratio * r
+    return lm + 0.5 * np.log(ratio)
