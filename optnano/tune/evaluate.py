@@ -7,6 +7,7 @@ poles), and scored by the objective on those verified figures only.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,19 @@ def evaluate(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: C
     designed ``x`` for (at its grid crossover when 0): another prewarp would move a zero pair
     placed on a mode by up to a few percent, off the ridge it was placed on.
     """
+    key = (np.asarray(x, float).tobytes(), float(prewarp), cons, objective)
+    if key in problem.verified:  # verified before: the same figures, this call's outcome
+        seen = problem.verified[key]
+        return None if seen is None else dataclasses.replace(seen, x=seen.x.copy(),
+                                                               outcome=outcome)
+    cand = _verified(problem, x, outcome, cons, objective, prewarp)
+    problem.verified[key] = None if cand is None else dataclasses.replace(cand, x=cand.x.copy())
+    return cand
+
+
+def _verified(problem: TuneProblem, x: np.ndarray, outcome: SolveOutcome, cons: Constraints,
+              objective: Objective, prewarp: float) -> Candidate | None:
+    """:func:`evaluate` without its memory."""
     st = problem.structure
     try:
         ctrl = st.controller(x)

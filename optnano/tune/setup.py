@@ -78,6 +78,11 @@ class TuneProblem:
         Per plant: for measured data that stop below the Nyquist frequency, their top, rad/s,
         where the loop must have rolled off below 1 (the count assumes |L| < 1 beyond the
         data); None for models and data reaching Nyquist.
+    verified : dict
+        The candidates :func:`optnano.tune.evaluate.evaluate` has verified on this problem, by
+        (parameters, prewarp, constraints, objective): a start verified in the refinement is
+        verified again as it stands when its gain is eased, and the verification is most of a
+        candidate's cost (a new problem, e.g. from :func:`dataclasses.replace`, starts empty).
     """
 
     def top_index(self, j: int, w: np.ndarray) -> int | None:
@@ -109,6 +114,7 @@ class TuneProblem:
     design: DesignBounds = DesignBounds()
     data_tops: list[float | None] = field(default_factory=list)
     _cache: dict = field(default_factory=dict, repr=False)
+    verified: dict = field(default_factory=dict, init=False, repr=False)
 
     def loop_responses_cached(self, w: np.ndarray) -> list[np.ndarray]:
         """Each plant as the controller sees it at ``w`` (rad/s), cached by the grid (the
