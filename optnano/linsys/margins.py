@@ -17,6 +17,7 @@ from typing import Any, Callable
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from optnano.linsys.angle import wrap_pi
 from optnano.linsys.statespace import feedback_a
 
 __all__ = ["LoopMargins", "loop_margins", "closed_loop_poles_discrete",
@@ -116,11 +117,6 @@ class LoopMargins:
         }
 
 
-def _wrap_pi(x: np.ndarray) -> np.ndarray:
-    """Angle wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - x, 2 * np.pi)
-
-
 def _root(f: Callable[[float], float], a: float, b: float) -> float:
     """The root of ``f`` in [a, b] (rad/s) whose grid values changed sign there.
 
@@ -152,7 +148,7 @@ def _hidden_phase_crossings(L: LoopFn, w: np.ndarray, psi: np.ndarray) -> list[f
         sgn = float(np.sign(psi[i])) or 1.0
 
         def f(x: float) -> float:
-            return float(_wrap_pi(np.angle(L(np.array([x]))[0]) + np.pi))
+            return float(wrap_pi(np.angle(L(np.array([x]))[0]) + np.pi))
 
         lo, hi = float(w[i - 1]), float(w[i + 1])
         res = minimize_scalar(lambda x: sgn * f(x), bounds=(lo, hi), method="bounded",
@@ -207,7 +203,7 @@ def _gain_crossings(L: LoopFn, w: np.ndarray,
             wc = a if mag[i] == 0.0 else b
         hc = L(np.array([wc]))[0]
         gc_w.append(wc)
-        pms.append(float(np.degrees(_wrap_pi(np.angle(hc) + np.pi))))
+        pms.append(float(np.degrees(wrap_pi(np.angle(hc) + np.pi))))
     return gc_w, pms
 
 
@@ -320,7 +316,7 @@ def loop_margins(L: LoopFn, w_min: float, w_max: float, plant: str = "",
     w = _dense_grid(w_min, w_max, n_dense, extra_w)
     h = L(w)
     mag = np.log(np.abs(h))
-    psi = _wrap_pi(np.angle(h) + np.pi)  # distance from -180 deg, signed
+    psi = wrap_pi(np.angle(h) + np.pi)  # distance from -180 deg, signed
     gc_w, pms = _gain_crossings(L, w, mag)
     pc_w, gms = _phase_crossings(L, w, h, psi, w_max, include_end)
     ms, w_ms = _peak_sensitivity(L, w, h)

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from optnano.errors import InputError
+from optnano.linsys.angle import wrap_pi
 from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
                                        integral_rounds, lf_sensitivity_filter)
 from optnano.tune.setup import TuneProblem
@@ -57,10 +58,6 @@ def grid_of(problem: TuneProblem, w: np.ndarray, p_loop: np.ndarray | None = Non
     return LevelGrid(w, problem.warp(prewarp, w), np.log(np.abs(p)), np.angle(p))
 
 
-def _wrap(x: np.ndarray) -> np.ndarray:
-    return np.pi - np.mod(np.pi - x, 2 * np.pi)
-
-
 @dataclass
 class _Segments:
     """The grid segments of S shapes x P plants whose phase comes near -180 deg (|psi| < 90 deg
@@ -86,8 +83,8 @@ class _Segments:
         srow, splant = seg // (P * (N - 1)), (seg // (N - 1)) % P
         ph, af = phase.reshape(-1), a.reshape(-1)
         ph0, ph1 = ph[at], ph[at + 1]
-        p0 = ph0 if wrapped else _wrap(ph0)
-        dp = _wrap(ph1 - ph0)
+        p0 = ph0 if wrapped else wrap_pi(ph0)
+        dp = wrap_pi(ph1 - ph0)
         a0 = af[at]
         return cls(srow, splant, a0, af[at + 1] - a0, p0, dp)
 
