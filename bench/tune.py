@@ -234,7 +234,8 @@ def compose_table(repeat: int, defaults: bool = False) -> list[dict[str, Any]]:
     (bench/tune_reference_compose.py: differential evolution over the whole composition, no
     optnano code): crossover, ratio, CPU seconds per plant (``time.process_time``, the median of
     ``repeat`` runs in one process; the first run of the process also pays its imports, shown
-    apart), and the speed target: a single plant under 1 s of CPU for compositions of up to 8
+    apart; and the fastest of them, the tuner's own cost when nothing else took the core), and
+    the speed target: a single plant under 1 s of CPU for compositions of up to 8
     parameters.  The machine's load is printed beside them (wall time on a shared machine is
     contention, CPU time is the tuner's own cost).  ``defaults``: each case tuned with the
     command line's default engineer's bounds too (the integral corner and |S| at f_c / 20,
@@ -268,7 +269,8 @@ def compose_table(repeat: int, defaults: bool = False) -> list[dict[str, Any]]:
         note = (f"{chk['crossover_hz']:7.2f} Hz GM {chk['gm_db']:5.2f} PM {chk['pm_deg']:5.2f}"
                 + ("" if chk["ok"] else " FAIL"))
         label = comp + (" [defaults]" if design is not None else "")
-        rows.append({"ratio": ratio, "cpu_s": statistics.median(cpu), "ok": chk["ok"],
+        rows.append({"ratio": ratio, "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu),
+                     "ok": chk["ok"],
                      "case": f"{c['name']} {label}", "defaults": design is not None})
         print(f"{c['name']:>18s} {label:>30s} {len(make_structure(comp).names):6d} "
               f"{rec['crossover_hz']:8.2f} {r.objective_value:8.2f} {ratio:6.3f} "
@@ -286,6 +288,10 @@ def compose_table(repeat: int, defaults: bool = False) -> list[dict[str, Any]]:
         print(f"  single plant, {what}, CPU per plant (process_time, median of {repeat} runs): "
               f"median over plants {statistics.median(cpus):.2f} s, worst {worst['cpu_s']:.2f} s "
               f"({worst['case']}), {sum(v < 1.0 for v in cpus)} of {len(cpus)} under 1 s")
+        fastest = [x["cpu_min_s"] for x in sel]
+        print(f"    the fastest of each plant's {repeat} runs (the tuner's own cost when nothing "
+              f"else takes the core): worst {max(fastest):.2f} s, "
+              f"{sum(v < 1.0 for v in fastest)} of {len(fastest)} under 1 s")
     print(f"  load average {', '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} cores")
     return rows
 
