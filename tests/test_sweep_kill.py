@@ -18,7 +18,10 @@ from tests.test_sweep import _spec, smc_gains  # noqa: F401  (the fixture)
 pytestmark = pytest.mark.slow
 
 CLI = "from optnano_cli.main import main; raise SystemExit(main())"
-N = 24
+#: points of the killed sweeps: enough work (about 2 s on two workers) that a kill sent a poll
+#: after the third chunk lands mid-run (24 points ran out before the kill once the batched
+#: points got faster: 24 of 24 done)
+N = 240
 
 
 def _start(spec: Path, out: Path) -> subprocess.Popen:
@@ -32,7 +35,7 @@ def _wait_chunks(out: Path, n: int, proc: subprocess.Popen, limit_s: float = 240
     while len(list((out / "chunks").glob("part-*.parquet"))) < n:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() - t0 < limit_s, "no chunk written in time"
-        time.sleep(0.2)
+        time.sleep(0.05)
 
 
 def _end_group(proc: subprocess.Popen) -> None:
@@ -68,7 +71,7 @@ def test_client_killed_then_restarted(tmp_path, smc_gains):  # noqa: F811
     finally:
         _end_group(proc)
     done = sum(pq.read_table(f).num_rows for f in (out / "chunks").glob("part-*.parquet"))
-    assert 4 <= done < N and not (out / "results.parquet").exists()
+    assert 4 <= done < N and not (out / "results.parquet").exists(), done
     from optnano.sweep.api import run_sweep
 
     again = run_sweep(spec, out, workers=0, report=False)
