@@ -91,7 +91,8 @@ def test_worker_killed_mid_run(tmp_path, smc_gains):  # noqa: F811
         workers = [c for c in psutil.Process(proc.pid).children()
                    if "spawn_main" in " ".join(c.cmdline())]
         assert len(workers) == 2, [c.cmdline() for c in psutil.Process(proc.pid).children()]
-        assert len(list((out / "chunks").glob("part-*.parquet"))) < 2 + N // 2  # mid-run
+        rows = sum(pq.read_table(f).num_rows for f in (out / "chunks").glob("part-*.parquet"))
+        assert rows < N and not (out / "results.parquet").exists(), rows  # mid-run
         os.kill(workers[0].pid, signal.SIGKILL)
         code = proc.wait(timeout=300)
         err = proc.stderr.read().decode() if proc.stderr else ""
