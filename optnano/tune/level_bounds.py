@@ -47,10 +47,7 @@ def crossover_rad_s(w: np.ndarray, a: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _log_ki(problem: TuneProblem, cols: list[np.ndarray], w0: float, S: int) -> np.ndarray:
     """log K_i of each shape at unit gain: log (w |C0(j w)|) far below the grid."""
     w_lo = np.array([w0 * _KI_BELOW])
-    logs = [np.log(c) for c in cols]
-    logmag = getattr(problem.structure, "logmag", None)  # a composition: no phase computed
-    lm_lo = (logmag(w_lo[None, :], cols, logs) if logmag is not None
-             else problem.structure.logpolar(w_lo[None, :], cols, logs)[0])
+    lm_lo = problem.structure.logmag(w_lo[None, :], cols, [np.log(c) for c in cols])
     return np.asarray(lm_lo, float).reshape(S, -1)[:, 0] + float(np.log(w_lo[0]))
 
 

@@ -27,7 +27,6 @@ from optnano.linsys.angle import wrap_pi
 from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
                                        integral_rounds, lf_sensitivity_filter)
 from optnano.tune.setup import TuneProblem
-from optnano.tune.structures.base import ControllerStructure
 from optnano.tune.spec import Constraints, Objective
 
 __all__ = ["LevelGrid", "grid_of", "levels", "scores", "forbidden_levels", "free_levels",
@@ -407,11 +406,9 @@ def levels(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid,
     st = problem.structure
     if len(shapes) == 0:
         return np.zeros(0), np.zeros(0)
-    if getattr(type(st), "min_gain_factor", None) is ControllerStructure.min_gain_factor:
-        t_cap = np.full(len(shapes), np.inf)  # the gain is free: no shape's level is capped
-    else:
-        t_cap = np.array([-np.log(f) if f > 0 else np.inf
-                          for f in (st.min_gain_factor(x) for x in shapes)])
+    floor = st.min_gain_factors(shapes)
+    with np.errstate(divide="ignore"):
+        t_cap = np.where(floor > 0, -np.log(np.where(floor > 0, floor, 1.0)), np.inf)
     chunk = max(1, _CHUNK_ELEMENTS // (3 * grid.aP.shape[0] * grid.w.size))
     t_all, wc_all = [], []
     for i in range(0, len(shapes), chunk):

@@ -365,15 +365,17 @@ def tune(plants: Sequence[Plant],
     ----------
     plants : sequence of Plant
         Plant models (any kind); every constraint holds on every one.
-    structure : Structure or str
-        ``lag-lead``, ``pid``, ``lag-lead+notch`` or ``smc``.
+    structure : Structure, str or ControllerStructure
+        ``lag-lead``, ``pid``, ``lag-lead+notch``, ``smc``, or a composition of blocks
+        (``integrator+lead+notch+lowpass``, ``lead-lag+peak@3.46``, docs/compositions.md).
     constraints : Constraints
         GM (dB), PM (deg), optional Ms (dB) and required bandwidth (Hz, for min-noise).
     ts_s : float, optional
         Sample time, s: the loop includes the ZOH and ``compute_delay_samples`` of delay and the
         result carries the discrete controller.
     objective : Objective or str
-        ``max-crossover`` (Hz), ``max-integral-gain``, ``min-noise`` (RMS of T_dx).
+        ``max-crossover`` (Hz), ``max-integral-gain``, ``min-noise`` (RMS of T_dx),
+        ``max-rejection@HZ`` (the lowest worst-case |S| at HZ).
     plant_names : sequence of str, optional
         Names for the report (default ``plant1``, ...).
     method : DiscreteMethod or str
@@ -416,17 +418,7 @@ def tune(plants: Sequence[Plant],
     # the controller maps the plants' output (the error) to their input (the command)
     first = plants[0].units if plants else {}
     units = {"error": first.get("output", "m"), "command": first.get("input", "V")}
-    names = list(plant_names) if plant_names is not None else [f"plant{i + 1}" for i in range(len(plants))]
-    if len(names) != len(plants):
-        raise InputError(f"{len(names)} plant names for {len(plants)} plants.")
-    sign = common_sign(plants, names) if s is not Structure.SMC else 1
-    if sign < 0:  # designed on -P; the controller's gain is negated below
-        plants = [negated(p) for p in plants]
-    if s is Structure.SMC and any(is_measured(p) for p in plants):
-        raise InputError("structure smc is designed on an mbk model; tune it on a model of the "
-                         "measured plant and check it on the data.")
-    if s is Structure.SMC:
-        smc, plants, bands, names = _smc_corners(smc, plants, bands, names)
+    sign, plants, names, bands, smc = _design_plants(s, plants, plant_names, bands, smc)
     st = st_given or make_structure(s, n_notches=n_notches, smc=smc)
     loop = LoopSpec(ts_s, compute_delay_samples)
     with one_blas_thread():
@@ -446,6 +438,26 @@ def tune(plants: Sequence[Plant],
             result.discrete = negate_discrete(result.discrete)
         result.info.plant_sign = -1
     return result
+
+
+def _design_plants(s: Structure, plants: list[Plant], plant_names: Sequence[str] | None,
+                   bands: Sequence[tuple[float, float] | None] | None, smc: SmcSpec | None
+                   ) -> tuple[int, list[Plant], list[str], Any, SmcSpec | None]:
+    """The plants the search designs on: their common sign taken out (-1: designed on -P, the
+    controller negated after), and for ``smc`` the nominal and the 8 corners of the bound box;
+    with their names, bands and the smc spec.  Returns (sign, plants, names, bands, smc)."""
+    names = list(plant_names) if plant_names is not None else [f"plant{i + 1}" for i in range(len(plants))]
+    if len(names) != len(plants):
+        raise InputError(f"{len(names)} plant names for {len(plants)} plants.")
+    sign = common_sign(plants, names) if s is not Structure.SMC else 1
+    if sign < 0:
+        plants = [negated(p) for p in plants]
+    if s is Structure.SMC and any(is_measured(p) for p in plants):
+        raise InputError("structure smc is designed on an mbk model; tune it on a model of the "
+                         "measured plant and check it on the data.")
+    if s is Structure.SMC:
+        smc, plants, bands, names = _smc_corners(smc, plants, bands, names)
+    return sign, plants, names, bands, smc
 
 
 def _structure_of(structure: Structure | str | ControllerStructure

@@ -97,6 +97,11 @@ class ControllerStructure(ABC):
         cosine and sine are used).
         """
 
+    def logmag(self, w: Any, x: ParamVector, lx: ParamVector) -> Any:
+        """log |C(j w)| alone, the magnitude of :meth:`logpolar` (a structure that can skip
+        the phase overrides it: the composition)."""
+        return self.logpolar(w, x, lx)[0]
+
     @abstractmethod
     def controller(self, x: ParamVector) -> Controller:
         """Zeros/poles/gain for numeric parameters ``x``."""
@@ -200,8 +205,13 @@ class ControllerStructure(ABC):
 
     def min_gain_factor(self, x: np.ndarray) -> float:
         """The least factor of :meth:`scale_gain` that meets the structure's own linear
-        constraints on ``x`` (0 when the gain is free)."""
+        constraints on ``x`` (0 when the gain is free).  A structure that overrides it
+        overrides :meth:`min_gain_factors` too."""
         return 0.0
+
+    def min_gain_factors(self, shapes: np.ndarray) -> np.ndarray:
+        """:meth:`min_gain_factor` of every row of ``shapes`` (zeros: the gain is free)."""
+        return np.zeros(len(shapes))
 
     def log_integral_gain(self, lx: ParamVector) -> Any:
         """log of the integral gain lim s C(s) (s -> 0) as a function of the log-parameters."""

@@ -147,7 +147,10 @@ class Composition(ControllerStructure):
 
     def logmag(self, w: np.ndarray, x: ParamVector, lx: ParamVector) -> np.ndarray:
         """log |C(j w)| at unit gain parameters on NumPy arrays, equal to the bit to the
-        magnitude :meth:`logpolar` gives (:func:`~optnano.tune.structures.grouped.grouped_logmag`)."""
+        magnitude :meth:`logpolar` gives (:func:`~optnano.tune.structures.grouped.grouped_logmag`;
+        CasADi inputs: the block sums' magnitude)."""
+        if sym.is_symbolic(w, *x):
+            return self.logpolar(w, x, lx)[0]
         return grouped_logmag([b.type for b in self.blocks], self._values(x, lx), w)
 
     def polar(self, w: np.ndarray, x: ParamVector, lx: ParamVector

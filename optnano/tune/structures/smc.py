@@ -253,6 +253,9 @@ class SMC(ControllerStructure):
         wz, zz, lam, wf = (g.ravel() for g in grids)
         return np.column_stack([np.ones(wz.size), wz, zz, lam, wf])
 
+    def min_gain_factors(self, shapes: np.ndarray) -> np.ndarray:
+        return np.array([self.min_gain_factor(x) for x in shapes], dtype=float)
+
     def min_gain_factor(self, x: np.ndarray) -> float:
         dc = self._dc_min()
         if dc <= 0:
