@@ -34,16 +34,16 @@ from optnano.tune.coarse import CoarseResult, global_starts, uses_grid_search
 from optnano.tune.evaluate import as_given, eased_gain, evaluate
 from optnano.tune.info import TuneInfo
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
-from optnano.tune.measured import is_measured
 from optnano.tune.recover import back_off, infeasible_error, low_gain_fallback
 from optnano.tune.result import TuneResult
 from optnano.tune.scan import starting_points
 from optnano.tune.setup import DESIGN_PER_DECADE, TuneProblem, build_problem
-from optnano.tune.sign import common_sign, negate_controller, negate_discrete, negated
+from optnano.tune.design_plants import design_plants
+from optnano.tune.sign import negate_controller, negate_discrete
 from optnano.tune.spec import Constraints, Objective
 from optnano.tune.structures.compose_spec import is_composition
 from optnano.tune.structures import (ControllerStructure, LagLead, LagLeadNotch, SmcSpec,
-                                     Structure, make_structure, smc_plants)
+                                     Structure, make_structure)
 
 __all__ = ["tune", "Tuner"]
 
@@ -418,7 +418,7 @@ def tune(plants: Sequence[Plant],
     # the controller maps the plants' output (the error) to their input (the command)
     first = plants[0].units if plants else {}
     units = {"error": first.get("output", "m"), "command": first.get("input", "V")}
-    sign, plants, names, bands, smc = _design_plants(s, plants, plant_names, bands, smc)
+    sign, plants, names, bands, smc = design_plants(s, plants, plant_names, bands, smc)
     st = st_given or make_structure(s, n_notches=n_notches, smc=smc)
     loop = LoopSpec(ts_s, compute_delay_samples)
     with one_blas_thread():
@@ -438,26 +438,6 @@ def tune(plants: Sequence[Plant],
             result.discrete = negate_discrete(result.discrete)
         result.info.plant_sign = -1
     return result
-
-
-def _design_plants(s: Structure, plants: list[Plant], plant_names: Sequence[str] | None,
-                   bands: Sequence[tuple[float, float] | None] | None, smc: SmcSpec | None
-                   ) -> tuple[int, list[Plant], list[str], Any, SmcSpec | None]:
-    """The plants the search designs on: their common sign taken out (-1: designed on -P, the
-    controller negated after), and for ``smc`` the nominal and the 8 corners of the bound box;
-    with their names, bands and the smc spec.  Returns (sign, plants, names, bands, smc)."""
-    names = list(plant_names) if plant_names is not None else [f"plant{i + 1}" for i in range(len(plants))]
-    if len(names) != len(plants):
-        raise InputError(f"{len(names)} plant names for {len(plants)} plants.")
-    sign = common_sign(plants, names) if s is not Structure.SMC else 1
-    if sign < 0:
-        plants = [negated(p) for p in plants]
-    if s is Structure.SMC and any(is_measured(p) for p in plants):
-        raise InputError("structure smc is designed on an mbk model; tune it on a model of the "
-                         "measured plant and check it on the data.")
-    if s is Structure.SMC:
-        smc, plants, bands, names = _smc_corners(smc, plants, bands, names)
-    return sign, plants, names, bands, smc
 
 
 def _structure_of(structure: Structure | str | ControllerStructure
@@ -481,23 +461,3 @@ def _objective_and_design(objective: Objective | str,
     if obj is Objective.MAX_REJECTION and design.rejection_hz is None:
         raise InputError("objective max-rejection needs its frequency: max-rejection@HZ.")
     return obj, design
-
-
-def _smc_corners(smc: SmcSpec | None, plants: list[Plant],
-                 bands: Sequence[tuple[float, float] | None] | None, names: list[str]
-                 ) -> tuple[SmcSpec, list[Plant], Sequence[tuple[float, float] | None] | None,
-                            list[str]]:
-    """For ``smc``: the spec (from the first plant, an mbk model, when not given), and the
-    plants, bands and names with the first plant replaced by the nominal and the 8 corners
-    of the bound box."""
-    if smc is None:
-        if not plants:
-            raise InputError("structure smc needs an mbk plant in `plants`.")
-        smc = SmcSpec.from_plant(plants[0])
-    delay = plants[0].delay_s if plants else 0.0
-    corners = smc_plants(smc, delay)
-    plants = [p for _, p in corners] + plants[1:]
-    if bands is not None:
-        bands = [bands[0]] * len(corners) + list(bands[1:])
-    names = [f"{names[0] if names else 'smc'}:{n}" for n, _ in corners] + names[1:]
-    return smc, plants, bands, names
