@@ -66,3 +66,83 @@ def test_evolution_is_deterministic_and_beats_its_seed(problem) -> None:
     assert wa[0] >= ws[0]
 
 
+
+
+@pytest.fixture(scope="module")
+def bounded():
+    """The two-mode stage with the notch and the engineer's default bounds (the integral
+    corner's rounds and the |S| filter run): the bench's slowest composition."""
+    from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds
+
+    design = DesignBounds(min_integral_corner=ENGINEER_DEFAULTS.integral_corner,
+                          max_lf_sensitivity_db=ENGINEER_DEFAULTS.lf_sensitivity_db)
+    st = make_structure("integrator+lead+notch+lowpass")
+    pb = Tuner([plant_from_dict(MODEL)], st, LoopSpec(2e-4, 1.0), ["p"], design=design).problem
+    return pb, grid_of(pb, pb.w, np.array(pb.p_loop))
+
+
+def _random_shapes(pb, n: int, seed: int) -> np.ndarray:
+    """``n`` unit-gain shapes of ``pb``'s family, log-uniform inside its bounds."""
+    from optnano.tune.grid_climb import in_family
+
+    st = pb.structure
+    x0 = np.ones(len(st.names))
+    free = np.array([i for i in range(x0.size) if i not in st.gain_params], int)
+    lo, hi = st.log_bounds(pb.ctx, x0)
+    rng = np.random.default_rng(seed)
+    out = np.ones((n, x0.size))
+    out[:, free] = np.exp(lo[free] + (hi[free] - lo[free]) * rng.random((n, free.size)))
+    return in_family(pb, out, free, lo[free], hi[free])
+
+
+@pytest.mark.parametrize("which", ["problem", "bounded"])
+def test_a_shapes_level_does_not_depend_on_its_batch(which, request) -> None:
+    """What the climbs' lockstep rounds and their memo rest on: each shape's (t, wc) is the
+    same to the bit alone, in any batch, in any order and across chunk boundaries."""
+    import optnano.tune.levels as L
+
+    pb, grid = request.getfixturevalue(which)
+    sh = _random_shapes(pb, 60, seed=3)
+    t, wc = levels(pb, sh, grid, CONS)
+    assert np.isfinite(t).sum() >= 5  # some shapes feasible: the comparison means something
+    for i in (0, 7, 31, 59):
+        ti, wi = levels(pb, sh[i:i + 1], grid, CONS)
+        assert ti[0] == t[i] or (np.isinf(ti[0]) and np.isinf(t[i]))
+        assert wi[0] == wc[i]
+    perm = np.random.default_rng(5).permutation(len(sh))
+    tp, wp = levels(pb, sh[perm], grid, CONS)
+    assert np.array_equal(tp, t[perm]) and np.array_equal(wp, wc[perm])
+    chunk = L._CHUNK_ELEMENTS
+    try:
+        L._CHUNK_ELEMENTS = 7 * 3 * grid.aP.shape[0] * grid.w.size  # chunks of 7 shapes
+        tc, wcc = levels(pb, sh, grid, CONS)
+    finally:
+        L._CHUNK_ELEMENTS = chunk
+    assert np.array_equal(tc, t) and np.array_equal(wcc, wc)
+
+
+def test_the_climbs_memo_scores_as_levels_do(bounded) -> None:
+    """A repeated shape (inside a batch and across rounds) is given what scoring it gives."""
+    from optnano.tune.grid_climb import _Memo
+
+    pb, grid = bounded
+    sh = _random_shapes(pb, 30, seed=11)
+    memo = _Memo(pb, grid, CONS, Objective.MAX_CROSSOVER)
+    t, wc = levels(pb, sh, grid, CONS)
+    s = scores(pb, sh, t, wc, CONS, Objective.MAX_CROSSOVER)
+    s1, t1, w1 = memo.scored(np.concatenate([sh[:20], sh[:5]]))
+    s2, t2, w2 = memo.scored(np.concatenate([sh[10:], sh[3:4]]))
+    assert len(memo.known) == 30
+    assert np.array_equal(s1, np.concatenate([s[:20], s[:5]]))
+    assert np.array_equal(t2, np.concatenate([t[10:], t[3:4]]))
+    assert np.array_equal(w2, np.concatenate([wc[10:], wc[3:4]]))
+
+
+def test_climb_with_bounds_is_deterministic_and_counts_distinct_shapes(bounded) -> None:
+    pb, grid = bounded
+    base = _random_shapes(pb, 3, seed=2)
+    a = grid_climb(pb, grid, CONS, Objective.MAX_CROSSOVER, base)
+    b = grid_climb(pb, grid, CONS, Objective.MAX_CROSSOVER, base)
+    assert all(np.array_equal(x, y) for x, y in zip(a[:4], b[:4])) and a[4] == b[4]
+    assert np.all(a[3] >= scores(pb, base, *levels(pb, base, grid, CONS), CONS,
+                                 Objective.MAX_CROSSOVER))

@@ -99,6 +99,35 @@ def _score(problem: TuneProblem, shapes: np.ndarray, grid: LevelGrid, cons: Cons
 _Scored = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
+class _Memo:
+    """The climbs' scores by shape: a shape asked for again (a climb's move back to its last
+    centre, a move clipped to a bound onto its centre, two climbs on one ridge) is not scored
+    again.  A shape's level does not depend on the others of its batch (every step of
+    :func:`~optnano.tune.levels.levels` is per row), so the values are the ones scoring it
+    again would give, to the bit; on the compositions of ``bench/tune.py --compose`` 12 to 50 %
+    of the climbs' shapes are repeats."""
+
+    def __init__(self, problem: TuneProblem, grid: LevelGrid, cons: Constraints,
+                 objective: Objective) -> None:
+        self.problem, self.grid, self.cons, self.objective = problem, grid, cons, objective
+        self.known: dict[bytes, tuple[float, float, float]] = {}
+
+    def scored(self, shapes: np.ndarray) -> _Scored:
+        """(score, t, wc) of each row of ``shapes``, only the rows not seen before scored."""
+        keys = [row.tobytes() for row in shapes]
+        new: dict[bytes, int] = {}
+        for i, k in enumerate(keys):
+            if k not in self.known and k not in new:
+                new[k] = i
+        if new:
+            idx = np.fromiter(new.values(), int, len(new))
+            sc, t, wc = _score(self.problem, shapes[idx], self.grid, self.cons, self.objective)
+            for j, k in enumerate(new):
+                self.known[k] = (float(sc[j]), float(t[j]), float(wc[j]))
+        out = np.array([self.known[k] for k in keys], float).reshape(-1, 3)
+        return out[:, 0], out[:, 1], out[:, 2]
+
+
 def _climb_one(problem: TuneProblem, x0: np.ndarray, dirs: np.ndarray, first_step: float
                ) -> Generator[np.ndarray, _Scored, tuple[np.ndarray, int]]:
     """Climb from unit-gain shape ``x0``: a generator that yields each batch of shapes it
@@ -149,7 +178,7 @@ def grid_climb(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objecti
         The optima (unit-gain rows), their levels (t = -log k), coarse crossovers (rad/s) and
         scores (:func:`optnano.tune.levels.scores`), one per base.
     n_evaluated : int
-        Shapes scored.
+        Distinct shapes scored.
     """
     bases = np.atleast_2d(np.asarray(bases, float))
     n_par = bases.shape[1]
@@ -161,20 +190,19 @@ def grid_climb(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objecti
     climbs = [_climb_one(problem, x, dirs, first_step) for x in bases]
     asks: dict[int, np.ndarray] = {i: next(c) for i, c in enumerate(climbs)}
     rows: list[np.ndarray] = [np.zeros(0)] * len(climbs)
-    total = 0
+    memo = _Memo(problem, grid, cons, objective)
     while asks:  # one round: every running climb's batch scored together
         order = list(asks)
-        sc, t, wc = _score(problem, np.concatenate([asks[i] for i in order]), grid, cons,
-                           objective)
+        sc, t, wc = memo.scored(np.concatenate([asks[i] for i in order]))
         at = 0
         for i in order:
             m = len(asks[i])
             try:
                 asks[i] = climbs[i].send((sc[at:at + m], t[at:at + m], wc[at:at + m]))
             except StopIteration as done:
-                rows[i], n = done.value
-                total += n
+                rows[i] = done.value[0]
                 del asks[i]
             at += m
     out = np.array(rows)
-    return out[:, :n_par], out[:, n_par], out[:, n_par + 1], out[:, n_par + 2], total
+    return (out[:, :n_par], out[:, n_par], out[:, n_par + 1], out[:, n_par + 2],
+            len(memo.known))

@@ -165,6 +165,6 @@ def integral_rounds(problem: TuneProblem, cols: list[np.ndarray], w: np.ndarray,
         j = w.size - 1 - np.argmax(ok[:, ::-1], axis=1)
         has = ok.any(axis=1)
         t_from = np.where(has, np.maximum(lowest[rows, j] + INSIDE, t), np.inf)
-        t = np.where(bad, np.where(has, chosen(np.where(has, t_from, 0.0)), np.inf), t)
+        t = np.where(bad, np.where(has, chosen(np.where(has, t_from, 0.0), bad & has), np.inf), t)
     over, wc = excess(t)
     return np.where(np.isfinite(t) & (over > 1e-3), np.inf, t), wc

@@ -26,6 +26,8 @@ from optnano.errors import InputError
 from optnano.linsys.angle import wrap_pi
 from optnano.tune.level_bounds import (INSIDE, beyond_band_floor, crossover_rad_s,
                                        integral_rounds, lf_sensitivity_filter)
+from optnano.tune.level_intervals import (SortedIntervals, free_levels, free_levels_sorted,
+                                          pack_groups, runs_joined)
 from optnano.tune.setup import TuneProblem
 from optnano.tune.spec import Constraints, Objective
 
@@ -68,6 +70,8 @@ class _Segments:
     da: np.ndarray
     p0: np.ndarray
     dp: np.ndarray
+    #: each segment's index along the grid (segment k joins points k and k + 1)
+    k: np.ndarray
     _crossings: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False)
 
     @classmethod
@@ -85,7 +89,19 @@ class _Segments:
         p0 = ph0 if wrapped else wrap_pi(ph0)
         dp = wrap_pi(ph1 - ph0)
         a0 = af[at]
-        return cls(srow, splant, a0, af[at + 1] - a0, p0, dp)
+        return cls(srow, splant, a0, af[at + 1] - a0, p0, dp, seg % (N - 1))
+
+    def rows_of(self, rows: np.ndarray, S: int) -> "_Segments":
+        """The segments of shapes ``rows`` (increasing indices into S shapes), renumbered
+        0 .. len(rows) - 1: every value the same (each one belongs to its shape alone)."""
+        new = np.full(S, -1)
+        new[rows] = np.arange(rows.size)
+        keep = new[self.row] >= 0
+        out = _Segments(new[self.row[keep]], self.plant[keep], self.a0[keep], self.da[keep],
+                        self.p0[keep], self.dp[keep], self.k[keep])
+        if self._crossings is not None:
+            out._crossings = (self._crossings[0][keep], self._crossings[1][keep])
+        return out
 
     def phase_crossings(self) -> tuple[np.ndarray, np.ndarray]:
         """(mask of segments where psi changes sign, their interpolated log |L0|); computed
@@ -133,7 +149,8 @@ def forbidden_levels(a: np.ndarray, phase: np.ndarray, gm_nat: float, pm_rad: fl
     uhi = np.where(flat, np.where(inside, 1.0, 0.0), np.clip(np.maximum(u1, u2), 0.0, 1.0))
     has = uhi > ulo
     la, lb = seg.a0[has] + ulo[has] * seg.da[has], seg.a0[has] + uhi[has] * seg.da[has]
-    rows, los, his = [seg.row[has]], [np.minimum(la, lb)], [np.maximum(la, lb)]
+    rows, los, his = runs_joined(seg.row[has], seg.plant[has], seg.k[has],
+                                 np.minimum(la, lb), np.maximum(la, lb))
     # GM: phase crossings at the interpolated level
     cross, apc = seg.phase_crossings()
     rows.append(seg.row[cross])
@@ -158,59 +175,7 @@ def forbidden_levels(a: np.ndarray, phase: np.ndarray, gm_nat: float, pm_rad: fl
         los.append(av - np.log(m_hi[ok]))
         with np.errstate(divide="ignore"):
             his.append(av - np.log(np.where(m_lo[ok] > 0, m_lo[ok], 0.0)))
-    return _compact(S, np.concatenate(rows), np.concatenate(los), np.concatenate(his))
-
-
-def _compact(S: int, row: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-row interval lists as (S, K) arrays padded with inf (K the longest list)."""
-    order = np.argsort(row, kind="stable")
-    row, lo, hi = row[order], lo[order], hi[order]
-    counts = np.bincount(row, minlength=S)
-    K = max(int(counts.max()) if counts.size else 0, 1)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    pos = np.arange(row.size) - start[row]
-    out_lo, out_hi = np.full((S, K), np.inf), np.full((S, K), np.inf)
-    out_lo[row, pos], out_hi[row, pos] = lo, hi
-    return out_lo, out_hi
-
-
-@dataclass
-class SortedIntervals:
-    """Per row, the open intervals (lo, hi) sorted by their left ends and the running maximum
-    of their right ends: what :func:`free_levels` needs that does not depend on ``t_min``
-    (sorted once per chunk, read by every round of the level search)."""
-
-    lo: np.ndarray
-    run_max: np.ndarray
-
-    @classmethod
-    def of(cls, lo: np.ndarray, hi: np.ndarray) -> "SortedIntervals":
-        order = np.argsort(lo, axis=1)
-        hi_s = np.take_along_axis(hi, order, axis=1)
-        return cls(np.take_along_axis(lo, order, axis=1), np.maximum.accumulate(hi_s, axis=1))
-
-
-def free_levels(lo: np.ndarray, hi: np.ndarray, t_min: np.ndarray, n: int) -> np.ndarray:
-    """Per row, the left ends (ascending, >= t_min) of the first ``n`` components of the set
-    covered by no open interval (lo, hi) of that row; (S, n), inf where there are fewer."""
-    return free_levels_sorted(SortedIntervals.of(lo, hi), t_min, n)
-
-
-def free_levels_sorted(si: SortedIntervals, t_min: np.ndarray, n: int) -> np.ndarray:
-    """:func:`free_levels` of intervals sorted once (:class:`SortedIntervals`)."""
-    S, K = si.lo.shape
-    # the frontier of contiguous coverage from t_min: an interval starting beyond it leaves a
-    # free component [frontier, its start)
-    front = np.maximum(si.run_max, t_min[:, None])
-    prev = np.concatenate([t_min[:, None], front[:, :-1]], axis=1)
-    gap = si.lo > prev
-    m = min(n, K)
-    count = np.cumsum(gap, axis=1)  # the first m gaps of each row, in order
-    r, k = np.nonzero(gap & (count <= m))
-    ends = np.full((S, m + 1), np.inf)
-    ends[r, count[r, k] - 1] = prev[r, k]
-    ends[:, m] = front[:, -1]  # free above the last interval
-    return np.sort(ends, axis=1)[:, :n]
+    return pack_groups(S, rows, los, his)
 
 
 def nyquist_stable_levels(a: np.ndarray, phase: np.ndarray, t: np.ndarray, n_int: np.ndarray,
@@ -341,6 +306,19 @@ def _loop_polar(st: Any, w_ctrl: np.ndarray, cols: list[np.ndarray], phP: np.nda
 
 #: rounds of raising a shape's level until its coarse command noise meets the bound
 _NOISE_ROUNDS = 4
+def _chosen(intervals: SortedIntervals, t_from: np.ndarray, t_max: np.ndarray, a: np.ndarray,
+            phase: np.ndarray, seg: _Segments, n_int: np.ndarray, n_unstable: np.ndarray,
+            closed: np.ndarray) -> np.ndarray:
+    """Per shape, the first of its free levels at or above ``t_from`` below ``t_max`` whose
+    loop is stable (inf where none)."""
+    cand = free_levels_sorted(intervals, t_from, _COMPONENTS) + INSIDE
+    ok = np.isfinite(cand) & (cand < t_max[:, None])
+    ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), n_int, n_unstable, seg,
+                                closed)
+    first = np.argmax(ok, axis=1)
+    return np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
+
+
 def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_ctrl: np.ndarray,
                     aP: np.ndarray, phP: np.ndarray, cons: Constraints,
                     t_cap: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -369,14 +347,22 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
     # loop gain above 1 at the grid's lowest frequency, and the structure's own gain bound
     t_max = np.minimum(np.minimum(np.min(a[:, :, 0], axis=1), t_cap), t_hi_d)
 
-    def chosen(t_from: np.ndarray) -> np.ndarray:
-        cand = free_levels_sorted(intervals, t_from, _COMPONENTS) + INSIDE
-        ok = np.isfinite(cand) & (cand < t_max[:, None])
-        ok &= nyquist_stable_levels(a, phase, np.where(ok, cand, 0.0), problem.n_int_ctrl
-                                    + np.array(problem.n_int_plant), np.array(problem.n_unstable),
-                                    seg, closed)
-        first = np.argmax(ok, axis=1)
-        return np.where(ok.any(axis=1), cand[np.arange(cand.shape[0]), first], np.inf)
+    n_int = problem.n_int_ctrl + np.array(problem.n_int_plant)
+    n_unstable = np.array(problem.n_unstable)
+
+    def chosen(t_from: np.ndarray, only: np.ndarray | None = None) -> np.ndarray:
+        """The first free stable level at or above ``t_from`` of each shape (inf where none);
+        ``only`` (bool, (S,)): of those shapes alone (the others inf; each shape's level is its
+        own: the same values as of all of them)."""
+        if only is None or only.all():
+            return _chosen(intervals, t_from, t_max, a, phase, seg, n_int, n_unstable, closed)
+        out = np.full(t_from.shape, np.inf)
+        rows = np.flatnonzero(only)
+        if rows.size:
+            out[rows] = _chosen(SortedIntervals(intervals.lo[rows], intervals.run_max[rows]),
+                                t_from[rows], t_max[rows], a[rows], phase[rows],
+                                seg.rows_of(rows, a.shape[0]), n_int, n_unstable, closed)
+        return out
 
     t = chosen(t_min)
     noise = _NoiseBound(problem, w, lm, a, phase)
@@ -385,7 +371,7 @@ def _evaluate_chunk(problem: TuneProblem, shapes: np.ndarray, w: np.ndarray, w_c
         bad = np.isfinite(t) & (over > 0)
         if not bad.any():
             break
-        t = np.where(bad, chosen(np.where(bad, t + over + 1e-3, t_min)), t)
+        t = np.where(bad, chosen(np.where(bad, t + over + 1e-3, t_min), bad), t)
     else:
         if noise.on:
             t = np.where(noise.excess(t) > 1e-3, np.inf, t)
