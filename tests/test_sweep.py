@@ -257,6 +257,46 @@ def test_summary_percentiles_and_worst_point(tmp_path, smc_gains):
     assert m["worst"]["parameters"]["plant.x.m"] == run.table.column("plant.x.m")[i].as_py()
 
 
+def test_signed_margins_over_plants_are_the_nearest_zero():
+    """The gains document's margins are signed (negative PM: the phase beyond -180 deg at that
+    crossing, a phase-stabilised mode's); over the plants the worst is the nearest zero, as
+    among one loop's crossings, and its size is kept beside it."""
+    from optnano.sweep.evaluate import _worst_margins
+
+    m = _worst_margins([
+        {"gm_db": 6.6, "pm_deg": -56.4, "ms_db": 7.0, "crossover_hz": 105.0, "stable": True},
+        {"gm_db": -3.0, "pm_deg": 45.1, "ms_db": 9.0, "crossover_hz": 98.0, "stable": True},
+        {"gm_db": None, "pm_deg": None, "ms_db": None, "crossover_hz": None, "stable": False}])
+    assert m["pm_deg"] == 45.1 and m["pm_abs_deg"] == 45.1  # not -56.4, the most negative
+    assert m["gm_db"] == -3.0 and m["gm_abs_db"] == 3.0
+    assert m["ms_db"] == 9.0 and m["crossover_hz"] == 98.0 and m["stable"] == 0.0
+
+
+def test_worst_signed_margin_is_the_smallest_in_size():
+    """The summary's worst point and the robust re-tune's ranking read a signed margin by its
+    size; an error or a plain margin as before."""
+    import pyarrow as pa
+
+    from optnano.sweep.robust import worst_points
+    from optnano.sweep.summary import distributions
+
+    t = pa.table({"point_id": ["a", "b", "c", "d"], "status": ["ok"] * 4,
+                  "plant.x.m": [1.0, 2.0, 3.0, 4.0],
+                  "check.c.pm_deg": [-50.0, 45.0, -21.9, 30.0],
+                  "check.c.pm_abs_deg": [50.0, 45.0, 21.9, 30.0],
+                  "check.c.crossover_hz": [100.0, 90.0, 95.0, 120.0],
+                  "simulate.t.c.contour.max_error_m": [1e-8, 3e-8, 2e-8, 0.5e-8]})
+    d = distributions(t, ["plant.x.m"])
+    assert d["check.c.pm_deg"]["worst"]["value"] == -21.9
+    assert d["check.c.pm_deg"]["worst"]["parameters"]["plant.x.m"] == 3.0
+    assert d["check.c.pm_abs_deg"]["worst"]["value"] == 21.9
+    assert d["check.c.crossover_hz"]["worst"]["value"] == 90.0
+    assert d["simulate.t.c.contour.max_error_m"]["worst"]["value"] == 3e-8
+    assert worst_points(t, "check.c.pm_deg", 2, False) == ["c", "d"]
+    assert worst_points(t, "check.c.crossover_hz", 2, False) == ["b", "c"]
+    assert worst_points(t, "simulate.t.c.contour.max_error_m", 2, True) == ["b", "c"]
+
+
 def test_pareto_front_is_the_brute_force_one():
     """Against the definition, point by point (hypothesis: random tables with ties)."""
     import pyarrow as pa

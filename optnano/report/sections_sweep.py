@@ -28,8 +28,8 @@ __all__ = ["SWEEP_SCHEMA", "sweep_summary", "sweep_report", "sweep_section", "fi
 
 SWEEP_SCHEMA = "optnano.sweep/1"
 #: the metrics drawn first, by their last parts
-_FIRST = ("contour.max_error_m", "contour.rms_error_m", "ellipse.max_deviation_m", "gm_db",
-          "pm_deg", "ms_db", "crossover_hz", "objective")
+_FIRST = ("contour.max_error_m", "contour.rms_error_m", "ellipse.max_deviation_m", "gm_abs_db",
+          "pm_abs_deg", "gm_db", "pm_deg", "ms_db", "crossover_hz", "objective")
 MAX_FIGURES = 8
 _PCT = (1, 5, 50, 95, 99)
 
@@ -81,10 +81,14 @@ def _group_key(metric: str) -> tuple[str, str, str] | None:
 def figure_groups(metrics: list[str]) -> list[tuple[str, dict[str, str], str]]:
     """The histogram figures: (title, series -> metric, quantity), the most telling first."""
     groups: dict[str, tuple[dict[str, str], str]] = {}
+    have = set(metrics)
     for m in metrics:
         key = _group_key(m)
         if key is None or key[2].endswith(("diverged", "stable", "saturated_samples")):
             continue
+        head, _, last = m.rpartition(".")
+        if last in ("gm_db", "pm_deg") and f"{head}.{last.replace('_', '_abs_', 1)}" in have:
+            continue  # drawn by its size: a signed margin's histogram mixes two sides
         title, series, what = key
         groups.setdefault(title, ({}, what))[0][series] = m
 

@@ -137,13 +137,26 @@ def keep_filter(patterns: list[str]) -> "re.Pattern[str]":
     return re.compile("^(?:" + "|".join(_pattern(g) for g in (patterns or DEFAULT_KEEP)) + ")$")
 
 
+def _nearest_zero(vals: list[float]) -> float:
+    return min(vals, key=abs)
+
+
 def _worst_margins(margins: list[dict[str, Any]]) -> dict[str, float]:
-    """The worst of each margin over the plants (lowest GM, PM, crossover; highest Ms)."""
+    """The worst of each margin over the plants: GM and PM signed as in the gains document
+    (negative: |L| above 1 at the phase crossing, the phase beyond -180 deg at the gain
+    crossing), the one nearest zero, as each plant's own is chosen among its crossings
+    (:class:`~optnano.linsys.margins.LoopMargins`), and their sizes ``gm_abs_db``,
+    ``pm_abs_deg`` (what a distribution of margins is read in); the lowest crossover, the
+    highest Ms; ``stable`` 1 when the loop is stable on every plant."""
     out: dict[str, float] = {}
-    for key, pick in (("gm_db", min), ("pm_deg", min), ("crossover_hz", min), ("ms_db", max)):
+    for key, pick in (("gm_db", _nearest_zero), ("pm_deg", _nearest_zero),
+                      ("crossover_hz", min), ("ms_db", max)):
         vals = [float(m[key]) for m in margins if isinstance(m.get(key), (int, float))]
         if vals:
             out[key] = pick(vals)
+    for key, size in (("gm_db", "gm_abs_db"), ("pm_deg", "pm_abs_deg")):
+        if key in out:
+            out[size] = abs(out[key])
     out["stable"] = float(all(bool(m.get("stable", True)) for m in margins))
     return out
 

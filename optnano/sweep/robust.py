@@ -16,12 +16,15 @@ import pyarrow as pa
 
 from optnano.errors import InputError
 from optnano.sweep.evaluate import Design, Evaluator
+from optnano.sweep.summary import badness
 
 __all__ = ["worst_points", "robust_design"]
 
 
 def worst_points(table: pa.Table, metric: str, k: int, larger_is_worse: bool) -> list[str]:
-    """The ids of the ``k`` ok points worst in ``metric`` (worst first)."""
+    """The ids of the ``k`` ok points worst in ``metric`` (worst first; a signed margin,
+    ``gm_db`` or ``pm_deg``, by its size where smaller is worse:
+    :func:`~optnano.sweep.summary.badness`)."""
     if metric not in table.column_names:
         raise InputError(f"robust.metric {metric!r} is not a kept metric; kept: "
                          f"{', '.join(c for c in table.column_names if '.' in c and not c.startswith(('plant.', 'stage.')))}.")
@@ -30,7 +33,7 @@ def worst_points(table: pa.Table, metric: str, k: int, larger_is_worse: bool) ->
     idx = np.flatnonzero(ok)
     if idx.size == 0:
         raise InputError(f"robust.metric {metric!r}: no point has a finite value to rank.")
-    order = idx[np.argsort(-v[idx] if larger_is_worse else v[idx], kind="stable")][:k]
+    order = idx[np.argsort(-badness(metric, v[idx], larger_is_worse), kind="stable")][:k]
     ids = table.column("point_id").to_pylist()
     return [ids[i] for i in order]
 

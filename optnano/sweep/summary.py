@@ -1,9 +1,12 @@
 """What a user reads of a sweep: each metric's distribution (percentiles 1, 5, 50, 95, 99, min,
 max, the worst point and its parameters), histograms, and the Pareto front of a co-design.
 
-Which end of a metric is worse follows its name: margins (``gm_db``, ``pm_deg``), bandwidth
-(``crossover_hz``), objectives and ``stable`` are worse when smaller; errors, commands, ``ms_db``,
-saturated samples and ``diverged`` when larger.
+Which end of a metric is worse follows its name: margins (``gm_db``, ``pm_deg`` and their
+sizes ``gm_abs_db``, ``pm_abs_deg``), bandwidth (``crossover_hz``), objectives and ``stable``
+are worse when smaller; errors, commands, ``ms_db``, saturated samples and ``diverged`` when
+larger.  ``gm_db`` and ``pm_deg`` are signed as in the gains document (a negative PM: the phase
+beyond -180 deg at that crossing, e.g. a phase-stabilised mode's): the worse is the nearer
+zero.
 """
 
 from __future__ import annotations
@@ -14,17 +17,30 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-__all__ = ["SCHEMA", "larger_is_worse", "metric_columns", "distributions", "pareto_front",
+__all__ = ["SCHEMA", "SIGNED_MARGINS", "larger_is_worse", "badness", "metric_columns", "distributions", "pareto_front",
            "histogram", "summary_document"]
 
 SCHEMA = "optnano.sweep/1"
 PERCENTILES = (1, 5, 50, 95, 99)
-_SMALLER_WORSE = ("gm_db", "pm_deg", "crossover_hz", "objective", "stable")
+_SMALLER_WORSE = ("gm_db", "pm_deg", "gm_abs_db", "pm_abs_deg", "crossover_hz", "objective",
+                  "stable")
+#: margins kept with their sign: their size is what is worse when smaller
+SIGNED_MARGINS = ("gm_db", "pm_deg")
 
 
 def larger_is_worse(metric: str) -> bool:
     """True when the metric's largest value is its worst (errors), False for margins."""
     return metric.rsplit(".", 1)[-1] not in _SMALLER_WORSE
+
+
+def badness(metric: str, values: np.ndarray, larger_worse: bool | None = None) -> np.ndarray:
+    """How bad each value of ``metric`` is (larger: worse): the value where larger is worse
+    (``larger_worse``, by default :func:`larger_is_worse` of the name), else its negative, and
+    for a signed margin (:data:`SIGNED_MARGINS`) the negative of its size."""
+    v = np.asarray(values, float)
+    if larger_is_worse(metric) if larger_worse is None else larger_worse:
+        return v
+    return -np.abs(v) if metric.rsplit(".", 1)[-1] in SIGNED_MARGINS else -v
 
 
 def metric_columns(table: pa.Table, params: list[str]) -> list[str]:
@@ -52,7 +68,7 @@ def distributions(table: pa.Table, params: list[str]) -> dict[str, dict[str, Any
         w = v[ok]
         pct = np.percentile(w, PERCENTILES)
         idx = np.flatnonzero(ok)
-        worst_i = int(idx[np.argmax(w) if larger_is_worse(col) else np.argmin(w)])
+        worst_i = int(idx[np.argmax(badness(col, w))])
         out[col] = {"count": int(ok.sum()),
                     "percentiles": {f"p{p}": float(x) for p, x in zip(PERCENTILES, pct)},
                     "min": float(w.min()), "max": float(w.max()), "mean": float(w.mean()),
