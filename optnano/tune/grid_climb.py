@@ -104,8 +104,9 @@ class _Memo:
     centre, a move clipped to a bound onto its centre, two climbs on one ridge) is not scored
     again.  A shape's level does not depend on the others of its batch (every step of
     :func:`~optnano.tune.levels.levels` is per row), so the values are the ones scoring it
-    again would give, to the bit; on the compositions of ``bench/tune.py --compose`` 12 to 50 %
-    of the climbs' shapes are repeats."""
+    again would give, to the bit; on three compositions of ``bench/tune.py --compose``
+    (integrator+lead+notch+lowpass on 2modes-8, 3modes-11, issue7-mbk-520Hz, with the default
+    bounds) 12 to 49 % of the climbs' shapes are repeats."""
 
     def __init__(self, problem: TuneProblem, grid: LevelGrid, cons: Constraints,
                  objective: Objective) -> None:
