@@ -87,7 +87,7 @@ def _text(summary: dict[str, Any], out: str) -> str:
              f"{eng.get('workers')} workers, {eng.get('tasks', 0)} tasks of {eng.get('batch')} "
              f"points, {eng.get('time_s', 0.0):.1f} s"]
     for name, m in summary.get("metrics", {}).items():
-        if not m.get("count"):
+        if not m.get("count") or m.get("size_metric"):  # a signed margin: its size is shown
             continue
         p = m["percentiles"]
         lines.append(f"  {name}: p50 {p['p50']:.4g}  p95 {p['p95']:.4g}  p99 {p['p99']:.4g}  "

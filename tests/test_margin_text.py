@@ -24,3 +24,23 @@ def test_gain_above_one_at_a_phase_crossover_and_missing_crossings():
     assert gm_text({"gm_db": math.inf}) == "GM inf (no phase crossover)"
     assert pm_text({"pm_deg": None}) == "PM inf (no gain crossover)"
     assert margins_text({"gm_db": None, "pm_deg": 30.0, "stable": False}).endswith("UNSTABLE")
+
+
+def test_on_measured_data_a_missing_crossing_is_none_inside_the_data():
+    """On the data (11-250 Hz) no phase crossover is not an infinite gain margin: the loop
+    above the data is untested there (a model's phase crossover at 284 Hz)."""
+    m = {"gm_db": None, "pm_deg": 48.0, "on_data": True, "band_hz": [11.0, 250.0],
+         "gain_crossings_hz": [140.7], "phase_margins_deg": [48.0]}
+    assert gm_text(m) == "GM: no phase crossover on the data (11-250 Hz)"
+    assert "inf" not in margins_text(m)
+    assert pm_text({"pm_deg": None, "on_data": True, "band_hz": [10.0, 2500.0]}) == \
+        "PM: no gain crossover on the data (10-2500 Hz)"
+
+
+def test_a_margin_beyond_90_deg_says_its_phase_not_a_side():
+    """A gain crossing whose phase leads (+14.5 deg) is 165.5 deg from -1 either way round:
+    no 'beyond -180 deg' for it."""
+    m = {"pm_deg": -165.5, "gain_crossings_hz": [325.7], "phase_margins_deg": [-165.5]}
+    assert pm_text(m) == "PM 166 deg at 325.7 Hz (phase +14.5 deg)"
+    assert pm_text({"pm_deg": 120.0}) == "PM 120 deg (phase -60 deg)"
+    assert pm_text({"pm_deg": -90.0}).endswith("(phase beyond -180 deg)")

@@ -292,6 +292,14 @@ def test_worst_signed_margin_is_the_smallest_in_size():
     assert d["check.c.pm_abs_deg"]["worst"]["value"] == 21.9
     assert d["check.c.crossover_hz"]["worst"]["value"] == 90.0
     assert d["simulate.t.c.contour.max_error_m"]["worst"]["value"] == 3e-8
+    # the signed margin names its size: the summary text and the report show the size only
+    assert d["check.c.pm_deg"]["size_metric"] == "check.c.pm_abs_deg"
+    assert "size_metric" not in d["check.c.pm_abs_deg"]
+    assert "size_metric" not in d["check.c.crossover_hz"]
+    from optnano.report.sections_sweep import _percentile_rows, _worst_rows
+    shown = [r[0].replace("\u200b", "") for r in _percentile_rows({"metrics": d})]
+    assert "check.c.pm_abs_deg" in shown and "check.c.pm_deg" not in shown
+    assert len(_worst_rows({"metrics": d})) == len(shown)
     assert worst_points(t, "check.c.pm_deg", 2, False) == ["c", "d"]
     assert worst_points(t, "check.c.crossover_hz", 2, False) == ["b", "c"]
     assert worst_points(t, "simulate.t.c.contour.max_error_m", 2, True) == ["b", "c"]

@@ -48,3 +48,29 @@ def test_tune_gain_stabilises_above_the_fitted_band_unless_trusted() -> None:
     # a model without a fitted band writes no beyond_band
     bare = tune([plant], "pid", cons, ts_s=TS, plant_names=["m"]).to_dict()
     assert "beyond_band" not in bare
+
+
+def test_the_band_top_itself_is_not_above_the_band() -> None:
+    """A loop at |L| = -GM + 0.001 dB exactly at the fitted band's top and falling above it is
+    gain-stabilised above the band: the top is inside the band, where the search's own bound
+    stops (before, the top alone made a zero-width region '250 to 250 Hz' that `tune --check`
+    without data refused by 0.0005 dB)."""
+    from optnano.linsys.controller import Controller
+    from optnano.linsys.loop import LoopSpec, loop_response
+    from optnano.tune.beyond import BeyondBand, beyond_band
+
+    plant = Modal(modes=[Mode(FN, ZETA, RES)])
+    top = 250.0
+    loop = LoopSpec(None)
+    unit = Controller(np.zeros(0, complex), np.array([-2 * np.pi * 20.0 + 0j]), 1.0)
+    at_top = abs(loop_response(plant, np.array([2 * np.pi * top]), loop, controller=unit)[0])
+    k = 10 ** ((-6.0 + 0.001) / 20) / at_top  # -5.999 dB at the top, falling above (mass line)
+    ctrl = Controller(unit.zeros, unit.poles, k)
+    r = beyond_band(plant, "m", (1.0, top), loop, 6.0, controller=ctrl)
+    assert r.status is BeyondBand.GAIN_STABILISED, r
+    assert r.peak_hz > top and r.peak_db < -6.0
+    # the same loop 1 dB higher (above -GM past the top) is refused, its region above the top
+    high = Controller(unit.zeros, unit.poles, k * 10 ** (1.0 / 20))
+    r2 = beyond_band(plant, "m", (1.0, top), loop, 6.0, controller=high)
+    assert r2.status is BeyondBand.NOT_MET
+    assert r2.region_hz is not None and top < r2.region_hz[0] < r2.region_hz[1]

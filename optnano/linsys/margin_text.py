@@ -29,11 +29,25 @@ def _at(freqs: Sequence[float], values: Sequence[float], worst: float) -> float 
     return None
 
 
+def _data_band(m: Mapping[str, Any]) -> str | None:
+    """``"11-250 Hz"`` for a loop on measured data (``on_data`` with its ``band_hz``), else
+    None: there a missing crossing means none inside the data, not none at all."""
+    band = m.get("band_hz")
+    if not m.get("on_data") or not isinstance(band, Sequence) or len(band) != 2:
+        return None
+    lo, hi = (float(v) for v in band)
+    return f"{lo:.5g}-{hi:.5g} Hz"  # as the check's "on the data 11-250 Hz" says it
+
+
 def gm_text(m: Mapping[str, Any]) -> str:
-    """``"GM 13.1 dB at 150 Hz (|L| below 1)"``, or ``"GM inf (no phase crossover)"``."""
+    """``"GM 13.1 dB at 150 Hz (|L| below 1)"``, or ``"GM inf (no phase crossover)"`` (on
+    measured data: ``"GM: no phase crossover on the data (11-250 Hz)"``, the loop beyond the
+    data's band being untested there)."""
     gm = m.get("gm_db")
     if gm is None or not math.isfinite(gm):
-        return "GM inf (no phase crossover)"
+        band = _data_band(m)
+        return (f"GM: no phase crossover on the data ({band})" if band
+                else "GM inf (no phase crossover)")
     f = _at(m.get("phase_crossings_hz", []), m.get("gain_margins_db", []), gm)
     where = f" at {_fmt_hz(f)}" if f is not None else ""
     side = "|L| below 1" if gm >= 0 else "|L| above 1: the gain may fall that much"
@@ -41,13 +55,22 @@ def gm_text(m: Mapping[str, Any]) -> str:
 
 
 def pm_text(m: Mapping[str, Any]) -> str:
-    """``"PM 45.6 deg at 1.2 kHz (phase beyond -180 deg)"``, or ``"PM inf (no gain crossover)"``."""
+    """``"PM 45.6 deg at 1.2 kHz (phase beyond -180 deg)"``, or ``"PM inf (no gain crossover)"``
+    (on measured data: ``"PM: no gain crossover on the data (11-250 Hz)"``).  A margin over 90
+    deg is a crossing on the far side of the unit circle from -1: its phase is said instead of
+    a side (``"PM 166 deg at 325.7 Hz (phase +14.5 deg)"``)."""
     pm = m.get("pm_deg")
     if pm is None or not math.isfinite(pm):
-        return "PM inf (no gain crossover)"
+        band = _data_band(m)
+        return (f"PM: no gain crossover on the data ({band})" if band
+                else "PM inf (no gain crossover)")
     f = _at(m.get("gain_crossings_hz", []), m.get("phase_margins_deg", []), pm)
     where = f" at {_fmt_hz(f)}" if f is not None else ""
-    side = "phase above -180 deg" if pm >= 0 else "phase beyond -180 deg"
+    if abs(pm) > 90.0:
+        phase = pm % 360.0 - 180.0  # the phase -180 + pm, in [-180, 180)
+        side = f"phase {phase:+.3g} deg"
+    else:
+        side = "phase above -180 deg" if pm >= 0 else "phase beyond -180 deg"
     return f"PM {abs(pm):.3g} deg{where} ({side})"
 
 

@@ -190,8 +190,11 @@ def loop_section(run: RunFolder, curves: Sequence[LoopCurve], steps: Sequence[tu
     sec.blocks.append(TableBlock(["plant", "GM [dB]", "PM [deg]", "Ms [dB]", "crossover [Hz]",
                                   "stable", "gain crossings (PM)", "phase crossings (GM)"],
                                  rows, "Margins at every crossing, from gains.json (worst GM and "
-                                 "PM per plant; signed: negative means the crossing is on the "
-                                 "wrong side).", flags, "unstable", key="margins"))
+                                 "PM per plant: the crossing nearest -1; signed: a negative PM "
+                                 "is a gain crossing whose phase lies beyond -180 deg, one over "
+                                 "90 deg in size a crossing on the far side of the unit circle "
+                                 "from -1; a negative GM a phase crossing with |L| above 1).",
+                                 flags, "unstable", key="margins"))
     if missing:
         sec.blocks.append(Para("Not drawn (plant not rebuilt from the folder's documents): "
                                + ", ".join(missing) + ".", "warn"))

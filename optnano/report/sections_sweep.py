@@ -78,17 +78,20 @@ def _group_key(metric: str) -> tuple[str, str, str] | None:
     return None
 
 
+def _shown(summary: dict[str, Any]) -> list[str]:
+    """The metrics a reader is shown: those with values, a signed margin whose size is kept
+    (``size_metric``) left to its size (its percentiles mix both sides of -180 deg)."""
+    return [n for n, m in summary["metrics"].items()
+            if m.get("count") and not m.get("size_metric")]
+
+
 def figure_groups(metrics: list[str]) -> list[tuple[str, dict[str, str], str]]:
     """The histogram figures: (title, series -> metric, quantity), the most telling first."""
     groups: dict[str, tuple[dict[str, str], str]] = {}
-    have = set(metrics)
     for m in metrics:
         key = _group_key(m)
         if key is None or key[2].endswith(("diverged", "stable", "saturated_samples")):
             continue
-        head, _, last = m.rpartition(".")
-        if last in ("gm_db", "pm_deg") and f"{head}.{last.replace('_', '_abs_', 1)}" in have:
-            continue  # drawn by its size: a signed margin's histogram mixes two sides
         title, series, what = key
         groups.setdefault(title, ({}, what))[0][series] = m
 
@@ -200,21 +203,20 @@ def _breakable(name: str) -> str:
 
 def _percentile_rows(summary: dict[str, Any]) -> list[list[str]]:
     rows = []
-    for name, m in summary["metrics"].items():
-        if m.get("count"):
-            p = m["percentiles"]
-            rows.append([_breakable(name), str(m["count"]), *(fmt(p[f"p{q}"]) for q in _PCT),
-                         fmt(m["min"]), fmt(m["max"])])
+    for name in _shown(summary):
+        m = summary["metrics"][name]
+        p = m["percentiles"]
+        rows.append([_breakable(name), str(m["count"]), *(fmt(p[f"p{q}"]) for q in _PCT),
+                     fmt(m["min"]), fmt(m["max"])])
     return rows
 
 
 def _worst_rows(summary: dict[str, Any]) -> list[list[str]]:
     rows = []
-    for name, m in summary["metrics"].items():
-        if m.get("count"):
-            w = m["worst"]
-            params = ", ".join(f"{_short(k)} = {fmt(v)}" for k, v in w["parameters"].items())
-            rows.append([_breakable(name), fmt(w["value"]), str(w["point_id"])[:12], params])
+    for name in _shown(summary):
+        w = summary["metrics"][name]["worst"]
+        params = ", ".join(f"{_short(k)} = {fmt(v)}" for k, v in w["parameters"].items())
+        rows.append([_breakable(name), fmt(w["value"]), str(w["point_id"])[:12], params])
     return rows
 
 
@@ -247,7 +249,9 @@ def sweep_section(folder: Path, summary: dict[str, Any]) -> Section:
         tables = [(" (nominal)", table), (" (robust re-tune)", _table(folder / "robust"))]
     head = ["metric", "n", *(f"p{q}" for q in _PCT), "min", "max"]
     sec.blocks.append(TableBlock(head, _percentile_rows(summary), "Percentiles of each kept "
-                                 "metric over the points (SI units)" +
+                                 "metric over the points (lengths in m, frequencies in Hz, "
+                                 "margins in dB and deg, commands in the actuator's unit; a "
+                                 "signed margin by its size, *_abs_*)" +
                                  (", nominal design." if robust else "."), key="sweep-percentiles"))
     if robust is not None:
         sec.blocks.append(TableBlock(head, _percentile_rows(robust), "The same after the robust "
@@ -261,8 +265,7 @@ def sweep_section(folder: Path, summary: dict[str, Any]) -> Section:
             "sweep-pareto", f"The Pareto front ({len(summary['pareto']['points'])} points "
             "circled) over every point of the sweep.",
             lambda fig=None: _pareto(fig, table, summary), FIG_WIDTH_IN, 3.4))
-    metrics = [m for m in summary["metrics"] if summary["metrics"][m].get("count")]
-    for i, (title, series, what) in enumerate(figure_groups(metrics)):
+    for i, (title, series, what) in enumerate(figure_groups(_shown(summary))):
         sec.blocks.append(FigureBlock(
             f"sweep-hist-{i + 1}", f"Histogram over the points: {title}.",
             lambda fig=None, t=title, s=series, w=what: _hist(fig, t, s, w, tables),

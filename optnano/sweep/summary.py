@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-__all__ = ["SCHEMA", "SIGNED_MARGINS", "larger_is_worse", "badness", "metric_columns", "distributions", "pareto_front",
+__all__ = ["SCHEMA", "SIGNED_MARGINS", "larger_is_worse", "badness", "size_metric",
+           "metric_columns", "distributions", "pareto_front",
            "histogram", "summary_document"]
 
 SCHEMA = "optnano.sweep/1"
@@ -55,11 +56,14 @@ def _values(table: pa.Table, col: str) -> np.ndarray:
 
 
 def distributions(table: pa.Table, params: list[str]) -> dict[str, dict[str, Any]]:
-    """Per metric: count, percentiles, min, max, mean, the worst point (id and parameters)."""
+    """Per metric: count, percentiles, min, max, mean, the worst point (id and parameters);
+    a signed margin whose size is also kept names it (``size_metric``: what a reader is shown
+    instead)."""
     out: dict[str, dict[str, Any]] = {}
     pvals = {p: _values(table, p) for p in params}
     ids = table.column("point_id").to_pylist()
-    for col in metric_columns(table, params):
+    columns = metric_columns(table, params)
+    for col in columns:
         v = _values(table, col)
         ok = np.isfinite(v)
         if not ok.any():
@@ -75,7 +79,19 @@ def distributions(table: pa.Table, params: list[str]) -> dict[str, dict[str, Any
                     "worst": {"value": float(v[worst_i]), "point_id": ids[worst_i],
                               "parameters": {p: float(pvals[p][worst_i]) for p in params},
                               "larger_is_worse": larger_is_worse(col)}}
+        size = size_metric(col)
+        if size in columns:  # read by its size: percentiles of a signed margin mix two sides
+            out[col]["size_metric"] = size
     return out
+
+
+def size_metric(metric: str) -> str | None:
+    """The column that holds a signed margin's size (``check.c.pm_deg`` ->
+    ``check.c.pm_abs_deg``), None for any other metric."""
+    head, _, last = metric.rpartition(".")
+    if last not in SIGNED_MARGINS:
+        return None
+    return f"{head}.{last.replace('_', '_abs_', 1)}" if head else last.replace("_", "_abs_", 1)
 
 
 def histogram(values: np.ndarray, bins: int = 30) -> dict[str, list[float]]:

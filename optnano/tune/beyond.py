@@ -35,6 +35,8 @@ __all__ = ["BeyondBand", "BeyondResult", "beyond_band", "summary_status", "margi
 N_ABOVE = 1500
 #: an analogue loop is examined up to this multiple of the band's top (or of its highest mode)
 ANALOGUE_SPAN = 100.0
+#: "above the band": beyond its top by more than this relative amount (the search's rule)
+_ABOVE_REL = 1e-9
 
 
 class BeyondBand(str, Enum):
@@ -110,8 +112,11 @@ class BeyondResult:
 
 
 def _grid_above(plant: Plant, f_top_band: float, loop: LoopSpec) -> np.ndarray:
-    """Angular frequencies (rad/s) from the band's top to Nyquist (digital) or
-    :data:`ANALOGUE_SPAN` times the band's top or highest mode (analogue)."""
+    """Angular frequencies (rad/s) strictly above the band's top, to Nyquist (digital) or
+    :data:`ANALOGUE_SPAN` times the band's top or highest mode (analogue).  The top itself is
+    inside the fitted band (and where the search's own bound stops:
+    :func:`optnano.tune.level_bounds.beyond_band_floor` reads w > top (1 + 1e-9)): a loop at
+    -GM there is no loop above the band."""
     w0 = 2 * np.pi * f_top_band
     wn, zeta = plant_features(plant)
     if loop.digital:
@@ -124,7 +129,7 @@ def _grid_above(plant: Plant, f_top_band: float, loop: LoopSpec) -> np.ndarray:
     if wn.size:
         near = np.concatenate([m * (1 + np.linspace(-0.01, 0.01, 41)) for m in wn])
         w = np.unique(np.concatenate([w, near[(near > w0) & (near < w1)]]))
-    return w
+    return w[w > w0 * (1 + _ABOVE_REL)]
 
 
 def beyond_band(plant: Plant, name: str, band_hz: tuple[float, float], loop: LoopSpec,
