@@ -14,6 +14,7 @@ from optnano.tune import Constraints
 from optnano.tune.grid_climb import grid_climb
 from optnano.tune.grid_de import grid_de
 from optnano.tune.levels import grid_of, levels, scores
+from optnano.tune.shape_stability import stable_shape
 from optnano.tune.spec import Objective
 from optnano.tune.structures import make_structure
 from optnano.tune.tuner import Tuner
@@ -42,7 +43,12 @@ def test_climb_never_ends_below_its_start(problem, logs: list[float]) -> None:
     t0, w0 = levels(pb, x0, grid, CONS)
     s0 = scores(pb, x0, t0, w0, CONS, Objective.MAX_CROSSOVER)
     sh, t, wc, sc, n = grid_climb(pb, grid, CONS, Objective.MAX_CROSSOVER, x0)
-    assert sc[0] >= s0[0]
+    # from a start whose closed loop is stable the climb never ends below it; wherever it
+    # ends on a finite score, its closed loop is stable (the gate of shape_stability.py)
+    if np.isfinite(s0[0]) and stable_shape(pb, x0[0], float(t0[0]), float(w0[0])):
+        assert sc[0] >= s0[0]
+    if np.isfinite(sc[0]):
+        assert stable_shape(pb, sh[0], float(t[0]), float(wc[0]))
     # inside the family: the lead's zero below its pole, every corner inside its bounds (the
     # poles below Nyquist)
     lo, hi = st.log_bounds(pb.ctx, sh[0])
@@ -64,6 +70,8 @@ def test_evolution_is_deterministic_and_beats_its_seed(problem) -> None:
     ta, wa = levels(pb, a[:1], grid, CONS)
     ts, ws = levels(pb, seed, grid, CONS)
     assert wa[0] >= ws[0]
+    # its best is a stable closed loop by the poles, not only by the grid's Nyquist count
+    assert stable_shape(pb, a[0], float(ta[0]), float(wa[0]))
 
 
 

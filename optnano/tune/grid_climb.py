@@ -21,6 +21,7 @@ import numpy as np
 
 from optnano.tune.levels import LevelGrid, levels, scores
 from optnano.tune.setup import TuneProblem
+from optnano.tune.shape_stability import StableBest
 from optnano.tune.spec import Constraints, Objective
 
 __all__ = ["grid_climb", "in_family", "FIRST_STEP", "MIN_STEP", "MAX_ITERATIONS"]
@@ -34,6 +35,9 @@ _PATTERN_MULTIPLES = (2.0, 4.0, 8.0, 16.0)
 _ALL_PAIRS_UP_TO = 5
 #: an improvement smaller than this (log of the score's unit) is none
 _MIN_GAIN = 1e-5
+#: improving moves of one batch checked stable by the closed-loop poles, best first
+#: (:mod:`optnano.tune.shape_stability`), before the batch counts as no improvement
+_STABILITY_CHECKS = 4
 
 
 def _directions(n_free: int) -> np.ndarray:
@@ -141,7 +145,9 @@ def _climb_one(problem: TuneProblem, x0: np.ndarray, dirs: np.ndarray, first_ste
     x0 = sh.rows(sh.logs(x0), np.zeros((1, sh.free.size)))[0]  # inside the family first
     lx = sh.logs(x0)
     s0, t0, w0 = yield x0[None]
-    best = (float(s0[0]), x0, float(t0[0]), float(w0[0]))
+    gate = StableBest(problem)  # a move is taken only if its closed loop is stable
+    s_base = float(gate.admit(x0[None], t0, w0, s0, 1)[0])
+    best = (s_base, x0, float(t0[0]), float(w0[0]))
     step, n = first_step, 1
     for _ in range(MAX_ITERATIONS):
         if step < MIN_STEP:
@@ -149,6 +155,8 @@ def _climb_one(problem: TuneProblem, x0: np.ndarray, dirs: np.ndarray, first_ste
         shapes = sh.rows(lx, dirs * step)
         sc, t, wc = yield shapes
         n += len(shapes)
+        gate.best = best[0] + _MIN_GAIN
+        sc = gate.admit(shapes, t, wc, sc, _STABILITY_CHECKS)
         j = int(np.argmax(sc))
         if not sc[j] > best[0] + _MIN_GAIN:
             step *= 0.5
@@ -158,6 +166,8 @@ def _climb_one(problem: TuneProblem, x0: np.ndarray, dirs: np.ndarray, first_ste
         far = sh.rows(lx, np.array([dirs[j] * step * m for m in _PATTERN_MULTIPLES]))
         sf, tf, wf = yield far
         n += len(far)
+        gate.best = cand[0] + _MIN_GAIN
+        sf = gate.admit(far, tf, wf, sf, _STABILITY_CHECKS)
         k = int(np.argmax(sf))
         if sf[k] > cand[0] + _MIN_GAIN:
             cand = (float(sf[k]), far[k], float(tf[k]), float(wf[k]))

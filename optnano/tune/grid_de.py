@@ -19,6 +19,7 @@ import numpy as np
 from optnano.tune.grid_climb import in_family
 from optnano.tune.levels import LevelGrid, levels, scores
 from optnano.tune.setup import TuneProblem
+from optnano.tune.shape_stability import StableBest
 from optnano.tune.spec import Constraints, Objective
 
 __all__ = ["grid_de", "POP_PER_PARAMETER", "GENERATIONS", "SEED"]
@@ -29,6 +30,9 @@ POP_PER_PARAMETER, GENERATIONS, SEED = 15, 60, 20201
 _INFEASIBLE = 1e3
 #: best distinct shapes returned
 N_BEST = 4
+#: shapes of one generation above the best stable one checked by the closed-loop poles
+#: (:mod:`optnano.tune.shape_stability`), best first; the rest above it count as infeasible
+_STABILITY_CHECKS = 6
 
 
 def grid_de(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective: Objective,
@@ -50,6 +54,7 @@ def grid_de(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective:
     if not np.all(keep):  # a parameter fixed by its bounds: no dimension of the search
         return np.zeros((0, n_par)), 0
     seen = {"n": 0}
+    gate = StableBest(problem)  # the population's best is always a stable closed loop
 
     def shapes_of(v: np.ndarray) -> np.ndarray:
         out = np.ones((v.shape[0], n_par))
@@ -59,7 +64,8 @@ def grid_de(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective:
     def cost(v: np.ndarray) -> np.ndarray:
         sh = shapes_of(np.atleast_2d(v.T))
         t, wc = levels(problem, sh, grid, cons)
-        sc = scores(problem, sh, t, wc, cons, objective)
+        sc = gate.admit(sh, t, wc, scores(problem, sh, t, wc, cons, objective),
+                        _STABILITY_CHECKS)
         seen["n"] += len(sh)
         return np.where(np.isfinite(sc), -sc, _INFEASIBLE)
 
