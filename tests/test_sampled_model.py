@@ -76,3 +76,42 @@ def test_tune_and_check_add_no_second_hold_or_delay(cli: Any, identified: Path) 
     assert r.code == 0, r
     chk = json.loads(r.out)["margins"][0]
     assert chk["pm_deg"] == pytest.approx(m["pm_deg"], abs=0.05)
+
+
+def test_export_reverifies_a_held_model_as_tune_did(cli: Any, identified: Path) -> None:
+    """``export`` re-verifies the recorded margins on the model as ``tune --check`` does (no
+    second hold or delay): found by a new user, it re-verified PM 8.4 deg where tune had
+    recorded 45 deg and printed a WARNING that the margins do not hold."""
+    model, gains = identified / "model.json", identified / "pid_export.json"
+    assert cli("tune", "--plant", model, "--structure", "pid", "--gm", "6", "--pm", "45",
+               "--ts", TS, "-o", gains).code == 0
+    rec = json.loads(gains.read_text())["margins"][0]
+    r = cli("export", gains, "--format", "c", "-o", identified / "pid.h", "--json")
+    assert r.code == 0, r
+    assert "WARNING" not in r.err
+    checked = json.loads(r.out)["checked"]
+    assert checked["warnings"] == [] and checked["margins_reverified"] == [str(model)]
+    # the re-verified numbers themselves, by the library's check
+    from optnano.export.recheck import check_gains
+    from optnano.gains import load_gains
+
+    again = check_gains(load_gains(gains)).margins[0]
+    assert again.held_model is True
+    assert again.pm_deg == pytest.approx(rec["pm_deg"], abs=0.05)
+    assert again.gm_db == pytest.approx(rec["gm_db"], abs=0.05)
+
+
+def test_simulate_refuses_a_held_model(cli: Any, identified: Path) -> None:
+    """The simulator samples a continuous plant with its own hold and delay: on a model that
+    already holds them it would run another loop than the one tune checked (the new user's
+    simulation said 'unstable' where tune had said PM 45 deg), so it says why it cannot."""
+    model, gains = identified / "model.json", identified / "pid_sim.json"
+    assert cli("tune", "--plant", model, "--structure", "pid", "--ts", TS, "-o", gains).code == 0
+    traj = identified / "traj.csv"
+    assert cli("trajectory", "poly", "--order", "7", "--amplitude", "1e-6", "--move-time",
+               "0.01", "--ts", TS, "-o", traj).code == 0
+    r = cli("simulate", "--plant", model, "--controller", gains, "--trajectory", traj,
+            "-o", identified / "sim.csv")
+    assert r.code == 2
+    assert "fit.sampled: true" in r.err and "twice" in r.err
+    assert not (identified / "sim.csv").exists()

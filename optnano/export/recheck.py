@@ -11,7 +11,9 @@ document itself allows:
   path, relative to the gains file or the working folder; ``plant.json[x]`` for one axis of a
   coupled document, as ``optnano tune --axis x`` records it): the tuner's verifier
   (:func:`optnano.linsys.verify.verify_controller`) is run again on them and the recorded values
-  compared, to :data:`MARGIN_TOL_DB` / :data:`MARGIN_TOL_DEG`.
+  compared, to :data:`MARGIN_TOL_DB` / :data:`MARGIN_TOL_DEG`; a model identified through the
+  loop (``fit.sampled: true``) is evaluated as ``tune --check`` does, with no hold and no delay
+  added (:mod:`optnano.linsys.held_model`).
 
 What cannot be verified is said so: the exported text then states that the margins are as
 recorded and were not re-checked.
@@ -30,6 +32,7 @@ import numpy as np
 from optnano.errors import InputError
 from optnano.gains import GainsDocument
 from optnano.linsys.discretise import discretise
+from optnano.linsys.held_model import held_model_margins, is_held_document
 from optnano.linsys.loop import LoopSpec
 from optnano.linsys.margins import LoopMargins
 from optnano.linsys.verify import verify_controller
@@ -101,20 +104,44 @@ def _split_axis(name: str) -> tuple[str, str | None]:
     return (m.group(1), m.group(2)) if m else (name, None)
 
 
-def _load(name: str, gains: GainsDocument) -> Any:
-    """The plant a margins entry names, found beside the gains document; None when it cannot
-    be found or is a coupled document without an axis (nothing SISO to re-verify)."""
+def _load(name: str, gains: GainsDocument) -> tuple[Any, bool]:
+    """The plant a margins entry names, found beside the gains document, and whether it was
+    identified through the loop (``fit.sampled: true``:
+    :mod:`optnano.linsys.held_model`); None when it cannot be found or is a coupled document
+    without an axis (nothing SISO to re-verify)."""
+    from optnano.jsonable import read_json
     from optnano.linsys.mimo import load_axis_plant
 
     file, axis = _split_axis(name)
     path = _find_plant(file, gains)
     if path is None:
-        return None
+        return None, False
     try:
         plant = load_axis_plant(path, axis)
+        held = is_held_document(read_json(path, "a model document (model.json)"))
     except (InputError, OSError):
-        return None
-    return plant
+        return None, False
+    return plant, held
+
+
+def _verified(gains: GainsDocument, models: list[Any], names: list[str],
+              held: list[bool]) -> list[LoopMargins]:
+    """The tuner's verifier on ``models`` (by name), a held model evaluated as ``tune
+    --check`` does: no hold and no delay added (:func:`held_model_margins`)."""
+    loop = LoopSpec(gains.discrete.ts_s if gains.discrete is not None else None,
+                    gains.compute_delay_samples)
+    as_held = [h and loop.digital for h in held]
+    plain = [i for i, h in enumerate(as_held) if not h]
+    out: dict[int, LoopMargins] = {}
+    if plain:
+        got = verify_controller(gains.controller, [models[i] for i in plain],
+                                [names[i] for i in plain], loop, discrete=gains.discrete)
+        out.update(zip(plain, got))
+    for i, h in enumerate(as_held):
+        if h:
+            out[i] = held_model_margins(models[i], names[i], loop, gains.controller,
+                                        gains.discrete)
+    return [out[i] for i in range(len(models))]
 
 
 def _find_plant(name: str, gains: GainsDocument) -> Path | None:
@@ -154,25 +181,23 @@ def check_gains(gains: GainsDocument, plants: Mapping[str, Any] | None = None,
     given = dict(plants or {})
     text, match = _sections_check(gains)
     warnings = [f"{gains.source or 'the gains document'}: {text}"] if match is False else []
-    found, models, missing = [], [], []
+    found, models, missing, held = [], [], [], []
     for mg in gains.margins:
-        plant = given.get(mg.plant)
+        plant, is_held = given.get(mg.plant), False
         if plant is None:
-            plant = _load(mg.plant, gains)
+            plant, is_held = _load(mg.plant, gains)
         if plant is None:
             missing.append(mg.plant)
             continue
         found.append(mg)
         models.append(plant)
+        held.append(is_held)
     margins: list[LoopMargins] = []
     known = {m.plant: m for m in verified or ()}
     if models and all(mg.plant in known for mg in found):
         margins = [known[mg.plant] for mg in found]
     elif models:
-        loop = LoopSpec(gains.discrete.ts_s if gains.discrete is not None else None,
-                        gains.compute_delay_samples)
-        margins = verify_controller(gains.controller, models, [m.plant for m in found], loop,
-                                    discrete=gains.discrete)
+        margins = _verified(gains, models, [m.plant for m in found], held)
     if models:
         for mg, m in zip(found, margins):
             diffs = _compare(mg.values, m)

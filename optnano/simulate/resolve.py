@@ -40,7 +40,30 @@ def _stage_of_path(path: str | os.PathLike[str]) -> Stage:
         from optnano.problem import load_problem
 
         return stage_from_problem(load_problem(str(path)))
+    _refuse_held(path)
     return stage_from_system(load_system(path), name=Path(path).name)
+
+
+def _refuse_held(path: str | os.PathLike[str]) -> None:
+    """A model identified through the loop (``fit.sampled: true``) cannot be simulated: the
+    simulator samples a continuous plant with its own hold and computation delay, which such a
+    model already holds (:mod:`optnano.linsys.held_model`); run on it, the loop would count
+    them twice and need not be the loop ``tune`` checked."""
+    from optnano.jsonable import read_json
+    from optnano.linsys.held_model import is_held_document
+
+    try:
+        doc = read_json(path, "a model document (model.json)")
+    except (InputError, OSError):
+        return  # load_system says what is wrong with the file
+    if is_held_document(doc):
+        raise InputError(
+            f"{path} was identified from data measured through the loop's D/A and A/D "
+            "(fit.sampled: true): it already holds the loop's zero-order hold and delay, and "
+            "the simulator samples a continuous plant with its own hold and computation delay, "
+            "so it would count them twice (the loop it ran would not be the one tune and tune "
+            "--check evaluated). Simulate a model identified from data measured at the plant's "
+            "input (optnano frf estimate without --sampled), or a problem file's stage.")
 
 
 def resolve_stage(plant: Any) -> Stage:

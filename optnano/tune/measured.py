@@ -228,9 +228,10 @@ class MeasuredPlant(Plant):
         m = data_margins(self.data, loop, c, d, True, model=self.stand_in)  # sign in c, d
         m.plant = name
         if self.held_model:
+            from optnano.linsys.held_model import HELD_METHOD
+
             m.held_model = True
-            m.stability_method = ("Nyquist count on the model as identified through the loop "
-                                  "(no hold or delay added)")
+            m.stability_method = HELD_METHOD
             return m
         top = self.above_data(loop, c, d)
         if top is not None:
@@ -309,31 +310,18 @@ def context_floor(plants: Sequence[Plant], w0: float) -> float:
 def held_model_plant(model: Plant, name: str, loop: LoopSpec,
                      band_hz: tuple[float, float] | None = None) -> MeasuredPlant:
     """A model identified from data measured through the loop's D/A and A/D (``fit.sampled``)
-    as the controller sees it: its response itself, with no hold and no delay added (they are
-    in it), on a dense grid up to the Nyquist frequency (200 points per decade and 41 around
-    each lightly damped pole and zero), its poles at s = 0 and right of the axis counted, the
-    model itself standing in below the grid.
+    as the controller sees it (:func:`optnano.linsys.held_model.held_model_data`: its response
+    itself, no hold and no delay added), the model itself standing in below the grid.
 
     Raises
     ------
     InputError
         An analogue loop: such a model describes the digital loop at its sample rate only.
     """
-    from optnano.frf.data import FRF
-    from optnano.linsys.features import design_grid
-    from optnano.tune.plant_args import boundary_poles
+    from optnano.linsys.held_model import held_model_data
 
-    if not loop.digital:
-        raise InputError(f"{name} was identified from data measured through the loop's D/A and "
-                         "A/D (fit.sampled: true): it holds the digital loop's hold and delay, "
-                         "and describes a digital loop only; give its sample time (`ts_s`).")
-    w = design_grid([model], loop, per_decade=200, cluster_points=41)
-    f = w / (2 * np.pi)
-    n0, nu = boundary_poles(model)
-    frf = FRF(f, model.freqresp(f), sampled=True, units=dict(model.units))
-    frf.source = name
-    data = DataPlant(frf, name, True, n0, nu)
-    return MeasuredPlant(data=data, stand_in=model, model_band=band_hz, held_model=True)
+    return MeasuredPlant(data=held_model_data(model, name, loop), stand_in=model,
+                         model_band=band_hz, held_model=True)
 
 
 def is_measured(plant: Plant) -> bool:

@@ -18,6 +18,7 @@ import numpy as np
 from optnano.errors import ModelError
 from optnano.frf.data import FRF
 from optnano.linsys.dataloop import DataPlant
+from optnano.linsys.held_model import is_held_document
 from optnano.linsys.polecount import boundary_poles
 from optnano.plants.base import Plant
 
@@ -128,8 +129,7 @@ def load_plant_arg(text: str, axis: str | None = None, poles_at_zero: int | None
         plant = load_axis_plant(text, axis)
         doc = read_json(text, "a model document (model.json)")
         band = model_band(doc, text) if isinstance(doc, Mapping) else None
-        fit = doc.get("fit") if isinstance(doc, Mapping) else None
-        held = isinstance(fit, Mapping) and fit.get("sampled") is True
+        held = is_held_document(doc)
         return PlantArg(f"{text}[{axis}]" if axis else text, model=plant, band_hz=band, held=held)
     frf, sampled = _read_data(text)
     n0, nu = boundary_poles(pole_model) if pole_model is not None else (0, 0)
