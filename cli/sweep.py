@@ -81,11 +81,14 @@ class _Bar:
 
 def _text(summary: dict[str, Any], out: str) -> str:
     eng = summary.get("engine", {})
+    if eng.get("computed", 0):
+        how = (f"{eng.get('backend')} backend, {eng.get('workers')} workers, "
+               f"{eng.get('tasks', 0)} tasks of {eng.get('batch')} points")
+    else:  # a rerun with every point in the folder: no engine was started
+        how = "nothing to compute, no engine started"
     lines = [f"sweep of {summary.get('base')}: {summary['points']} points, {summary['ok']} ok, "
              f"{summary['failed']} failed ({eng.get('computed', 0)} computed, "
-             f"{eng.get('skipped', 0)} already in {out}); {eng.get('backend')} backend, "
-             f"{eng.get('workers')} workers, {eng.get('tasks', 0)} tasks of {eng.get('batch')} "
-             f"points, {eng.get('time_s', 0.0):.1f} s"]
+             f"{eng.get('skipped', 0)} already in {out}); {how}, {eng.get('time_s', 0.0):.1f} s"]
     for name, m in summary.get("metrics", {}).items():
         if not m.get("count") or m.get("size_metric"):  # a signed margin: its size is shown
             continue

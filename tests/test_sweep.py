@@ -229,6 +229,19 @@ def test_another_sweep_in_the_same_folder_is_refused(tmp_path, smc_gains, cli):
     assert r.code == 2 and "holds the results of another sweep" in r.err, r
 
 
+
+def test_a_rerun_with_nothing_left_says_so(tmp_path, smc_gains, cli):
+    """A rerun into a folder that holds every point starts no engine; its line says that
+    (found by a new user: 'local backend, None workers, 0 tasks of 1 points')."""
+    spec = str(_spec(tmp_path, smc_gains, count=1))
+    assert cli("sweep", spec, "--out", str(tmp_path / "o"), "--workers", "0",
+               "--no-report").code == 0
+    r = cli("sweep", spec, "--out", str(tmp_path / "o"), "--workers", "0", "--no-report")
+    assert r.code == 0, r
+    first = r.out.splitlines()[0]
+    assert "(0 computed, 1 already in" in first and "nothing to compute" in first
+    assert "None" not in first
+
 def test_a_failed_point_does_not_stop_the_others(tmp_path, smc_gains):
     from optnano.sweep.api import run_sweep
 
