@@ -164,6 +164,7 @@ class MpcController:
                  shortcut: bool = True, *, compiled_stretches: bool = True) -> None:
         self.design = design
         self.compiled_stretches = compiled_stretches
+        self.shortcut = shortcut
         self.solver_name = solver or design.solver
         self.form = build_form(design, self.solver_name)
         self.backend: QpBackend = make_backend(self.solver_name, self.form, design.tolerance,
@@ -190,6 +191,16 @@ class MpcController:
         F, I, M = pack(g, min(design.tolerance, 1e-9), design.max_iter, self.nu, sl["y"].start,
                        sl["u"].start, sl["r"].start)
         return (gi_step(), F, I, M)
+
+    def with_bounds(self, umin: np.ndarray, umax: np.ndarray) -> "MpcController":
+        """A controller of this design with the input box ``[umin, umax]`` (the plant's input
+        units; the slew bound, solver, shortcut and compiled stretches kept)."""
+        import dataclasses
+
+        b = self.design.bounds
+        bounds = type(b)(np.asarray(umin, float), np.asarray(umax, float), b.dumax)
+        return MpcController(dataclasses.replace(self.design, bounds=bounds), self.solver_name,
+                             self.shortcut, compiled_stretches=self.compiled_stretches)
 
     @property
     def needs_warm_up(self) -> bool:

@@ -88,8 +88,10 @@ def check_reference(design: MpcDesign, R: np.ndarray, t: np.ndarray | None = Non
     if bad.size:
         k, j = int(bad[0, 0]), int(bad[0, 1])
         when = f"t = {t[k]:.6g} s" if t is not None else f"sample {k}"
+        unit = dict(design.units or {}).get("input", "V")
+        out = dict(design.units or {}).get("output", "m")
         raise InfeasibleError(
             f"{source}: the input bounds exclude the reference: at {when} axis {design.axes[j]} "
-            f"at {R[k, j]:.6g} m needs {U[k, j]:.6g} V held, outside [{lo[j]:g}, {hi[j]:g}] V; widen "
-            "the bounds or move the reference.",
+            f"at {R[k, j]:.6g} {out} needs {U[k, j]:.6g} {unit} held, outside [{lo[j]:g}, "
+            f"{hi[j]:g}] {unit}; widen the bounds or move the reference.",
             best={"sample": k, "axis": design.axes[j], "steady_input": float(U[k, j])})

@@ -75,13 +75,14 @@ def _mpc_run(problem: Problem, design: Any, traj: str, staging: Path) -> dict[st
     path = staging / traj  # read once (kept as simulate keeps it): checked here, simulated below
     ref = by_file("trajectory", path, lambda: read_reference(path))
     R = reference_positions(ref, design.axes)
-    check_reference(design, R - R[0], ref.t, source=f"{problem.path}: mpc, {traj}")
-    ctrl = MpcController(design)  # an object, so that its QP counts can be read after
-    res = simulate(problem, ctrl, ref)
+    # the bounds are absolute, in the linear model's coordinates (simulate shifts them to its
+    # deviations from the start: optnano/simulate/operating_point.py)
+    check_reference(design, R, ref.t, source=f"{problem.path}: mpc, {traj}")
+    res = simulate(problem, MpcController(design), ref)
     stem = Path(traj).stem.replace("trajectory_", "sim_")
     out = res.write(staging / f"{stem}_mpc.csv").name  # .npy past the CSV limit
     return {"trajectory": traj, "controller": "mpc", "metrics": res.metrics, "file": out,
-            "qp": ctrl.stats.to_dict()}
+            "qp": res.metrics["qp"]}
 
 
 def mpc_result(built: MpcDesign, runs: list[dict[str, Any]],

@@ -22,6 +22,7 @@ from optnano.simulate.controllers import AxisController, ControllerKind, StepCon
 from optnano.simulate.feedforward import loop_lag_s, low_frequency_inverse
 from optnano.simulate.filecache import by_file
 from optnano.simulate.loopcheck import closed_loop_radius
+from optnano.simulate.operating_point import carry_counts, mpc_at_operating_point
 from optnano.simulate.plausible import check_references, dc_inverse, loop_warnings
 from optnano.trajectory.reference import Reference, read_reference, reference_from_trajectory
 from optnano.simulate.resolve import resolve_controllers, resolve_stage
@@ -159,6 +160,7 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     r, rv, ra, r0 = _references(ref, stage.axes)
     check_references(stage, r + r0, ref.source or "the trajectory")  # before any work
     u0 = _static_command(stage, r0)
+    given, ctrls = ctrls, mpc_at_operating_point(ctrls, u0, ref.source or "the trajectory")
     sampled = stage.sampled(ts, delay)
     W = _coupling_matrix(stage, compensate_coupling)
     _refuse_unrunnable(stage, sampled, ctrls, W, ts, delay, check_poles)
@@ -168,6 +170,7 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     y, ym, u, sat, secs = _run_until_done(sampled, eff, sens, ctrls, W, noise_u, noise_y, r,
                                           rv, ra, ref.t)
     res = sim_result(stage, ref, (r, rv, ra, r0), (y, ym, u, u0), sat, secs, settle_s)
+    carry_counts(given, ctrls)
     stats = getattr(ctrls, "stats", None)
     if stats is not None and not isinstance(ctrls, list) and callable(getattr(stats, "to_dict", None)):
         res.metrics["qp"] = stats.to_dict()  # an MPC's QP: held (infeasible/failed), inexact
