@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from optnano.errors import InfeasibleError
+from optnano.errors import InfeasibleError, InputError
 from optnano.plants import mbk_from_resonance
 from optnano.tune import (Constraints, Controller, Objective, Structure, check, load_gains,
                           save_gains, tune)
@@ -88,6 +88,17 @@ def test_integral_gain_objective():
              objective="max-integral-gain")
     assert r.objective_value == pytest.approx(r.controller.integral_gain(), rel=1e-12)
     assert r.margins[0].meets(10.0, 45.0, None)
+    assert r.controller.n_integrators == 1
+
+
+@pytest.mark.parametrize("structure", ["lead+lowpass", "lead-lag+notch+lowpass+peak@50"])
+def test_integral_gain_objective_needs_an_integrator(structure: str) -> None:
+    """A composition without an integrator block has no integral gain: said up front (found
+    by a new user: 'no start converged' on one, the static gain reported as the integral gain
+    on another)."""
+    with pytest.raises(InputError, match="integrator"):
+        tune([PIEZO], structure, Constraints(gm_db=10, pm_deg=45), ts_s=TS,
+             objective="max-integral-gain")
 
 
 def test_infeasible_constraints_raise_with_best_margins():

@@ -164,6 +164,10 @@ class Tuner:
         t0 = time.perf_counter()
         if objective is Objective.MIN_NOISE and not cons.bandwidth_hz:
             raise InputError("`objective` min-noise needs a required bandwidth (`bandwidth_hz`, Hz).")
+        if objective is Objective.MAX_INTEGRAL_GAIN:  # a structure without exactly one
+            # integrator has no integral gain: say so here (the search's scores took the
+            # error as "no shape is feasible" and the tune said "no start converged")
+            self.structure.log_integral_gain(np.zeros(len(self.structure.names)))
         seeds = [(np.asarray(x, float), float(w)) for x, w in seeds]
         clock = _StageClock()
         starts = clock.run("global", lambda: self.starts(cons, objective))
