@@ -22,7 +22,7 @@ from optnano.tune.setup import TuneProblem
 from optnano.tune.shape_stability import StableBest
 from optnano.tune.spec import Constraints, Objective
 
-__all__ = ["grid_de", "POP_PER_PARAMETER", "GENERATIONS", "SEED", "BOX_MARGIN"]
+__all__ = ["grid_de", "POP_PER_PARAMETER", "GENERATIONS", "SEED"]
 
 #: population per free parameter, generations, seed (the search is deterministic)
 POP_PER_PARAMETER, GENERATIONS, SEED = 15, 60, 20201
@@ -30,13 +30,6 @@ POP_PER_PARAMETER, GENERATIONS, SEED = 15, 60, 20201
 _INFEASIBLE = 1e3
 #: best distinct shapes returned
 N_BEST = 4
-#: how far the evolution's box reaches beyond each bound, as a fraction of the parameter's log
-#: range: a member beyond a bound is scored (and returned) at the bound.  scipy's evolution
-#: redraws at random a trial coordinate that leaves its box, so without the margin a corner of
-#: the bounds is rarely reached (the best shape of mbk-5 with the notch has a lead's pole and a
-#: low-pass both at Nyquist: over ten seeds of the evolution 0.84-1.19 of the reference
-#: without it, eight of ten at 1.18 with it; docs/compositions.md)
-BOX_MARGIN = 0.1
 #: shapes of one generation above the best stable one checked by the closed-loop poles
 #: (:mod:`optnano.tune.shape_stability`), best first; the rest above it count as infeasible
 _STABILITY_CHECKS = 6
@@ -81,9 +74,7 @@ def grid_de(problem: TuneProblem, grid: LevelGrid, cons: Constraints, objective:
     init = lo + (hi - lo) * _sample(n_pop, free.size, rng)
     start = np.clip(np.log(seeds[:, free]), lo, hi)[: n_pop // 3]
     init[: len(start)] = start
-    reach = BOX_MARGIN * (hi - lo)
-    res = differential_evolution(cost, list(zip(lo - reach, hi + reach)), init=init,
-                                 maxiter=GENERATIONS,
+    res = differential_evolution(cost, list(zip(lo, hi)), init=init, maxiter=GENERATIONS,
                                  vectorized=True, updating="deferred", polish=False,
                                  seed=SEED, tol=1e-10, mutation=(0.5, 1.0),
                                  recombination=0.7)
