@@ -156,6 +156,39 @@ def test_block_list_errors_name_the_field(tmp_path: Path) -> None:
     bad.write_text(json.dumps([{"type": "peak", "f": 3}]))
     with pytest.raises(InputError, match="unknown field"):
         load_block_list(bad)
+    # found by a new user: reversed bounds, a start outside its own bounds and a misspelt
+    # type were taken silently or without the block's place
+    lp = {"type": "lowpass", "fp_hz": 1500, "bounds": {"fp_hz": [2000, 1000]}}
+    bad.write_text(json.dumps([{"type": "gain"}, lp]))
+    with pytest.raises(InputError, match=r"blocks\[1\].*lower bound 2000 must be below"):
+        load_block_list(bad)
+    bad.write_text(json.dumps([{"type": "gain"}, {**lp, "fp_hz": 900,
+                                                   "bounds": {"fp_hz": [1000, 2000]}}]))
+    with pytest.raises(InputError, match=r"blocks\[1\].*900 is outside its own bounds"):
+        load_block_list(bad)
+    bad.write_text(json.dumps([{"type": "gain"}, {**lp, "bounds": {"fp_hz": [1000]}}]))
+    with pytest.raises(InputError, match=r"expected \[low, high\]"):
+        load_block_list(bad)
+    bad.write_text(json.dumps([{"type": "gain"}, {"type": "lowpas"}]))
+    with pytest.raises(InputError, match=r"bad.json: blocks\[1\]: unknown block type 'lowpas'"):
+        load_block_list(bad)
+
+
+def test_a_given_bound_is_said_as_the_users(tuned: tuple[Path, dict], tmp_path: Path) -> None:
+    """A parameter on a bound the user gave is said as that bound, not as the tuner's (it
+    said 'the Nyquist frequency' and '--poles-beyond-nyquist lifts it' for a low-pass bounded
+    to 1-2 kHz by the user)."""
+    model, _ = tuned
+    out = tmp_path / "g.json"
+    r = _optnano("tune", "--plant", str(model), "--structure",
+                 "integrator+lead+lowpass[fp_hz=100..200]", "--gm", "12.9", "--pm", "37.2",
+                 "--ts", "2e-4", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    at = json.loads(out.read_text())["solver"]["at_bounds"]
+    lp = [b for b in at if b["parameter"] == "lowpass1.fp_hz"]
+    assert lp and lp[0].get("given") is True
+    line = next(x for x in r.stderr.splitlines() if "lowpass1.fp_hz" in x)
+    assert "range you gave it" in line and "Nyquist" not in line
 
 
 def test_cli_refuses_bad_composition_and_objective(tuned: tuple[Path, dict], tmp_path: Path) -> None:

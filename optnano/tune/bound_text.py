@@ -82,6 +82,9 @@ def _one(b: dict[str, Any], figures: dict[str, Any], tau_s: float, nyquist_hz: f
     per_unit = figures.get("command_noise_per_unit")
     noise = (f"; the command noise is {per_unit:.3g} rms per unit rms of sensor noise"
              if per_unit is not None else "")
+    if b.get("given"):  # the user's own [NAME=LO..HI] or block-list bounds
+        return (head + f" (the {side} end of the range you gave it): the design would move it "
+                f"further. Widen that range ({OPTIONS['block']}) to let it.")
     if kind is ParamKind.ZERO_HZ and side == "lower" and (btype in (None, BlockType.INTEGRATOR)):
         return (head + f" (the design range's lowest corner): the integral action is as weak as "
                 f"that allows, an error left after a move or under a constant disturbance "

@@ -27,13 +27,17 @@ TOP_FRACTION = 1.0 / 3.0
 
 def at_bounds(local: LocalSearch, cand: Candidate) -> list[dict[str, Any]]:
     """The chosen design's parameters that sit on the tuner's bounds (name, side, value)."""
-    names = local.problem.structure.names
+    st = local.problem.structure
     lx = np.log(np.asarray(cand.x, float))
-    out = []
-    for i, name in enumerate(names):
+    out: list[dict[str, Any]] = []
+    for i, name in enumerate(st.names):
         for side, b in (("lower", local.lo[i]), ("upper", local.hi[i])):
             if np.isfinite(b) and abs(lx[i] - b) <= BOUND_TOL_LOG:
-                out.append({"parameter": name, "bound": side, "value": float(cand.x[i])})
+                entry: dict[str, Any] = {"parameter": name, "bound": side,
+                                         "value": float(cand.x[i])}
+                if st.given_bound(i):
+                    entry["given"] = True  # the user's own bound, not the tuner's range
+                out.append(entry)
     return out
 
 

@@ -213,6 +213,11 @@ class ControllerStructure(ABC):
         """:meth:`min_gain_factor` of every row of ``shapes`` (zeros: the gain is free)."""
         return np.zeros(len(shapes))
 
+    def given_bound(self, index: int) -> bool:
+        """Whether parameter ``index``'s bounds are the user's own (a composition block's
+        ``[NAME=LO..HI]`` or ``bounds``), not the tuner's default range."""
+        return False
+
     def log_integral_gain(self, lx: ParamVector) -> Any:
         """log of the integral gain lim s C(s) (s -> 0) as a function of the log-parameters."""
         raise InputError(f"structure {self.structure.value} has no integral gain; "

@@ -178,7 +178,10 @@ def _block_from_dict(d: Any, i: int, where: str, counts: dict[BlockType, int]) -
     w = f"{where}: blocks[{i}]"
     if not isinstance(d, Mapping) or "type" not in d:
         raise InputError(f"{w}: expected an object with a \"type\" (received {d!r}).")
-    kind = BlockType.parse(str(d["type"]))
+    try:
+        kind = BlockType.parse(str(d["type"]))
+    except InputError as exc:
+        raise InputError(f"{w}: {exc}") from None
     counts[kind] = counts.get(kind, 0) + 1
     b = _new_block(kind, f"{kind.value}{counts[kind]}")
     names = [n for n, _ in BLOCK_PARAMS[kind]]
@@ -204,7 +207,17 @@ def _block_from_dict(d: Any, i: int, where: str, counts: dict[BlockType, int]) -
                 raise InputError(f"{w} ({kind.value}): {n} is listed as fixed but has no value.")
             p = replace(p, state=ParamState.FIXED)
         if n in bounds:
-            lo, hi = (_number(str(x), f"{w} bounds.{n}") for x in bounds[n])
+            pair = bounds[n]
+            if not isinstance(pair, Sequence) or isinstance(pair, str) or len(pair) != 2:
+                raise InputError(f"{w} ({kind.value}) bounds.{n}: expected [low, high] "
+                                 f"(received {pair!r}).")
+            lo, hi = (_number(str(x), f"{w} bounds.{n}") for x in pair)
+            if not lo < hi:
+                raise InputError(f"{w} ({kind.value}) bounds.{n}: the lower bound {lo:g} must "
+                                 f"be below the upper {hi:g}.")
+            if p.value is not None and not lo <= p.value <= hi:
+                raise InputError(f"{w} ({kind.value}) {n}: the value {p.value:g} is outside its "
+                                 f"own bounds [{lo:g}, {hi:g}].")
             p = replace(p, lo=lo, hi=hi)
         b = b.with_param(p)
     if kind in (BlockType.NOTCH, BlockType.PEAK):

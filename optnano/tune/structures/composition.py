@@ -241,6 +241,14 @@ class Composition(ControllerStructure):
             flo, fhi = np.log(_internal(kind, p.lo)), np.log(_internal(kind, p.hi))
         return float(flo), float(fhi)
 
+    def given_bound(self, index: int) -> bool:
+        for b, slots in zip(self.blocks, self._slots):
+            for (name, _), (s, i) in zip(BLOCK_PARAMS[b.type], slots):
+                if s == "x" and i == index:
+                    p = b.param(name)
+                    return p.lo is not None and p.hi is not None
+        return False
+
     def log_bounds(self, ctx: StructureContext, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = super().log_bounds(ctx, ref)
         for b, slots in zip(self.blocks, self._slots):
