@@ -96,7 +96,8 @@ class TuneSection:
     """``tune``: the controller structure, the margins it must meet and the loop."""
 
     structure: str = "lag-lead"
-    """lag-lead, pid, lag-lead+notch or smc."""
+    """lag-lead, pid, lag-lead+notch, smc, or a composition of loop-shaping blocks
+    (``integrator+lead+notch+lowpass``, as ``optnano tune --structure`` takes)."""
     gm_db: float = quantity("dB", 6.0)
     """Lowest gain margin, dB."""
     pm_deg: float = quantity("deg", 45.0)
@@ -106,7 +107,7 @@ class TuneSection:
     ts_s: float | None = None
     """Sample period of the digital controller, s."""
     objective: str = "max-crossover"
-    """max-crossover, max-integral-gain or min-noise."""
+    """max-crossover, max-integral-gain, min-noise or max-rejection@HZ."""
     plants: list[TunePlant] = field(default_factory=lambda: [TunePlant.IDENTIFIED])
     """The plants the controller must hold on."""
     bandwidth_hz: float | None = None
@@ -128,13 +129,24 @@ class TuneSection:
     ``command_range``)."""
 
     def __post_init__(self) -> None:
+        from optnano.errors import InputError
         from optnano.tune import Objective, Structure
+        from optnano.tune.structures import make_structure
 
-        for name, enum in (("structure", Structure), ("objective", Objective)):
-            known = [str(m.value) for m in enum]
-            if str(getattr(self, name)).lower() not in known:
-                raise ValueError(f"{name} is {getattr(self, name)!r}; expected one of "
-                                 f"{', '.join(known)}.")
+        fixed = [str(m.value) for m in Structure if m is not Structure.COMPOSITION]
+        if str(self.structure).lower() not in fixed:
+            try:  # a composition of loop-shaping blocks, as optnano tune --structure takes
+                make_structure(str(self.structure))
+            except InputError as exc:
+                raise ValueError(f"structure is {self.structure!r}: neither one of "
+                                 f"{', '.join(fixed)} nor a composition of blocks joined by '+' "
+                                 f"(e.g. integrator+lead+notch+lowpass; {exc})") from None
+        try:
+            Objective.parse_with_frequency(str(self.objective))
+        except InputError:
+            raise ValueError(f"objective is {self.objective!r}; expected one of max-crossover, "
+                             "max-integral-gain, min-noise, or max-rejection@HZ (the lowest "
+                             "|S| at HZ, e.g. max-rejection@50).") from None
         from optnano.tune.spec import margin_problem
 
         problem = margin_problem(self.gm_db, self.pm_deg, self.ms_db, self.bandwidth_hz)

@@ -247,3 +247,31 @@ def test_a_registered_section_is_checked_like_the_others(tmp_path, monkeypatch):
     assert "unknown key(s) noise" in msg and "noise_rms_m" in msg
     with pytest.raises(ValueError, match="built-in"):
         register_section("tune", _StageSection)
+
+
+# -- the tune section takes what optnano tune takes -------------------------------------------
+
+@pytest.mark.parametrize("structure, objective", [
+    ("integrator+lead+notch+lowpass", "max-crossover"),
+    ("integrator+lead+lowpass+peak@50[zeta_p=0.01..1]", "max-rejection@50"),
+    ("lag-lead", "max-rejection@3.46"),
+])
+def test_a_composition_and_max_rejection_in_a_problem_file(tmp_path, structure, objective):
+    """Found by a new user: the tune section refused compositions and max-rejection@HZ, and
+    its messages sent them in a circle ('expected one of ... composition', then 'give the
+    blocks')."""
+    doc = _raw("piezo_2dof")
+    doc["tune"]["structure"], doc["tune"]["objective"] = structure, objective
+    p = load_problem(_write(tmp_path, doc))
+    assert p.tune["structure"] == structure and p.tune["objective"] == objective
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("structure", "lead+wobble", "nor a composition of blocks"),
+    ("structure", "composition", "nor a composition of blocks"),
+    ("objective", "max-rejection", "max-rejection@HZ"),
+    ("objective", "max-rejection@x", "max-rejection@HZ"),
+])
+def test_a_bad_structure_or_objective_says_what_the_file_may_hold(tmp_path, field, value, words):
+    msg = _error(tmp_path, _set(f"tune.{field}", value))
+    assert words in msg and "--objective" not in msg and "--structure" not in msg.split("(")[0]

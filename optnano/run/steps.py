@@ -218,7 +218,7 @@ def problem_design(problem: Problem) -> Any:
     from optnano.tune import Objective
 
     sec = problem.section("tune")
-    if sec is not None and Objective.parse(sec.objective) is not Objective.MAX_CROSSOVER:
+    if sec is not None and Objective.parse_with_frequency(sec.objective)[0] is not Objective.MAX_CROSSOVER:
         return DesignBounds()  # another objective is the problem's own choice
     sensor = stage_sensor(problem)
     bounds = DesignBounds(sensor_noise=sensor.noise_rms,

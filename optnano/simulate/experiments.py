@@ -63,6 +63,18 @@ class ExperimentRun:
         return {**d, **self.extra}
 
 
+def _file_tag(structure: str) -> str:
+    """The structure's part of a simulation's file name: ``lag_lead``, ``lag_lead+notch``
+    (the fixed structures as always), a composition's text with every run of characters other
+    than letters and digits one ``_`` (``integrator_lead_lowpass_peak_50_zeta_p_0_01_1``:
+    no brackets, ``@`` or ``=`` in a file name)."""
+    import re
+
+    if structure in ("lag-lead", "pid", "lag-lead+notch", "smc", "closed-loop"):
+        return structure.replace("-", "_")
+    return re.sub(r"[^A-Za-z0-9]+", "_", structure).strip("_")
+
+
 def _one(stage: Stage, ctrl: Any, ref: Any, name: str, traj: str, staging: Path, tag: str,
          **kw: Any) -> ExperimentRun:
     try:
@@ -110,14 +122,14 @@ def run_experiments(problem: Any, gains: Path | Mapping[str, Any], trajectory_fi
             if two_axis_stage:
                 runs.append(_one(stage, OPEN_LOOP, ref, COMPENSATED, traj, staging,
                                  "open_loop_compensated", compensate_coupling=True))
-        runs.append(_one(stage, gains, ref, structure, traj, staging, structure.replace("-", "_")))
+        runs.append(_one(stage, gains, ref, structure, traj, staging, _file_tag(structure)))
         if structure != "smc" and _invertible(stage):
             runs.append(_one(stage, gains, ref, f"{structure}{WITH_FF}", traj, staging,
-                             f"{structure.replace('-', '_')}_feedforward", feedforward=True))
+                             f"{_file_tag(structure)}_feedforward", feedforward=True))
         if two_axis_stage and len(ref.axes) == 1:
             other = [a for a in stage.axes if a not in ref.axes]
             r = _one(stage, gains, ref, structure, traj, staging,
-                     f"{structure.replace('-', '_')}_{other[0]}_free", free_axes=other)
+                     f"{_file_tag(structure)}_{other[0]}_free", free_axes=other)
             r.variant = f"{other[0]} axis free, no controller"
             r.extra["free_axis"] = other[0]
             free.append(r)
