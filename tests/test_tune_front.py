@@ -71,3 +71,36 @@ def test_front_gaps_found_and_said() -> None:
     text = gaps_text(xy)
     assert "117 Hz to 4.19 Hz" in text and "0.000157 and 7.96e-05" in text
     assert front_gaps(xy[:5]) == [] and gaps_text(xy[:5]) == ""
+
+
+def test_a_tighter_bounds_better_design_answers_the_looser_ones() -> None:
+    """A search under a looser bound can end lower than one under a tighter bound (found by a
+    new user: 173.26 Hz at 0.0098 and 173.98 Hz at 0.0050); the tighter design meets the
+    looser bound, so the front gives it there. A stub solver with those ends."""
+    from types import SimpleNamespace
+
+    from optnano.errors import InfeasibleError
+
+    def result(hz: float, noise: float):  # what the front reads of a TuneResult
+        m = SimpleNamespace(crossover_hz=hz, gm_db=6.0, pm_deg=45.0, ms_db=5.0)
+        return SimpleNamespace(margins=[m], info=SimpleNamespace(
+            noise={"design": {"command_noise_per_unit": noise}}))
+
+    ends = {None: (180.0, 0.02)}
+
+    def solve(d: DesignBounds):  # type: ignore[no-untyped-def]
+        cap = d.max_command_noise
+        if cap is None:
+            return result(*ends[None])
+        if cap > 0.015:
+            return result(170.0, 0.0149)   # the search ended low under the loosest bound
+        if cap > 0.008:
+            raise InfeasibleError("nothing verified")  # and nothing under the next
+        return result(175.0, 0.0049)       # while the tighter bound found more
+
+    points = noise_front(solve, DesignBounds(sensor_noise=1.0), n_points=3, span=4.0)
+    caps = [p.max_command_noise for p in points]
+    assert caps[0] is None and caps[1] > 0.015 and 0.008 < caps[2] <= 0.015 and caps[3] <= 0.008
+    hz = [p.crossover_hz for p in points]
+    assert hz == [180.0, 175.0, 175.0, 175.0] and all(p.feasible for p in points)
+    assert all(p.command_noise_rms <= (c or np.inf) for p, c in zip(points, caps))

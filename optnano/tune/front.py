@@ -112,7 +112,24 @@ def noise_front(solve: Callable[[DesignBounds], TuneResult], design: DesignBound
             points.append(FrontPoint(float(cap), False))
             continue
         points.append(_point(float(cap), res, sigma))
-    return points
+    return _monotone(points, sigma)
+
+
+def _monotone(points: list[FrontPoint], sigma: float) -> list[FrontPoint]:
+    """The front with every point at least as good as the tighter ones after it: a design
+    that meets a tighter noise bound meets every looser one, so where the search under a
+    looser bound ended lower (or found nothing), the tighter point's design is that bound's
+    answer too.  Found by a new user: 173.26 Hz at a bound of 0.0098 and 173.98 Hz at 0.0050."""
+    out = list(points)
+    best: FrontPoint | None = None
+    for i in range(len(out) - 1, -1, -1):
+        p = out[i]
+        if best is not None and best.result is not None and (
+                not p.feasible or best.crossover_hz > p.crossover_hz):
+            out[i] = _point(p.max_command_noise, best.result, sigma)
+        elif p.feasible:
+            best = p
+    return out
 
 
 def front_gaps(points: Sequence[FrontPoint], ratio: float = GAP_RATIO
