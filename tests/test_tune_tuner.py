@@ -101,6 +101,17 @@ def test_integral_gain_objective_needs_an_integrator(structure: str) -> None:
              objective="max-integral-gain")
 
 
+
+def test_an_infeasible_design_bound_is_named() -> None:
+    """The error names every bound asked for, not the margins alone (found by a new user:
+    '--min-lf-gain 130@1' failed with 'no controller meets GM >= 6 dB, PM >= 40 deg')."""
+    from optnano.tune.design import DesignBounds
+
+    with pytest.raises(InfeasibleError) as exc:
+        tune([PIEZO], "lag-lead", Constraints(gm_db=10, pm_deg=45), ts_s=TS,
+             design=DesignBounds(min_lf_gain_db=400.0, min_lf_gain_hz=1.0))
+    assert "|C| >= 400 dB at 1 Hz" in str(exc.value)
+
 def test_infeasible_constraints_raise_with_best_margins():
     # loop gain >= 1 up to 2 kHz is impossible with 1.5 Ts = 300 us of delay (216 deg at 2 kHz)
     # and PM >= 45 deg.  (Ms <= 0.05 dB alone is not: a 0.5 Hz crossover meets it.)

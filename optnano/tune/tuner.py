@@ -193,7 +193,7 @@ class Tuner:
                         len(seeds) + len(starts), rounds, dict(clock.times), dict(clock.cpu))
         chosen = local.best(cands)
         if chosen is None:
-            raise infeasible_error(self.structure, cons, cands)
+            raise infeasible_error(self.structure, cons, cands, self.problem.design)
         check_bounded(local, chosen)
         info.at_bounds = at_bounds(local, chosen)
         return chosen, info
