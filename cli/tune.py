@@ -154,7 +154,8 @@ def _design_options(p: Any) -> None:
     d.add_argument("--max-c", default=None, metavar="DB@HZ",
                    help="upper bound on |C| at every frequency above HZ, dB@Hz, e.g. 40@500")
     d.add_argument("--integral-corner", default=None, metavar="R|off",
-                   help="lowest integral corner f_i = K_i/|C(j w_c)| as a fraction of the "
+                   help="lowest integral corner f_i = K_i/min|C| (the controller's lowest gain "
+                   "up to the crossover) as a fraction of the "
                    f"crossover (default {ENGINEER_DEFAULTS.integral_corner:g}, i.e. f_c/20, for "
                    "every structure with an integrator but smc; 'off' lifts it)")
     d.add_argument("--lf-sensitivity", default=None, metavar="DB|off",

@@ -113,8 +113,9 @@ class TuneSection:
     bandwidth_hz: float | None = None
     """Lowest closed-loop bandwidth, Hz."""
     integral_corner: float | None = quantity("1", 0.05)
-    """Lowest integral corner f_i = K_i / |C(j w_c)| as a fraction of the crossover (null:
-    none); every structure with an integrator but smc (docs/default-objective.md)."""
+    """Lowest integral corner f_i = K_i / min |C| (up to the crossover) as a fraction of the
+    crossover (null: none); every structure with an integrator but smc
+    (docs/default-objective.md)."""
     lf_sensitivity_db: float | None = quantity("dB", -20.0)
     """Highest |S| at the crossover / 20, dB (null: none); every structure but smc."""
     sensor_noise_rms: float | None = quantity(None, None)
