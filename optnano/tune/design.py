@@ -142,7 +142,7 @@ class EngineerDefaults:
     Attributes
     ----------
     integral_corner : float
-        Lowest integral corner f_i / f_c (f_i = K_i / |C(j w_c)|): 1/20.
+        Lowest integral corner f_i / f_c (f_i = K_i / min |C| up to the crossover): 1/20.
     lf_sensitivity_db : float
         Highest |S| at f_c / 20, dB: -20 (|L| >= 10 there).
     noise_share : float
