@@ -70,3 +70,29 @@ def test_a_start_outside_the_box_is_refused(cli: Any, setup: Path) -> None:
             "--trajectory", d / "circle.csv", "-o", d / "tight.csv")
     assert r.code == 2 and "exclude the start" in r.err and " N held" in r.err, r
     assert not (d / "tight.csv").exists()
+
+
+def test_a_loop_that_does_not_settle_is_said(cli: Any, setup: Path) -> None:
+    """Found by a new user: an MPC with a 2 ms horizon and a slew bound of 0.05 N a sample on
+    this 10 Hz stage grows a +-7 mm oscillation after a 1 mm step, far below the divergence
+    stop (1000 times the reference's range), and nothing said so."""
+    d = setup
+    assert cli("mpc", "--plant", d / "plant.json", "--ts", "1e-4", "--horizon", "20", "--dumax",
+               "0.05", "-o", d / "slew.json").code == 0
+    assert cli("trajectory", "poly", "--order", "7", "--to", "1e-3,1e-3", "--move-time", "0.02",
+               "--dwell", "0.3", "--ts", "1e-4", "-o", d / "step.csv").code == 0
+    r = cli("simulate", "--plant", d / "plant.json", "--controller", d / "slew.json",
+            "--trajectory", d / "step.csv", "-o", d / "slew.csv", "--json")
+    assert r.code == 0, r
+    doc = json.loads(r.out)
+    m = doc.get("metrics", doc)
+    steady = m["axes"]["x"]["steady_error_m"]
+    assert steady > 1e-3  # the error at rest exceeds the whole 1 mm move
+    assert any("does not settle" in w and "axis x" in w for w in m["warnings"])
+    # a tracked circle says nothing of the kind
+    assert cli("mpc", "--plant", d / "plant.json", "--ts", "1e-4", "--horizon", "20", "--umin",
+               "-3", "--umax", "3", "--dumax", "0.05", "-o", d / "mpc3.json").code == 0
+    r = cli("simulate", "--plant", d / "plant.json", "--controller", d / "mpc3.json",
+            "--trajectory", d / "circle.csv", "-o", d / "sim2.csv", "--json")
+    doc = json.loads(r.out)
+    assert not any("does not settle" in w for w in doc.get("metrics", doc)["warnings"])

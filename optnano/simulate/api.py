@@ -174,7 +174,8 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
     stats = getattr(ctrls, "stats", None)
     if stats is not None and not isinstance(ctrls, list) and callable(getattr(stats, "to_dict", None)):
         res.metrics["qp"] = stats.to_dict()  # an MPC's QP: held (infeasible/failed), inexact
-    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace)
+    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace,
+                                            _spans(r, stage.axes))
     res.metrics["time_s"] = time.perf_counter() - t_start
     res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
                 "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
@@ -303,6 +304,11 @@ def poles_key(ts: float, delay: float, W: np.ndarray, ctrls: list[AxisController
     controllers (:func:`~optnano.simulate.loopcheck.closed_loop_radius`)."""
     return ("poles", ts, delay, W.tobytes(), tuple(
         (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
+
+
+def _spans(r: np.ndarray, axes: Sequence[str]) -> dict[str, float]:
+    """Each axis's reference span over the run (max - min, m)."""
+    return {a: float(np.ptp(r[:, j])) for j, a in enumerate(axes)} if r.size else {}
 
 
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:

@@ -263,7 +263,8 @@ def _finish(sh: _Shared, p: _Point, outs: tuple[np.ndarray, ...], ticks: np.ndar
     secs = ticks[:-(-done // K.TICK_EVERY)] / tps
     res = sim_result(stage, ref, (r, rv, ra, r0), (y, ym, u, p.u0), sat, secs, sh.settle_s,
                      sh.ref_memo, sh.columns)
-    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace)
+    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace,
+                                            A._spans(r, stage.axes))
     res.metrics["time_s"] = p.prep_s + loop_s + time.perf_counter() - t0
     res.info = {"ts_s": p.ts, "compute_delay_samples": p.delay, "stage": stage.name,
                 "compensated": False, "feedforward": False, "feedforward_axes": [],

@@ -103,12 +103,22 @@ def outside_workspace(stage: Any, axis: str, y: np.ndarray) -> int | None:
     return int(np.count_nonzero((y < ws[0]) | (y > ws[1])))
 
 
-def loop_warnings(metrics: Mapping[str, Any], workspace: Mapping[str, Sequence[float]]) -> list[str]:
+def loop_warnings(metrics: Mapping[str, Any], workspace: Mapping[str, Sequence[float]],
+                  spans: Mapping[str, float] | None = None) -> list[str]:
     """What a simulation's summary must say in words: saturated samples, samples outside the
-    workspace, an MPC's held or inexact steps (empty: nothing to say)."""
+    workspace, an MPC's held or inexact steps, and a steady error larger than the reference's
+    whole span (``spans``: per axis, m), where the loop does not settle (empty: nothing to
+    say)."""
     out = []
     n = int(metrics.get("samples", 0)) or 1
     for a, m in (metrics.get("axes") or {}).items():
+        span = float((spans or {}).get(a, 0.0))
+        steady = float(m.get("steady_error_m", 0.0))
+        if span > 0 and steady > span:
+            out.append(f"axis {a}: the steady error is {steady:.4g} m, {steady / span:.3g} times "
+                       f"the reference's whole span ({span:.4g} m): the loop does not settle "
+                       "(an oscillation, a limit cycle under an input or slew bound, or too "
+                       "little gain).")
         sat = int(m.get("saturated_samples", 0))
         if sat:
             out.append(f"axis {a}: the actuator saturated on {sat} of {n} samples "
