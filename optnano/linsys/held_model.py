@@ -22,7 +22,8 @@ from optnano.linsys.discretise import DiscreteController
 from optnano.linsys.loop import LoopSpec
 from optnano.plants.base import Plant
 
-__all__ = ["is_held_document", "held_model_data", "held_model_margins", "HELD_METHOD"]
+__all__ = ["is_held_document", "held_model_data", "held_model_margins", "as_held",
+           "HELD_METHOD"]
 
 #: the stability method a held model's margins entry records
 HELD_METHOD = "Nyquist count on the model as identified through the loop (no hold or delay added)"
@@ -71,6 +72,11 @@ def held_model_margins(model: Plant, name: str, loop: LoopSpec, controller: Cont
     m = data_margins(held_model_data(model, name, loop), loop, controller, discrete, True,
                      model=model)
     m.plant = name
+    return as_held(m)
+
+
+def as_held(m: DataLoopMargins) -> DataLoopMargins:
+    """``m`` marked as a held model's margins (``held_model: true``, its stability method)."""
     m.held_model = True
     m.stability_method = HELD_METHOD
     return m

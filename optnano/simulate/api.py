@@ -171,16 +171,25 @@ def simulate(plant: Any, controller: Any, trajectory: Any, *, ideal: bool = Fals
                                           rv, ra, ref.t)
     res = sim_result(stage, ref, (r, rv, ra, r0), (y, ym, u, u0), sat, secs, settle_s)
     carry_counts(given, ctrls)
+    described(res, stage, ctrls, r, (ts, delay), compensate_coupling, feedforward)
+    res.metrics["time_s"] = time.perf_counter() - t_start
+    return res
+
+
+def described(res: SimResult, stage: Stage, ctrls: Any, r: np.ndarray,
+              timing: tuple[float, float], compensated: bool, feedforward: bool) -> None:
+    """What a run's result says beside its samples: an MPC's QP counts, the warnings in
+    words (:func:`~optnano.simulate.plausible.loop_warnings`, with each axis's reference
+    span ``r``, m) and the run's settings (``timing``: sample time, s, and computation delay,
+    samples); :func:`simulate` and the batched runs alike."""
     stats = getattr(ctrls, "stats", None)
     if stats is not None and not isinstance(ctrls, list) and callable(getattr(stats, "to_dict", None)):
         res.metrics["qp"] = stats.to_dict()  # an MPC's QP: held (infeasible/failed), inexact
-    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace,
-                                            _spans(r, stage.axes))
-    res.metrics["time_s"] = time.perf_counter() - t_start
-    res.info = {"ts_s": ts, "compute_delay_samples": delay, "stage": stage.name,
-                "compensated": bool(compensate_coupling), "feedforward": bool(feedforward),
+    spans = {a: float(np.ptp(r[:, j])) for j, a in enumerate(stage.axes)} if r.size else {}
+    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace, spans)
+    res.info = {"ts_s": timing[0], "compute_delay_samples": timing[1], "stage": stage.name,
+                "compensated": bool(compensated), "feedforward": bool(feedforward),
                 "feedforward_axes": _fed_axes(ctrls, stage.axes), "controllers": _names(ctrls)}
-    return res
 
 
 def _warm_up(ctrls: Any, progress: Callable[[str], None] | None) -> None:
@@ -304,11 +313,6 @@ def poles_key(ts: float, delay: float, W: np.ndarray, ctrls: list[AxisController
     controllers (:func:`~optnano.simulate.loopcheck.closed_loop_radius`)."""
     return ("poles", ts, delay, W.tobytes(), tuple(
         (c.kind.value, None if c.sos is None else c.sos.tobytes()) for c in ctrls))
-
-
-def _spans(r: np.ndarray, axes: Sequence[str]) -> dict[str, float]:
-    """Each axis's reference span over the run (max - min, m)."""
-    return {a: float(np.ptp(r[:, j])) for j, a in enumerate(axes)} if r.size else {}
 
 
 def _static_command(stage: Stage, position: np.ndarray) -> np.ndarray:

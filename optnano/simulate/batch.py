@@ -27,7 +27,7 @@ from optnano.simulate import kernel as K
 from optnano.simulate import kernel_batch as KB
 from optnano.simulate.controllers import pack_controllers
 from optnano.simulate.loopcheck import closed_loop_radii
-from optnano.simulate.plausible import check_references, loop_warnings
+from optnano.simulate.plausible import check_references
 from optnano.simulate.resolve import resolve_controllers
 from optnano.simulate.result import sim_result
 from optnano.simulate.stage import Stage, sample_stages
@@ -263,10 +263,6 @@ def _finish(sh: _Shared, p: _Point, outs: tuple[np.ndarray, ...], ticks: np.ndar
     secs = ticks[:-(-done // K.TICK_EVERY)] / tps
     res = sim_result(stage, ref, (r, rv, ra, r0), (y, ym, u, p.u0), sat, secs, sh.settle_s,
                      sh.ref_memo, sh.columns)
-    res.metrics["warnings"] = loop_warnings(res.metrics, stage.settings.workspace,
-                                            A._spans(r, stage.axes))
+    A.described(res, stage, p.ctrls, r, (p.ts, p.delay), False, False)
     res.metrics["time_s"] = p.prep_s + loop_s + time.perf_counter() - t0
-    res.info = {"ts_s": p.ts, "compute_delay_samples": p.delay, "stage": stage.name,
-                "compensated": False, "feedforward": False, "feedforward_axes": [],
-                "controllers": A._names(p.ctrls)}
     return res

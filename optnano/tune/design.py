@@ -122,6 +122,21 @@ class DesignBounds:
                                            self.max_c_db, self.min_integral_corner,
                                            self.max_lf_sensitivity_db))
 
+    def text(self) -> list[str]:
+        """Each bound asked for, in words (``"|C| >= 130 dB at 1 Hz"``; empty: none)."""
+        out = []
+        if self.min_lf_gain_db is not None and self.min_lf_gain_hz is not None:
+            out.append(f"|C| >= {self.min_lf_gain_db:g} dB at {self.min_lf_gain_hz:g} Hz")
+        if self.max_c_db is not None and self.max_c_above_hz is not None:
+            out.append(f"|C| <= {self.max_c_db:g} dB above {self.max_c_above_hz:g} Hz")
+        if self.max_command_noise is not None:
+            out.append(f"command noise <= {self.max_command_noise:g} rms")
+        if self.min_integral_corner is not None:
+            out.append(f"integral corner >= {self.min_integral_corner:g} x the crossover")
+        if self.max_lf_sensitivity_db is not None:
+            out.append(f"|S| <= {self.max_lf_sensitivity_db:g} dB at the crossover / 20")
+        return out
+
     def to_dict(self) -> dict[str, float]:
         """The gains document's ``constraints`` additions (only what was given)."""
         out = {}

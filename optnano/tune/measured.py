@@ -228,11 +228,9 @@ class MeasuredPlant(Plant):
         m = data_margins(self.data, loop, c, d, True, model=self.stand_in)  # sign in c, d
         m.plant = name
         if self.held_model:
-            from optnano.linsys.held_model import HELD_METHOD
+            from optnano.linsys.held_model import as_held
 
-            m.held_model = True
-            m.stability_method = HELD_METHOD
-            return m
+            return as_held(m)
         top = self.above_data(loop, c, d)
         if top is not None:
             held = (f"; above the data, on the plant continued at its top's slope, |L| peaks at "

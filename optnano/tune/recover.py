@@ -8,12 +8,13 @@ tries last before it reports a problem infeasible.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from optnano.errors import InfeasibleError
 from optnano.tune.candidate import Candidate
+from optnano.tune.design import DesignBounds
 from optnano.tune.local import UNSTABLE_VIOLATION, LocalSearch
 from optnano.tune.setup import TuneProblem
 from optnano.tune.spec import Constraints
@@ -117,26 +118,9 @@ def low_gain_fallback(problem: TuneProblem, bases: Sequence[tuple[np.ndarray, fl
     return None
 
 
-def _design_text(design: Any) -> str:
-    """The design bounds asked for, in words (empty when none)."""
-    if design is None:
-        return ""
-    parts = []
-    if design.min_lf_gain_db is not None and design.min_lf_gain_hz is not None:
-        parts.append(f"|C| >= {design.min_lf_gain_db:g} dB at {design.min_lf_gain_hz:g} Hz")
-    if design.max_c_db is not None and design.max_c_above_hz is not None:
-        parts.append(f"|C| <= {design.max_c_db:g} dB above {design.max_c_above_hz:g} Hz")
-    if design.max_command_noise is not None:
-        parts.append(f"command noise <= {design.max_command_noise:g} rms")
-    if design.min_integral_corner is not None:
-        parts.append(f"integral corner >= {design.min_integral_corner:g} x the crossover")
-    if design.max_lf_sensitivity_db is not None:
-        parts.append(f"|S| <= {design.max_lf_sensitivity_db:g} dB at the crossover / 20")
-    return "".join(", " + p for p in parts)
-
-
 def infeasible_error(structure: ControllerStructure, cons: Constraints,
-                     cands: list[Candidate], design: Any = None) -> InfeasibleError:
+                     cands: list[Candidate],
+                     design: DesignBounds | None = None) -> InfeasibleError:
     """The error for no verified candidate, with the best margins reached; every bound
     asked for is named (the margins and the design bounds: a design bound that no start met
     is not the margins' fault)."""
@@ -153,5 +137,6 @@ def infeasible_error(structure: ControllerStructure, cons: Constraints,
     return InfeasibleError(
         f"no {structure.structure.value} controller meets GM >= {cons.gm_db} dB, "
         f"PM >= {cons.pm_deg} deg" + (f", Ms <= {cons.ms_db} dB" if cons.ms_db else "")
-        + _design_text(design) + f" on every plant; best reached: {reached}."
+        + "".join(", " + t for t in (design.text() if design is not None else []))
+        + f" on every plant; best reached: {reached}."
         + "".join(f" Above its fitted band: {r.message()}." for r in beyond), best=reached_by_plant)
