@@ -18,7 +18,7 @@ from optnano.tune import (Constraints, DiscreteMethod, LoopSpec, Objective, SmcS
                           SolverStatus, load_gains, save_gains, tune)
 from optnano.linsys.margin_text import margins_text
 from optnano.tune.blocks_io import block_list_controller, is_block_list, load_block_list
-from optnano.tune.bound_text import bound_reasons, design_notes
+from optnano.tune.bound_text import result_notes
 from optnano.tune.design import ENGINEER_DEFAULTS, DesignBounds, with_engineer_defaults
 from optnano.tune.check import CheckSettings, check_loop
 from optnano.tune.plant_args import load_plant_arg
@@ -487,10 +487,5 @@ def _print_result(result: Any, out: Path) -> None:
         sys.stderr.write("  note: the plant's low-frequency gain is negative, so the loop was "
                          "designed on -P and the controller's gain is negative (C P is the "
                          "loop designed; the parameters are those of -C)\n")
-    for text in design_notes(result.design, result.info.noise.get("design") or {},
-                             result.structure.value == Structure.SMC.value):
-        sys.stderr.write(f"  note: {text}\n")
-    for text in bound_reasons(result.info.at_bounds,
-                              result.info.noise.get("design"), result.margins,
-                              result.loop.ts_s, result.blocks is not None):
+    for text in result_notes(result):
         sys.stderr.write(f"  note: {text}\n")

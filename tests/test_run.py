@@ -243,3 +243,13 @@ def test_default_report_seed_table_quotes_the_seed_comparison(default_run):
     # and summary.txt prints the same figure (to its 4 digits)
     fig8 = want("closed loop, Y free: X tracking error")
     assert f"{fig8 * 1e9:.4g} nm" in (out / "summary.txt").read_text()
+
+
+def test_the_run_says_what_tune_says_of_its_design(default_run):
+    """The tuner's notes (a parameter on a bound, binding design bounds) are in the run's
+    summary too; the run was silent on them (found by a last look as a new user)."""
+    code, out, text = default_run
+    notes = json.loads((out / "summary.json").read_text())["steps"]["tune"]["notes"]
+    wf = [n for n in notes if n.startswith("wf = ")]
+    assert wf and "fixed range" in wf[0] and "peak@" not in wf[0]
+    assert f"note: {wf[0]}" in text

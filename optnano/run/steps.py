@@ -232,6 +232,7 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path,
               frf: FRF | None = None) -> tuple[dict[str, Any], StepResult]:
     """Tune the problem's controller on the identified (and physical) plants; writes ``gains.json``."""
     from optnano.tune import save_gains
+    from optnano.tune.bound_text import result_notes
 
     t0 = time.perf_counter()
     spec = dict(problem.tune or {})
@@ -254,7 +255,7 @@ def tune_step(problem: Problem, identified: IdentifyResult, staging: Path,
     summary = {"structure": structure, "parameters": doc.get("parameters"),
                "constraints": doc.get("constraints"), "margins": doc.get("margins"),
                "objective": doc.get("objective"), "ts_s": spec.get("ts_s"),
-               "beyond_band": doc.get("beyond_band")}
+               "beyond_band": doc.get("beyond_band"), "notes": result_notes(result)}
     if check is not None:
         summary["check_on_data"] = check
     margin_names = [str(m.get("plant")) for m in doc.get("margins") or []]

@@ -71,6 +71,7 @@ def summary_text(result: RunResult) -> str:
     lines.append(row)
     for mg in t.get("margins") or []:  # distances from the critical point, crossing, side
         lines.append(f"            {mg.get('plant')}: {margins_text(mg)}")
+    lines += [f"            note: {n}" for n in t.get("notes") or []]
     chk = t.get("check_on_data")
     if chk:  # the gains document checked on the measured FRF, as tune --check does
         lines.append(f"  check     on the data {chk['band_hz'][0]:g}-{chk['band_hz'][1]:g} Hz: "

@@ -15,7 +15,7 @@ import numpy as np
 
 from optnano.tune.structures.blocks import BLOCK_PARAMS, BlockType, ParamKind
 
-__all__ = ["bound_reasons", "design_notes", "param_kind", "settling_time_s"]
+__all__ = ["bound_reasons", "design_notes", "result_notes", "param_kind", "settling_time_s"]
 
 #: the options that free each kind of bound (the command line's names)
 OPTIONS = {
@@ -111,6 +111,9 @@ def _one(b: dict[str, Any], figures: dict[str, Any], tau_s: float, nyquist_hz: f
     if kind is ParamKind.DAMPING and side == "upper":
         return (head + ": the pair is as well damped as a complex pair can be (a real pair "
                 "beyond it); the block could be a first-order one.")
+    if not composition:  # a fixed structure's range has no option of its own
+        return (head + ": the design is limited by the structure's fixed range, not by the "
+                "margins (a composition of blocks takes bounds of its own).")
     return (head + ": the design is limited by the tuner's box, not by the margins; "
             f"move the bound with {OPTIONS['block']}.")
 
@@ -135,6 +138,14 @@ def design_notes(design: Any, figures: dict[str, Any], smc: bool = False) -> lis
                    f"({figures['integral_corner_hz']:.4g} Hz): a stronger integral action "
                    f"than the crossover alone would choose, paid for in crossover; {OPTIONS['corner']} "
                    "trades it back.")
+    from optnano.tune.design import ENGINEER_DEFAULTS  # the default design's f_c / 20
+
+    if r is None and fi is not None and not smc and fi < ENGINEER_DEFAULTS.integral_corner:
+        out.append(f"the integral action is weak: its corner is {figures['integral_corner_hz']:.4g} "
+                   f"Hz, {fi:.2g} x the crossover, below the f_c / 20 the default design asks "
+                   "for (not asked here), so an error left after a move or under a constant "
+                   "disturbance decays slowly; --integral-corner R (tune.integral_corner in a "
+                   "problem file) asks for a stronger one.")
     if "integral_corner_ratio" in figures and fi is None and not smc:
         out.append("the controller has no integrator: a constant disturbance leaves a steady "
                    "error (add an integrator block, or use lag-lead or pid).")
@@ -152,3 +163,13 @@ def design_notes(design: Any, figures: dict[str, Any], smc: bool = False) -> lis
         out.append(f"the command noise, {per_unit:.4g} rms per unit rms of sensor noise, was not "
                    f"judged against the actuator's range: give {OPTIONS['judge_noise']}.")
     return out
+
+
+def result_notes(result: Any) -> list[str]:
+    """What is said of a tuned design in words (``optnano tune``'s ``note:`` lines and the
+    run's summary): the design bounds that bind and their cost, then every parameter on a
+    bound with what it costs and which option frees it."""
+    figures = result.info.noise.get("design")
+    return (design_notes(result.design, figures or {}, result.structure.value == "smc")
+            + bound_reasons(result.info.at_bounds, figures, result.margins, result.loop.ts_s,
+                            result.blocks is not None))
