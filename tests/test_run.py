@@ -253,3 +253,11 @@ def test_the_run_says_what_tune_says_of_its_design(default_run):
     wf = [n for n in notes if n.startswith("wf = ")]
     assert wf and "fixed range" in wf[0] and "peak@" not in wf[0]
     assert f"note: {wf[0]}" in text
+
+
+def test_the_report_shows_the_tuners_notes(default_run):
+    """The notes are in the report too: counted under Results, listed under The controller."""
+    code, out, _ = default_run
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "note(s) on this design" in html  # under Results
+    assert "notes on this design</th>" in html and "fixed range" in html  # The controller

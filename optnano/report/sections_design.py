@@ -299,6 +299,11 @@ def controller_section(run: RunFolder) -> Section:
     sec.blocks.append(TableBlock(["parameter", "value"], [[k, fmt(v, 6)] for k, v in prm.items()],
                                  f"Tuned parameters of the {g.get('structure')} structure (SI units).",
                                  key="gains"))
+    notes = run.step("tune").get("notes") or []
+    if notes:  # what the tuner says of its design (a parameter on a bound, a binding bound)
+        sec.blocks.append(TableBlock(["the tuner's notes on this design"], [[n] for n in notes],
+                                     "As optnano tune prints them: what each costs and which "
+                                     "option frees it.", key="notes"))
     cont = g.get("continuous") or {}
 
     def roots(v: Any) -> str:

@@ -118,6 +118,10 @@ def results_section(run: RunFolder) -> Section:
                 ["plant", "margins (worst crossing of each kind, in words)", "bounds"], rows,
                 f"The {run.gains.get('structure')} loop on every plant against its bounds.",
                 flags, "misses a bound", key="results-loop"))
+    notes = run.step("tune").get("notes") or []
+    if notes:  # the tuner's words on its design, listed in The controller
+        sec.blocks.append(Para(f"The tuner has {len(notes)} note(s) on this design (listed under "
+                               f"The controller); the first: {notes[0]}", "note"))
     chk = run.step("tune").get("check_on_data")
     if isinstance(chk, Mapping):  # the loop checked on the measured FRF, as tune --check does
         sec.blocks.append(Para(f"Checked on the measured data ({chk.get('stability', '')}): "
