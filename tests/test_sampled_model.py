@@ -99,6 +99,13 @@ def test_export_reverifies_a_held_model_as_tune_did(cli: Any, identified: Path) 
     assert again.held_model is True
     assert again.pm_deg == pytest.approx(rec["pm_deg"], abs=0.05)
     assert again.gm_db == pytest.approx(rec["gm_db"], abs=0.05)
+    # and against the as-measured response itself (no optnano code: scipy's sosfreqz)
+    doc = json.loads(gains.read_text())
+    f = np.geomspace(5.0, 4999.0, 40000)
+    _, C = signal.sosfreqz(np.array(doc["discrete"]["sos"]), worN=2 * np.pi * f * TS)
+    ref = margins(C * as_measured(f))
+    assert abs(again.pm_deg) == pytest.approx(ref["pm_deg"], abs=0.5)
+    assert abs(again.gm_db) == pytest.approx(ref["gm_db"], abs=0.1)
 
 
 def test_simulate_refuses_a_held_model(cli: Any, identified: Path) -> None:
